@@ -29,8 +29,11 @@ if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
     echo "$want" >"$stamp"
 fi
 
-cargo build --locked -p pathsnap-fmus --lib --examples
-cargo build --locked -p pathsnap --bin pathsnap
+# `cargo test --workspace --no-run` (not `cargo build`): it builds the cdylib, the examples and the binary
+# with the same feature resolution as scripts/test.sh's `cargo test`, so nothing is compiled
+# twice (a plain `cargo build` resolves dependency features without the dev-dependencies and
+# rebuilds most of the tree).
+cargo test --workspace --locked --no-run
 target_dir="$(cargo metadata --locked --format-version 1 --no-deps |
     "$VENV/bin/python" -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')"
 bin="$target_dir/debug"
@@ -40,4 +43,5 @@ rm -rf "$out"
 
 PATHSNAP_FMU_DIR="$out" PATHSNAP_NATIVE_RUN="$bin/examples/native_plant_run" \
     PATHSNAP_NATIVE_COSIM="$bin/examples/native_cosim_run" \
+    PATHSNAP_NATIVE_CELL="$bin/examples/native_cell_run" \
     "$VENV/bin/python" -m pytest -p no:cacheprovider tests/python "$@"

@@ -4,7 +4,9 @@ scripts/python_tests.sh builds everything and sets:
 
 * PATHSNAP_FMU_DIR: the directory `pathsnap fmu --out` wrote the .fmu files to;
 * PATHSNAP_NATIVE_RUN: the `native_plant_run` example (native plant, CSV on stdout);
-* PATHSNAP_NATIVE_COSIM: the `native_cosim_run` example (native plant + controller loop, CSV).
+* PATHSNAP_NATIVE_COSIM: the `native_cosim_run` example (native plant + controller loop, CSV);
+* PATHSNAP_NATIVE_CELL: the `native_cell_run` example (a scenario run natively as the cell FMU
+  runs it, its outputs as CSV).
 """
 
 import importlib.util
@@ -44,6 +46,41 @@ def controller_fmu(fmu_dir: Path) -> str:
     path = fmu_dir / "pathsnap_controller.fmu"
     assert path.is_file(), f"{path} missing (did `pathsnap fmu` run?)"
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def cell_fmu(fmu_dir: Path) -> str:
+    path = fmu_dir / "pathsnap_cell.fmu"
+    assert path.is_file(), f"{path} missing (did `pathsnap fmu` run?)"
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def native_cell():
+    """Runs a scenario natively as the cell FMU runs it (CLI arguments of `native_cell_run`);
+    returns (column names, float64 array)."""
+    exe = _required_path("PATHSNAP_NATIVE_CELL")
+
+    def run(*args: str):
+        out = subprocess.run([str(exe), *args], check=True, capture_output=True, text=True).stdout
+        return _parse_csv(out)
+
+    return run
+
+
+def _load_example(name: str):
+    path = Path(__file__).resolve().parents[2] / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def fmpy_sweep():
+    """The module examples/fmpy_sweep.py."""
+    return _load_example("fmpy_sweep")
 
 
 def _parse_csv(text: str):

@@ -9,11 +9,12 @@
 //! |---|---|---|
 //! | `pathsnap_plant` | [`PlantFmu`] | none |
 //! | `pathsnap_controller` | [`ControllerFmu`] | `tasks_drilling.json` (the reference drilling cell, [`tasks`]), `presets/{teach_in,snap_in,path_switch}.json` |
+//! | `pathsnap_cell` | [`CellFmu`] | `scenarios/` of the repository (`*.rhai`, `regression/*.rhai`, `tasks/*`, README) and `scenarios/sweep/snap_in_release.rhai` ([`cell`]) |
 //!
 //! [`cosim`] runs the native plant and controller coupled exactly as a co-simulation master
 //! couples the two FMUs (the reference the FMU-in-the-loop tests compare against).
 //!
-//! Adding an FMU (cell): write the adapter (`impl FmuModel` plus
+//! Adding an FMU: write the adapter (`impl FmuModel` plus
 //! `impl ExportedFmu` for its archive files), then add its type to the `fmus!` list below;
 //! that exports it from the shared library *and* makes [`fmus`] (and so `pathsnap fmu`)
 //! pack it.
@@ -24,7 +25,7 @@
 //!
 //! ```text
 //! cargo build -p pathsnap                  # also builds target/debug/deps/libpathsnap_fmus.so
-//! target/debug/pathsnap fmu --out out/fmu  # out/fmu/pathsnap_plant.fmu, pathsnap_controller.fmu
+//! target/debug/pathsnap fmu --out out/fmu  # out/fmu/pathsnap_{plant,controller,cell}.fmu
 //! ```
 //!
 //! Cargo builds every crate type of a dependency, so building `pathsnap` builds this cdylib
@@ -37,11 +38,13 @@ use std::path::{Path, PathBuf};
 
 use pathsnap_fmu::{FmuModel, FmuPackager, ModelSpec, PackError, SpecError};
 
+pub mod cell;
 pub mod controller;
 pub mod cosim;
 pub mod plant;
 pub mod tasks;
 
+pub use cell::CellFmu;
 pub use controller::ControllerFmu;
 pub use plant::PlantFmu;
 
@@ -66,6 +69,15 @@ impl ExportedFmu for ControllerFmu {
         )];
         files.extend(tasks::preset_files());
         files
+    }
+}
+
+impl ExportedFmu for CellFmu {
+    /// The repository's scenarios and the sweep scenario, under `resources/`.
+    fn archive_files() -> Vec<(String, Vec<u8>)> {
+        cell::resource_files()
+            .map(|(rel, text)| (format!("resources/{rel}"), text.as_bytes().to_vec()))
+            .collect()
     }
 }
 
@@ -118,7 +130,7 @@ macro_rules! fmus {
     };
 }
 
-fmus!(PlantFmu, ControllerFmu);
+fmus!(PlantFmu, ControllerFmu, CellFmu);
 
 /// File name of the shared library on this platform (`libpathsnap_fmus.so` on Linux).
 pub fn library_file_name() -> String {

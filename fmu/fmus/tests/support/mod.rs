@@ -44,6 +44,8 @@ type StateSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -
 type Serialize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut c_char, usize) -> c_int;
 type Deserialize = unsafe extern "C" fn(fmi2Component, *const c_char, usize, *mut fmi2FMUstate) -> c_int;
 type RealStatus = unsafe extern "C" fn(fmi2Component, c_int, *mut f64) -> c_int;
+type BoolStatus = unsafe extern "C" fn(fmi2Component, c_int, *mut c_int) -> c_int;
+type GetString = unsafe extern "C" fn(fmi2Component, *const Vr, usize, *mut fmi2String) -> c_int;
 
 /// The loaded library and its functions.
 pub struct Library {
@@ -70,6 +72,9 @@ pub struct Library {
     serialize: Serialize,
     deserialize: Deserialize,
     real_status: RealStatus,
+    bool_status: BoolStatus,
+    reset: Simple,
+    get_string: GetString,
 }
 
 impl Library {
@@ -109,6 +114,9 @@ impl Library {
             serialize: sym!("fmi2SerializeFMUstate"),
             deserialize: sym!("fmi2DeSerializeFMUstate"),
             real_status: sym!("fmi2GetRealStatus"),
+            bool_status: sym!("fmi2GetBooleanStatus"),
+            reset: sym!("fmi2Reset"),
+            get_string: sym!("fmi2GetString"),
             _lib: lib,
             path,
         }
@@ -281,6 +289,55 @@ impl<'a> Instance<'a> {
         let s = unsafe { (self.lib.real_status)(self.c, 2, &mut t) };
         assert_eq!(s, OK, "fmi2GetRealStatus:\n{}", self.log.dump());
         t
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    pub fn terminated(&self) -> bool {
+        let mut v = 0;
+        // SAFETY: one element; fmi2Terminated = 3.
+        let s = unsafe { (self.lib.bool_status)(self.c, 3, &mut v) };
+        assert_eq!(s, OK, "fmi2GetBooleanStatus:\n{}", self.log.dump());
+        v != fmi2False
+    }
+    pub fn reset(&self) -> c_int {
+        // SAFETY: live instance.
+        unsafe { (self.lib.reset)(self.c) }
+    }
+    pub fn get_string(&self, vr: Vr) -> String {
+        let mut p: fmi2String = std::ptr::null();
+        // SAFETY: one element; the string stays valid until the next call on this instance.
+        let s = unsafe { (self.lib.get_string)(self.c, &vr, 1, &mut p) };
+        assert_eq!(s, OK, "fmi2GetString:\n{}", self.log.dump());
+        // SAFETY: a NUL-terminated string owned by the instance.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+    /// `fmi2GetFMUstate`'s status (the state, if any, is freed).
+    pub fn try_get_state(&self) -> c_int {
+        let mut st: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: out-pointer valid; a returned state is freed.
+        unsafe {
+            let s = (self.lib.get_state)(self.c, &mut st);
+            if !st.is_null() {
+                (self.lib.free_state)(self.c, &mut st);
+            }
+            s
+        }
+    }
+    /// `fmi2GetBoolean` for several value references.
+    pub fn get_bools(&self, vrs: &[Vr]) -> Vec<bool> {
+        let mut out = vec![0; vrs.len()];
+        // SAFETY: arrays of length vrs.len().
+        let s = unsafe { (self.lib.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        assert_eq!(s, OK, "fmi2GetBoolean:\n{}", self.log.dump());
+        out.into_iter().map(|v| v != fmi2False).collect()
+    }
+    /// `fmi2GetInteger` for several value references.
+    pub fn get_integers(&self, vrs: &[Vr]) -> Vec<c_int> {
+        let mut out = vec![0; vrs.len()];
+        // SAFETY: arrays of length vrs.len().
+        let s = unsafe { (self.lib.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        assert_eq!(s, OK, "fmi2GetInteger:\n{}", self.log.dump());
+        out
     }
 
     /// `fmi2GetFMUstate` + serialize + free: the state as bytes.

@@ -1,0 +1,1346 @@
+//! `pathsnap_cell`: the whole drilling cell -- plant, controller, synthetic operator and drill
+//! ([`pathsnap_sim::Cell`]) driven by a Rhai scenario ([`pathsnap_scripting::Scenario`]) -- as
+//! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
+//! steps it and exposes its signals.
+//!
+//! Variables (design.md "Interfaces"; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
+//! slots as in the controller FMU, entries beyond the cell's paths are 0:
+//!
+//! | name | causality | type, unit | meaning |
+//! |---|---|---|---|
+//! | `time` | independent | s | |
+//! | `scenario` | fixed parameter | String | a `.rhai` file: absolute, or relative to the FMU's resources directory (e.g. `scenarios/regression/switch.rhai`); empty (default) = the bundled [`DEFAULT_SCENARIO`] |
+//! | `set` | fixed parameter | String | `NAME=VALUE` overrides separated by `;`, exactly as `pathsnap run --set` (settings such as `snap.c_t=4`, or script variables such as `push_force=60`) |
+//! | `seed` | fixed parameter | Integer >= 0 | the run's seed (`pathsnap run --seed`) |
+//! | `out_dir` | fixed parameter | String | empty (default): the FMU writes no files; else a directory (absolute, or relative to the working directory) for `run.mcap`, `summary.json` and the files the script writes |
+//! | `tcp_pos[1..3]`, `tcp_quat[1..4]` | output | m, 1 | the plant's TCP pose (quaternion w, x, y, z; w >= 0) |
+//! | `q[1..7]` | output | rad | the plant's joint angles |
+//! | `mode` | output | Integer | the controller mode of the last step, encoded as the controller FMU's `mode` input (0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following) |
+//! | `active_path` | output | Integer | 1-based, 0 = none, as the controller FMU's (Snap-In: weight > 0.5; Path Switch: the followed path, 0 during a transition) |
+//! | `n_paths` | output | Integer | the cell's task paths (the used entries of the per-path outputs) |
+//! | `mu[1..N]`, `belief[1..N]` | output | 1 | as the controller FMU's (Snap-In weights; Path Switch beliefs) |
+//! | `distance[1..N]`, `attraction[1..N]` | output | m, N | distance of the TCP from each path and the Snap-In's weighted transversal spring force `mu_t |K_t e_t|` on it (path modes; 0 otherwise) |
+//! | `in_transition` | output | Boolean | a Path Switch transition runs |
+//! | `f_operator[1..6]`, `f_drill[1..6]` | output | N, N.m | the operator's and the drill's wrench at the TCP during the last step (base frame) |
+//! | `f_est[1..6]` | output | N, N.m | the controller's momentum-observer estimate of the TCP wrench |
+//! | `holes_drilled`, `switch_count`, `snap_count` | output | Integer | holes drilled through, completed Path Switches, Snap-Ins (weight above 0.95) so far |
+//! | `expectations_failed` | output | Integer | failed `expect...` of the script so far (at the last step: the final count) |
+//! | `scenario_done` | output | Boolean | the script has ended after this step (the last communication point of the scenario) |
+//!
+//! Timing: one FMU tick (1 ms) is one control step of the cell, so the scenario's `dt` must
+//! be 1 ms (checked). The outputs at a communication point are those after the last cell
+//! step: the plant's state at that time, the controller's signals and the wrenches of the step
+//! that led there. At `t = 0` (after initialization) they are the cell's initial state: the
+//! plant at rest at the scenario's start joints, the initial controller mode, every signal and
+//! wrench 0. The scenario's clock starts at the experiment's start time.
+//!
+//! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
+//! dedicated worker thread that loads the scenario and runs it (everything is built on that
+//! thread) with a step hook that, after every cell step, sends the step's outputs to the FMU
+//! and blocks until the FMU asks for the next step. The FMU keeps one step in hand: at each
+//! tick it takes the buffered step's outputs, lets the worker compute the next one and waits
+//! for it, so it knows at the scenario's last step that the script has ended (`scenario_done`,
+//! the final `expectations_failed`). Initialization waits for the first step, so a missing or
+//! malformed scenario, a bad `set` entry or a script error before the first step fail
+//! `fmi2ExitInitializationMode` with `fmi2Error` and a logged reason. Once the script has
+//! ended, `fmi2DoStep` returns `fmi2Discard` ("scenario finished at t = ...", terminated
+//! status true); a script that fails while running (a runtime error, a failing simulation)
+//! makes that step `fmi2Error` with the script's `file:line:column: reason`.
+//! `fmi2Terminate`, `fmi2Reset` and `fmi2FreeInstance` stop the worker (the hook returns
+//! false, which ends the run at its next step) and join it. A panic on the worker is caught
+//! there and reported as `fmi2Error`. The run is deterministic: the FMU's outputs equal the
+//! native run of the same scenario, seed and overrides ([`run_native`]) bit for bit.
+//!
+//! Logging: the cell's events (snaps, switches, drilling, script notes) are logged in the
+//! category `logScenario` (info), failed expectations and cell warnings as `fmi2Warning`, the
+//! end of the scenario with its outcome. No FMU state (`canGetAndSetFMUstate="false"`: the
+//! layer answers those calls with `fmi2Error`).
+//!
+//! The archive's resources hold the repository's scenarios ([`BUNDLED_FILES`], compiled in
+//! with `include_str!` from `scenarios/`, so the bundle cannot drift from the committed files;
+//! a test checks that no file is left out) and the parameter-sweep scenario
+//! [`SWEEP_SCENARIO`] (`scenarios/sweep/snap_in_release.rhai`).
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::thread::JoinHandle;
+
+use nalgebra::SVector;
+use pathsnap_fmu::ffi::fmi2Status;
+use pathsnap_fmu::{
+    DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
+    VariableTable,
+};
+use pathsnap_models::{iiwa14, spatial::quat_wxyz};
+use pathsnap_plant::{Plant, PlantState};
+use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Scenario, StepHook};
+use pathsnap_sim::{Cell, EventLevel};
+
+use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
+
+/// The scenario when `scenario` is empty (resources-relative).
+pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
+
+/// Log category of the scenario's events.
+pub const LOG_SCENARIO: &str = "logScenario";
+
+/// Name of the worker threads (`/proc/<pid>/task/<tid>/comm`).
+pub const WORKER_THREAD_NAME: &str = "pathsnap-cell";
+
+macro_rules! bundled {
+    ($($rel:literal),+ $(,)?) => {
+        &[$(($rel, include_str!(concat!("../../../", $rel)))),+]
+    };
+}
+
+/// The repository's scenario files as the archive's resources carry them: `(path relative to
+/// the resources directory = to the repository root, contents)`.
+pub const BUNDLED_FILES: &[(&str, &str)] = bundled![
+    "scenarios/README.md",
+    "scenarios/path_switch_drilling.rhai",
+    "scenarios/snap_in_drilling.rhai",
+    "scenarios/teach_in.rhai",
+    "scenarios/regression/joint_limit_approach.rhai",
+    "scenarios/regression/model_mismatch.rhai",
+    "scenarios/regression/near_singular.rhai",
+    "scenarios/regression/no_switch_drill_vibration.rhai",
+    "scenarios/regression/no_switch_nothing.rhai",
+    "scenarios/regression/no_switch_weak_push.rhai",
+    "scenarios/regression/orientation_snap.rhai",
+    "scenarios/regression/snap_in.rhai",
+    "scenarios/regression/snap_out_rotation.rhai",
+    "scenarios/regression/snap_out_translation.rhai",
+    "scenarios/regression/switch.rhai",
+    "scenarios/tasks/reference_tasks.json",
+];
+
+/// The Snap-In release scenario of `examples/fmpy_sweep.py` (`fmu/fmus/scenarios/`), bundled as
+/// `scenarios/sweep/snap_in_release.rhai`.
+pub const SWEEP_SCENARIO: (&str, &str) = (
+    "scenarios/sweep/snap_in_release.rhai",
+    include_str!("../scenarios/snap_in_release.rhai"),
+);
+
+/// Every scenario file of the archive (resources-relative path, contents).
+pub fn resource_files() -> impl Iterator<Item = (&'static str, &'static str)> {
+    BUNDLED_FILES.iter().copied().chain(std::iter::once(SWEEP_SCENARIO))
+}
+
+/// The embedded copy of a resources-relative file, if bundled.
+pub fn bundled(rel: &str) -> Option<&'static str> {
+    let rel = rel.trim_start_matches("./");
+    resource_files().find(|(p, _)| *p == rel).map(|(_, text)| text)
+}
+
+/// Parses the `set` parameter: `NAME=VALUE` entries separated by `;` (blank entries are
+/// skipped), each exactly as `pathsnap run --set NAME=VALUE`.
+pub fn parse_set(value: &str) -> Result<Vec<Override>, String> {
+    value
+        .split(';')
+        .enumerate()
+        .filter(|(_, e)| !e.trim().is_empty())
+        .map(|(i, e)| {
+            Override::parse(e.trim()).map_err(|m| format!("parameter 'set', entry {} ({:?}): {m}", i + 1, e.trim()))
+        })
+        .collect()
+}
+
+/// A message for the FMU's log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogLine {
+    pub level: EventLevel,
+    pub text: String,
+}
+
+/// Every output of the cell FMU at one communication point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellOutputs {
+    /// Cell time [s] (0 at the start of the scenario).
+    pub t: f64,
+    pub tcp_pos: [f64; 3],
+    pub tcp_quat: [f64; 4],
+    pub q: [f64; 7],
+    pub mode: i32,
+    pub active_path: i32,
+    pub n_paths: i32,
+    pub mu: [f64; MAX_PATHS],
+    pub belief: [f64; MAX_PATHS],
+    pub distance: [f64; MAX_PATHS],
+    pub attraction: [f64; MAX_PATHS],
+    pub in_transition: bool,
+    pub f_operator: [f64; 6],
+    pub f_drill: [f64; 6],
+    pub f_est: [f64; 6],
+    pub holes_drilled: i32,
+    pub switch_count: i32,
+    pub snap_count: i32,
+    pub expectations_failed: i32,
+    pub scenario_done: bool,
+}
+
+fn count(n: usize) -> i32 {
+    i32::try_from(n).unwrap_or(i32::MAX)
+}
+
+impl CellOutputs {
+    /// Before initialization: every output 0 (`tcp_quat` = (1, 0, 0, 0)).
+    pub fn initial() -> Self {
+        Self {
+            t: 0.0,
+            tcp_pos: [0.0; 3],
+            tcp_quat: [1.0, 0.0, 0.0, 0.0],
+            q: [0.0; 7],
+            mode: 0,
+            active_path: 0,
+            n_paths: 0,
+            mu: [0.0; MAX_PATHS],
+            belief: [0.0; MAX_PATHS],
+            distance: [0.0; MAX_PATHS],
+            attraction: [0.0; MAX_PATHS],
+            in_transition: false,
+            f_operator: [0.0; 6],
+            f_drill: [0.0; 6],
+            f_est: [0.0; 6],
+            holes_drilled: 0,
+            switch_count: 0,
+            snap_count: 0,
+            expectations_failed: 0,
+            scenario_done: false,
+        }
+    }
+
+    /// The cell's state at `t = 0`, reconstructed from its configuration (the hook first sees
+    /// the cell after its first step): the plant at rest at `q0` exactly as [`Cell::new`]
+    /// builds it, the configured mode, every signal and wrench 0.
+    pub fn at_start(cell: &Cell) -> Result<Self, String> {
+        let c = cell.config();
+        let model = iiwa14(c.plant_inertia, c.tool).map_err(|e| format!("plant model: {e}"))?;
+        let mut plant_cfg = c.plant.clone();
+        plant_cfg.sensor_noise.seed = c.seed;
+        let plant = Plant::new(model, plant_cfg, PlantState::at_rest(SVector::from(c.q0)))
+            .map_err(|e| format!("initial plant: {e}"))?;
+        let o = plant.output();
+        Ok(Self {
+            tcp_pos: o.tcp_pos.into(),
+            tcp_quat: quat_wxyz(&o.tcp_rot),
+            q: std::array::from_fn(|i| o.q[i]),
+            mode: mode_code(c.mode),
+            n_paths: count(cell.paths().len()),
+            ..Self::initial()
+        })
+    }
+
+    /// The outputs after a step (`expectations_failed` is kept by [`CellObserver`]).
+    pub fn of(cell: &Cell) -> Self {
+        let ctrl = cell.controller();
+        let mode = ctrl.mode();
+        let c = ControllerOutputs::of(ctrl, Some(mode));
+        let o = cell.plant().output();
+        let s = ctrl.signals();
+        let n = s.paths.len().min(MAX_PATHS);
+        let mut distance = [0.0; MAX_PATHS];
+        let mut attraction = [0.0; MAX_PATHS];
+        for i in 0..n {
+            distance[i] = s.paths[i].d_t;
+            attraction[i] = s.paths[i].attraction_t;
+        }
+        let w_op = cell.operator_wrench().total;
+        let w_drill = cell.drill_output().wrench;
+        Self {
+            t: cell.t(),
+            tcp_pos: o.tcp_pos.into(),
+            tcp_quat: quat_wxyz(&o.tcp_rot),
+            q: std::array::from_fn(|i| o.q[i]),
+            mode: mode_code(mode),
+            active_path: c.active_path,
+            n_paths: count(cell.paths().len()),
+            mu: c.mu,
+            belief: c.belief,
+            distance,
+            attraction,
+            in_transition: c.in_transition,
+            f_operator: std::array::from_fn(|i| w_op[i]),
+            f_drill: std::array::from_fn(|i| w_drill[i]),
+            f_est: c.f_est,
+            holes_drilled: i32::try_from(cell.holes_drilled()).unwrap_or(i32::MAX),
+            switch_count: count(cell.switches().iter().filter(|s| s.completed).count()),
+            snap_count: count(cell.snaps().iter().filter(|s| s.event == "in").count()),
+            expectations_failed: 0,
+            scenario_done: false,
+        }
+    }
+
+    /// The outputs of the scenario's last step once the run has ended: `scenario_done` and the
+    /// final count of failed expectations (including those after the last step).
+    pub fn finish(&mut self, report: &RunReport) {
+        self.scenario_done = true;
+        self.expectations_failed = i32::try_from(report.summary.expectations.failed).unwrap_or(i32::MAX);
+    }
+
+    /// Every output as `(name, value)` in the order of the FMU's variable table (Integers and
+    /// Booleans as numbers), e.g. for CSV files.
+    pub fn named_values(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::new();
+        for (i, slot) in slots().iter().enumerate() {
+            if let Some(v) = self.value(*slot) {
+                let name = table_names()[i].clone();
+                out.push((name, v));
+            }
+        }
+        out
+    }
+
+    fn value(&self, slot: Slot) -> Option<f64> {
+        let b = |x: bool| f64::from(u8::from(x));
+        Some(match slot {
+            Slot::TcpPos(i) => self.tcp_pos[i],
+            Slot::TcpQuat(i) => self.tcp_quat[i],
+            Slot::Q(i) => self.q[i],
+            Slot::Mode => f64::from(self.mode),
+            Slot::ActivePath => f64::from(self.active_path),
+            Slot::NPaths => f64::from(self.n_paths),
+            Slot::Mu(i) => self.mu[i],
+            Slot::Belief(i) => self.belief[i],
+            Slot::Distance(i) => self.distance[i],
+            Slot::Attraction(i) => self.attraction[i],
+            Slot::InTransition => b(self.in_transition),
+            Slot::FOperator(i) => self.f_operator[i],
+            Slot::FDrill(i) => self.f_drill[i],
+            Slot::FEst(i) => self.f_est[i],
+            Slot::HolesDrilled => f64::from(self.holes_drilled),
+            Slot::SwitchCount => f64::from(self.switch_count),
+            Slot::SnapCount => f64::from(self.snap_count),
+            Slot::ExpectationsFailed => f64::from(self.expectations_failed),
+            Slot::ScenarioDone => b(self.scenario_done),
+            Slot::Time | Slot::Scenario | Slot::Set | Slot::Seed | Slot::OutDir => return None,
+        })
+    }
+}
+
+/// What the step hook sees of one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// The outputs at `t = 0` (on the first step only).
+    pub start: Option<CellOutputs>,
+    pub outputs: CellOutputs,
+    /// The cell's events since the previous step.
+    pub events: Vec<LogLine>,
+}
+
+/// Follows a run step by step (the cell FMU's step hook, and [`run_native`]): the outputs, the
+/// new events and the failed expectations so far.
+#[derive(Debug, Clone, Default)]
+pub struct CellObserver {
+    steps: u64,
+    events_seen: usize,
+    expectations_failed: i32,
+}
+
+impl CellObserver {
+    /// Observes the cell after a step. Fails if the cell does not step at the FMU's tick.
+    pub fn observe(&mut self, cell: &Cell) -> Result<Observation, String> {
+        let mut events = Vec::new();
+        let start = if self.steps == 0 {
+            if cell.dt() != TICK {
+                return Err(format!(
+                    "the scenario's control period is dt = {} s, but the cell FMU steps the cell at its tick of \
+                     {TICK} s: remove the dt setting (from 'set' or the script's configure)",
+                    cell.dt()
+                ));
+            }
+            if cell.paths().len() > MAX_PATHS {
+                events.push(LogLine {
+                    level: EventLevel::Warning,
+                    text: format!(
+                        "the cell has {} paths; the per-path outputs show the first {MAX_PATHS}",
+                        cell.paths().len()
+                    ),
+                });
+            }
+            Some(CellOutputs::at_start(cell)?)
+        } else {
+            None
+        };
+        self.steps += 1;
+        for e in cell.events().get(self.events_seen..).unwrap_or_default() {
+            if e.source == "expect" && e.level == EventLevel::Error {
+                self.expectations_failed = self.expectations_failed.saturating_add(1);
+            }
+            events.push(LogLine {
+                level: e.level,
+                text: format!("t = {:.3} s, {}: {}", e.t, e.source, e.message),
+            });
+        }
+        self.events_seen = cell.events().len();
+        let mut outputs = CellOutputs::of(cell);
+        outputs.expectations_failed = self.expectations_failed;
+        Ok(Observation { start, outputs, events })
+    }
+
+    /// Events logged so far.
+    pub fn events_seen(&self) -> usize {
+        self.events_seen
+    }
+}
+
+/// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
+/// hook on the calling thread): the outputs at `t = 0` and after every step, the last one
+/// finished with [`CellOutputs::finish`] if the script ended by itself.
+#[derive(Debug)]
+pub struct NativeRun {
+    pub rows: Vec<CellOutputs>,
+    pub report: RunReport,
+}
+
+/// Runs `scenario` natively with the `set` overrides and `seed`, for at most `max_steps` steps
+/// (the hook then stops the run, as `fmi2Terminate` does), recording nothing: the reference
+/// the FMU-in-the-loop tests compare against.
+pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, String> {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let overrides = parse_set(set)?;
+    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let rows = Rc::new(RefCell::new(Vec::<CellOutputs>::new()));
+    let failure = Rc::new(RefCell::new(None::<String>));
+    let (r, f) = (rows.clone(), failure.clone());
+    let mut observer = CellObserver::default();
+    let mut steps = 0u64;
+    let hook: StepHook = Box::new(move |cell: &Cell| match observer.observe(cell) {
+        Ok(obs) => {
+            let mut rows = r.borrow_mut();
+            rows.extend(obs.start);
+            rows.push(obs.outputs);
+            steps += 1;
+            max_steps.is_none_or(|m| steps < m)
+        }
+        Err(e) => {
+            *f.borrow_mut() = Some(e);
+            false
+        }
+    });
+    let report = sc
+        .run(RunOptions {
+            record: false,
+            seed: Some(seed),
+            overrides,
+            step_hook: Some(hook),
+            ..RunOptions::default()
+        })
+        .map_err(|e| e.to_string())?;
+    if let Some(e) = failure.borrow_mut().take() {
+        return Err(e);
+    }
+    let mut rows = rows.take();
+    let stopped = matches!(&report.error, Some(e) if e.kind == ErrorKind::Interrupted);
+    if !stopped {
+        if let Some(last) = rows.last_mut() {
+            last.finish(&report);
+        }
+    }
+    Ok(NativeRun { rows, report })
+}
+
+// ------------------------------------------------------------------------------- variables
+
+/// What a value reference means (one entry per table row).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    Time,
+    Scenario,
+    Set,
+    Seed,
+    OutDir,
+    TcpPos(usize),
+    TcpQuat(usize),
+    Q(usize),
+    Mode,
+    ActivePath,
+    NPaths,
+    Mu(usize),
+    Belief(usize),
+    Distance(usize),
+    Attraction(usize),
+    InTransition,
+    FOperator(usize),
+    FDrill(usize),
+    FEst(usize),
+    HolesDrilled,
+    SwitchCount,
+    SnapCount,
+    ExpectationsFailed,
+    ScenarioDone,
+}
+
+struct Builder {
+    table: VariableTable,
+    slots: Vec<Slot>,
+}
+
+impl Builder {
+    fn add(&mut self, var: Variable, slot: Slot) {
+        self.table.add(var);
+        self.slots.push(slot);
+    }
+
+    fn array(
+        &mut self,
+        template: Variable,
+        n: usize,
+        slot: fn(usize) -> Slot,
+        each: impl Fn(usize, Variable) -> Variable,
+    ) {
+        self.table.add_array_with(template, n, each);
+        self.slots.extend((0..n).map(slot));
+    }
+}
+
+const XYZ: [&str; 3] = ["x", "y", "z"];
+
+fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
+    let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
+    (unit, format!("{whose}, {what} {} in the base frame", XYZ[i % 3]))
+}
+
+fn table() -> (VariableTable, Vec<Slot>) {
+    let mut b = Builder {
+        table: VariableTable::new(),
+        slots: Vec::new(),
+    };
+    b.add(
+        Variable::real("time")
+            .independent()
+            .unit("s")
+            .description("Simulation time (the scenario's clock starts at the start time)"),
+        Slot::Time,
+    );
+    b.add(
+        Variable::string("scenario").fixed_parameter("").description(format!(
+            "Scenario .rhai file: absolute, or relative to the FMU's resources directory (which holds the \
+             repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
+            SWEEP_SCENARIO.0
+        )),
+        Slot::Scenario,
+    );
+    b.add(
+        Variable::string("set").fixed_parameter("").description(
+            "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
+             switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
+        ),
+        Slot::Set,
+    );
+    b.add(
+        Variable::integer("seed")
+            .fixed_parameter(0)
+            .min(0)
+            .description("Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`"),
+        Slot::Seed,
+    );
+    b.add(
+        Variable::string("out_dir").fixed_parameter("").description(
+            "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
+             run.mcap, summary.json and the files the script writes",
+        ),
+        Slot::OutDir,
+    );
+
+    let none = Vec::<String>::new();
+    let out = |name: &str| {
+        Variable::real(name)
+            .output()
+            .depends_on_none()
+            .initial_depends_on(Vec::<String>::new())
+    };
+    let int_out = |name: &str| {
+        Variable::integer(name)
+            .output()
+            .depends_on_none()
+            .initial_depends_on(Vec::<String>::new())
+    };
+    let bool_out = |name: &str| {
+        Variable::boolean(name)
+            .output()
+            .discrete()
+            .depends_on_none()
+            .initial_depends_on(none.clone())
+    };
+    b.array(out("tcp_pos").unit("m"), 3, Slot::TcpPos, |i, v| {
+        v.description(format!("Plant TCP position {} in the base frame", XYZ[i]))
+    });
+    b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
+        v.description(format!(
+            "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
+            ["w", "x", "y", "z"][i]
+        ))
+    });
+    b.array(out("q").unit("rad"), 7, Slot::Q, |i, v| {
+        v.description(format!("Plant position of joint {}", i + 1))
+    });
+    b.add(
+        int_out("mode").description(
+            "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
+             Switch, 4 path following (the controller FMU's encoding)",
+        ),
+        Slot::Mode,
+    );
+    b.add(
+        int_out("active_path").description(
+            "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds 0.5, \
+             Path Switch the path followed (0 during a transition), path following its path",
+        ),
+        Slot::ActivePath,
+    );
+    b.add(
+        int_out("n_paths").description("Number of the cell's task paths (the used entries of the per-path outputs)"),
+        Slot::NPaths,
+    );
+    b.array(out("mu").unit("1"), MAX_PATHS, Slot::Mu, |i, v| {
+        v.description(format!(
+            "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
+            i + 1
+        ))
+    });
+    b.array(out("belief").unit("1"), MAX_PATHS, Slot::Belief, |i, v| {
+        v.description(format!(
+            "Path Switch belief of path {} (0 in other modes and if unused)",
+            i + 1
+        ))
+    });
+    b.array(out("distance").unit("m"), MAX_PATHS, Slot::Distance, |i, v| {
+        v.description(format!(
+            "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)",
+            i + 1
+        ))
+    });
+    b.array(out("attraction").unit("N"), MAX_PATHS, Slot::Attraction, |i, v| {
+        v.description(format!(
+            "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path modes; \
+             0 otherwise)",
+            i + 1
+        ))
+    });
+    b.add(
+        bool_out("in_transition").description("Path Switch: a transition between paths runs"),
+        Slot::InTransition,
+    );
+    b.array(out("f_operator"), 6, Slot::FOperator, |i, v| {
+        let (unit, what) = wrench_element(
+            i,
+            "Operator's wrench at the TCP during the last step (grip, pushes, tremor)",
+        );
+        v.unit(unit).description(what)
+    });
+    b.array(out("f_drill"), 6, Slot::FDrill, |i, v| {
+        let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
+        v.unit(unit).description(what)
+    });
+    b.array(out("f_est"), 6, Slot::FEst, |i, v| {
+        let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
+        v.unit(unit).description(what)
+    });
+    b.add(
+        int_out("holes_drilled").description("Holes drilled through so far"),
+        Slot::HolesDrilled,
+    );
+    b.add(
+        int_out("switch_count").description("Completed Path Switches so far"),
+        Slot::SwitchCount,
+    );
+    b.add(
+        int_out("snap_count").description("Snap-Ins so far (a path's weight rose above 0.95)"),
+        Slot::SnapCount,
+    );
+    b.add(
+        int_out("expectations_failed")
+            .description("Failed expectations of the script so far (at the scenario's last step: the final count)"),
+        Slot::ExpectationsFailed,
+    );
+    b.add(
+        bool_out("scenario_done").description(
+            "The script has ended after this step: the scenario's last communication point (later steps are \
+             discarded)",
+        ),
+        Slot::ScenarioDone,
+    );
+    debug_assert_eq!(b.table.len(), b.slots.len());
+    (b.table, b.slots)
+}
+
+fn slots() -> &'static [Slot] {
+    static SLOTS: std::sync::OnceLock<Vec<Slot>> = std::sync::OnceLock::new();
+    SLOTS.get_or_init(|| table().1)
+}
+
+fn table_names() -> &'static [String] {
+    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| table().0.iter().map(|v| v.name.clone()).collect())
+}
+
+// ---------------------------------------------------------------------------------- worker
+
+/// The end of a run, as the worker reports it.
+#[derive(Debug, Clone, PartialEq)]
+struct Finished {
+    /// Cell time at the end [s].
+    t: f64,
+    outcome: String,
+    /// The error that ended the run (`file:line:column: reason`), and its kind.
+    error: Option<(ErrorKind, String)>,
+    passed: u64,
+    failed: u64,
+    messages: Vec<String>,
+    /// Events after the last observed step.
+    tail_events: Vec<String>,
+    /// The final count of failed expectations for the last step's outputs.
+    final_failed: i32,
+}
+
+impl Finished {
+    fn of(report: &RunReport, events_seen: usize) -> Finished {
+        let e = &report.summary.expectations;
+        Finished {
+            t: report.summary.sim_time_s,
+            outcome: report.summary.outcome.clone(),
+            error: report.error.as_ref().map(|e| (e.kind, e.to_string())),
+            passed: e.passed,
+            failed: e.failed,
+            messages: e.messages.clone(),
+            tail_events: report.events.get(events_seen..).unwrap_or_default().to_vec(),
+            final_failed: i32::try_from(e.failed).unwrap_or(i32::MAX),
+        }
+    }
+
+    fn summary(&self) -> String {
+        let mut s = format!(
+            "scenario finished at t = {} s: {}; expectations: {} passed, {} failed",
+            self.t, self.outcome, self.passed, self.failed
+        );
+        if !self.messages.is_empty() {
+            s.push_str(&format!(" ({})", self.messages.join("; ")));
+        }
+        s
+    }
+}
+
+/// Worker -> FMU.
+#[derive(Debug)]
+enum FromWorker {
+    /// The outputs at `t = 0` (sent just before the first step's).
+    Start(Box<CellOutputs>),
+    /// A step's outputs and the events since the previous one; the worker now waits.
+    Step(Box<CellOutputs>, Vec<LogLine>),
+    /// The run ended.
+    Finished(Box<Finished>),
+    /// The run could not start, the hook failed, or the worker panicked.
+    Failed(String),
+}
+
+/// Where the scenario comes from.
+#[derive(Debug, Clone, PartialEq)]
+enum Source {
+    File(PathBuf),
+    /// The embedded copy of a bundled file (no resources directory): path for messages, text.
+    Embedded(PathBuf, &'static str),
+}
+
+/// Everything the worker needs (all `Send`).
+#[derive(Debug, Clone)]
+struct Job {
+    source: Source,
+    overrides: Vec<Override>,
+    seed: u64,
+    out_dir: Option<PathBuf>,
+}
+
+type JobBody = Box<dyn FnOnce(Job, Receiver<()>, Sender<FromWorker>) -> FromWorker + Send>;
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_string())
+}
+
+/// The scenario run on the worker thread: load, run with the rendezvous hook, report the end.
+fn run_scenario(job: Job, ticks: Receiver<()>, tx: Sender<FromWorker>) -> FromWorker {
+    let loaded = match &job.source {
+        Source::File(p) => Scenario::load(p),
+        Source::Embedded(p, text) => Scenario::compile(p, text, Limits::default()),
+    };
+    let shown = match &job.source {
+        Source::File(p) | Source::Embedded(p, _) => p.display().to_string(),
+    };
+    let sc = match loaded {
+        Ok(s) => s,
+        Err(e) => return FromWorker::Failed(format!("parameter 'scenario' ({shown}): {e}")),
+    };
+    let seen = std::rc::Rc::new(std::cell::Cell::new(0usize));
+    let seen_by_hook = seen.clone();
+    let hook_tx = tx.clone();
+    let mut observer = CellObserver::default();
+    let hook: StepHook = Box::new(move |cell: &Cell| {
+        let obs = match observer.observe(cell) {
+            Ok(o) => o,
+            Err(e) => {
+                let _ = hook_tx.send(FromWorker::Failed(format!("scenario {shown}: {e}")));
+                return false;
+            }
+        };
+        seen_by_hook.set(observer.events_seen());
+        if let Some(start) = obs.start {
+            if hook_tx.send(FromWorker::Start(Box::new(start))).is_err() {
+                return false;
+            }
+        }
+        if hook_tx
+            .send(FromWorker::Step(Box::new(obs.outputs), obs.events))
+            .is_err()
+        {
+            return false;
+        }
+        // The rendezvous: wait for the FMU's next tick; a dropped sender stops the run.
+        ticks.recv().is_ok()
+    });
+    let record = job.out_dir.is_some();
+    let report = sc.run(RunOptions {
+        out_dir: job.out_dir.clone(),
+        record,
+        seed: Some(job.seed),
+        overrides: job.overrides,
+        step_hook: Some(hook),
+        ..RunOptions::default()
+    });
+    match report {
+        Ok(r) => FromWorker::Finished(Box::new(Finished::of(&r, seen.get()))),
+        Err(e) => FromWorker::Failed(match (e.kind, &job.out_dir) {
+            (ErrorKind::Io, Some(dir)) => format!("parameter 'out_dir' ({}): {e}", dir.display()),
+            _ => format!("parameter 'set': {e}"),
+        }),
+    }
+}
+
+/// The worker thread and its channels.
+struct Worker {
+    ticks: Option<Sender<()>>,
+    rx: Receiver<FromWorker>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Worker {
+    fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
+        let (tick_tx, tick_rx) = mpsc::channel::<()>();
+        let (tx, rx) = mpsc::channel::<FromWorker>();
+        let handle = std::thread::Builder::new()
+            .name(WORKER_THREAD_NAME.to_string())
+            .spawn(move || {
+                let tx_body = tx.clone();
+                let last = match catch_unwind(AssertUnwindSafe(move || body(job, tick_rx, tx_body))) {
+                    Ok(m) => m,
+                    Err(p) => FromWorker::Failed(format!(
+                        "the scenario worker thread panicked: {}",
+                        panic_message(p.as_ref())
+                    )),
+                };
+                let _ = tx.send(last);
+            })
+            .map_err(|e| FmuError::new(format!("cannot start the scenario worker thread: {e}")))?;
+        Ok(Worker {
+            ticks: Some(tick_tx),
+            rx,
+            handle: Some(handle),
+        })
+    }
+
+    /// The next message (a vanished worker is a failure).
+    fn recv(&self) -> FromWorker {
+        self.rx.recv().unwrap_or_else(|_| {
+            FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string())
+        })
+    }
+
+    /// Lets the worker compute the next step.
+    fn request(&self) {
+        if let Some(t) = &self.ticks {
+            // A worker that already ended has sent its last message; recv returns it.
+            let _ = t.send(());
+        }
+    }
+
+    /// Stops the run (the hook returns false at its next call) and joins the thread.
+    fn stop(&mut self) {
+        self.ticks = None;
+        if let Some(h) = self.handle.take() {
+            // Panics were caught on the thread; a join error cannot carry anything new.
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+// ------------------------------------------------------------------------------------- FMU
+
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Params {
+    scenario: String,
+    set: String,
+    seed: i32,
+    out_dir: String,
+}
+
+/// The running scenario: its worker and the step in hand.
+struct Run {
+    worker: Worker,
+    pending: Option<FromWorker>,
+}
+
+/// The cell FMU.
+pub struct CellFmu {
+    params: Params,
+    resources: Option<PathBuf>,
+    logger: Logger,
+    outputs: CellOutputs,
+    run: Option<Run>,
+    /// The end of the run, once known.
+    finished: Option<Box<Finished>>,
+    /// Test hook: replaces the scenario run on the worker.
+    body: Option<JobBody>,
+}
+
+impl std::fmt::Debug for CellFmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CellFmu")
+            .field("params", &self.params)
+            .field("outputs", &self.outputs)
+            .field("running", &self.run.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+fn not_settable(vr: ValueRef) -> FmuError {
+    FmuError::new(format!("pathsnap_cell: value reference {vr} is not settable"))
+}
+
+impl CellFmu {
+    fn slot(vr: ValueRef) -> Result<Slot, FmuError> {
+        usize::try_from(vr)
+            .ok()
+            .and_then(|i| slots().get(i).copied())
+            .ok_or_else(|| FmuError::new(format!("pathsnap_cell: no variable {vr}")))
+    }
+
+    fn output(&self, vr: ValueRef) -> Result<f64, FmuError> {
+        self.outputs
+            .value(Self::slot(vr)?)
+            .ok_or_else(|| FmuError::new(format!("pathsnap_cell: variable {vr} is not an output")))
+    }
+
+    /// The scenario source, the overrides and the output directory from the parameters.
+    fn job(&self) -> Result<Job, FmuError> {
+        let value = self.params.scenario.trim();
+        let rel = if value.is_empty() { DEFAULT_SCENARIO } else { value };
+        let source = if Path::new(rel).is_absolute() {
+            Source::File(PathBuf::from(rel))
+        } else if let Some(dir) = &self.resources {
+            Source::File(dir.join(rel))
+        } else if let Some(text) = bundled(rel) {
+            self.logger.warning(&format!(
+                "no resources directory (fmuResourceLocation not given): running the embedded copy of {rel}"
+            ));
+            Source::Embedded(PathBuf::from(rel), text)
+        } else {
+            return Err(FmuError::new(format!(
+                "parameter 'scenario' = '{value}' is a relative path, but the FMU has no resources directory \
+                 (fmuResourceLocation was not given) and bundles no such file; use an absolute path"
+            )));
+        };
+        let overrides = parse_set(&self.params.set).map_err(FmuError::new)?;
+        let seed = u64::try_from(self.params.seed)
+            .map_err(|_| FmuError::new(format!("parameter 'seed' = {} (allowed: >= 0)", self.params.seed)))?;
+        let out_dir = (!self.params.out_dir.trim().is_empty()).then(|| PathBuf::from(self.params.out_dir.trim()));
+        Ok(Job {
+            source,
+            overrides,
+            seed,
+            out_dir,
+        })
+    }
+
+    fn stop(&mut self) {
+        if let Some(mut run) = self.run.take() {
+            run.worker.stop();
+        }
+    }
+
+    fn log_events(&self, events: &[LogLine]) {
+        for e in events {
+            let status = match e.level {
+                EventLevel::Info => fmi2Status::fmi2OK,
+                EventLevel::Warning | EventLevel::Error => fmi2Status::fmi2Warning,
+            };
+            self.logger.log(status, LOG_SCENARIO, &e.text);
+        }
+    }
+
+    /// The run has ended (known one step ahead): log it, remember it.
+    fn ended(&mut self, f: Box<Finished>) {
+        for e in &f.tail_events {
+            self.logger.info(LOG_SCENARIO, e.trim());
+        }
+        let status = if f.failed > 0 || f.error.is_some() {
+            fmi2Status::fmi2Warning
+        } else {
+            fmi2Status::fmi2OK
+        };
+        self.logger.log(status, LOG_SCENARIO, &f.summary());
+        self.finished = Some(f);
+    }
+
+    /// Takes a message that ends the run (start-up or after the last step).
+    fn failure(msg: FromWorker) -> Option<FmuError> {
+        match msg {
+            FromWorker::Failed(m) => Some(FmuError::new(m)),
+            FromWorker::Finished(f) => f.error.as_ref().map(|(_, e)| FmuError::new(format!("scenario: {e}"))),
+            _ => None,
+        }
+    }
+
+    /// `next` is the message after the step in hand: if the run ended there, the step in hand
+    /// is the scenario's last (its outputs get `scenario_done` and the final count of failed
+    /// expectations). Returns what to keep pending.
+    fn look_ahead(&mut self, next: FromWorker) -> Result<FromWorker, FmuError> {
+        match next {
+            FromWorker::Finished(f) => {
+                self.outputs.scenario_done = true;
+                self.outputs.expectations_failed = f.final_failed;
+                self.ended(f.clone());
+                Ok(FromWorker::Finished(f))
+            }
+            FromWorker::Start(_) => Err(FmuError::new(
+                "pathsnap_cell: the worker restarted the scenario (a bug)",
+            )),
+            other => Ok(other),
+        }
+    }
+}
+
+impl FmuModel for CellFmu {
+    const MODEL_IDENTIFIER: &'static str = "pathsnap_cell";
+
+    fn model_info() -> ModelInfo {
+        ModelInfo::new("pathsnap drilling cell", TICK, table().0)
+            .with_description(
+                "The pathsnap drilling cell -- KUKA LBR iiwa 14 plant with drill, path-following impedance \
+                 controller (Path Snap-In, Orientation Snap, Path Switch), synthetic operator and drill model -- \
+                 driven by a Rhai scenario (default: Path Switch drilling of three holes); one 1 ms tick = one \
+                 control step",
+            )
+            .with_fmu_state(false, false)
+            .with_log_category(
+                LOG_SCENARIO,
+                "Scenario events: snaps, switches, drilling, script notes, failed expectations, the end of the run",
+            )
+            .with_default_experiment(DefaultExperiment {
+                start_time: Some(0.0),
+                stop_time: Some(60.0),
+                tolerance: None,
+                step_size: Some(TICK),
+            })
+    }
+
+    fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
+        Ok(CellFmu {
+            params: Params::default(),
+            resources: ctx.resources.map(Path::to_path_buf),
+            logger: ctx.logger.clone(),
+            outputs: CellOutputs::initial(),
+            run: None,
+            finished: None,
+            body: None,
+        })
+    }
+
+    fn get_real(&self, vr: ValueRef) -> Result<f64, FmuError> {
+        self.output(vr)
+    }
+
+    fn get_integer(&self, vr: ValueRef) -> Result<i32, FmuError> {
+        let o = &self.outputs;
+        Ok(match Self::slot(vr)? {
+            Slot::Seed => self.params.seed,
+            Slot::Mode => o.mode,
+            Slot::ActivePath => o.active_path,
+            Slot::NPaths => o.n_paths,
+            Slot::HolesDrilled => o.holes_drilled,
+            Slot::SwitchCount => o.switch_count,
+            Slot::SnapCount => o.snap_count,
+            Slot::ExpectationsFailed => o.expectations_failed,
+            s => return Err(FmuError::new(format!("pathsnap_cell: {s:?} is not an Integer"))),
+        })
+    }
+
+    fn set_integer(&mut self, vr: ValueRef, value: i32) -> Result<(), FmuError> {
+        match Self::slot(vr)? {
+            Slot::Seed => self.params.seed = value,
+            _ => return Err(not_settable(vr)),
+        }
+        Ok(())
+    }
+
+    fn get_boolean(&self, vr: ValueRef) -> Result<bool, FmuError> {
+        match Self::slot(vr)? {
+            Slot::InTransition => Ok(self.outputs.in_transition),
+            Slot::ScenarioDone => Ok(self.outputs.scenario_done),
+            s => Err(FmuError::new(format!("pathsnap_cell: {s:?} is not a Boolean"))),
+        }
+    }
+
+    fn get_string(&self, vr: ValueRef) -> Result<String, FmuError> {
+        let p = &self.params;
+        Ok(match Self::slot(vr)? {
+            Slot::Scenario => p.scenario.clone(),
+            Slot::Set => p.set.clone(),
+            Slot::OutDir => p.out_dir.clone(),
+            s => return Err(FmuError::new(format!("pathsnap_cell: {s:?} is not a String"))),
+        })
+    }
+
+    fn set_string(&mut self, vr: ValueRef, value: &str) -> Result<(), FmuError> {
+        let p = &mut self.params;
+        match Self::slot(vr)? {
+            Slot::Scenario => p.scenario = value.to_string(),
+            Slot::Set => p.set = value.to_string(),
+            Slot::OutDir => p.out_dir = value.to_string(),
+            _ => return Err(not_settable(vr)),
+        }
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
+        self.stop();
+        let job = self.job()?;
+        let described = format!(
+            "scenario {}, set {:?}, seed {}, {}",
+            match &job.source {
+                Source::File(p) => p.display().to_string(),
+                Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
+            },
+            self.params.set,
+            job.seed,
+            job.out_dir.as_ref().map_or_else(
+                || "no files written".to_string(),
+                |d| format!("out_dir {}", d.display())
+            )
+        );
+        let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
+        let worker = Worker::spawn(job, body)?;
+        // The first step (the worker runs the script up to its first control step).
+        let first = worker.recv();
+        let mut run = Run { worker, pending: None };
+        match first {
+            FromWorker::Start(o) => {
+                self.outputs = *o;
+                let step = run.worker.recv();
+                if let FromWorker::Step(..) = step {
+                    run.pending = Some(step);
+                } else if let Some(e) = Self::failure(step) {
+                    return Err(e);
+                } else {
+                    return Err(FmuError::new("pathsnap_cell: no first step after the start (a bug)"));
+                }
+            }
+            FromWorker::Finished(f) if f.error.is_none() => {
+                // A script that never steps: done at once.
+                self.outputs = CellOutputs::initial();
+                self.outputs.scenario_done = true;
+                self.outputs.expectations_failed = f.final_failed;
+                self.ended(f.clone());
+                run.pending = Some(FromWorker::Finished(f));
+            }
+            other => {
+                return Err(Self::failure(other)
+                    .unwrap_or_else(|| FmuError::new("pathsnap_cell: a step before the start (a bug)")));
+            }
+        }
+        self.logger.info(
+            pathsnap_fmu::logger::LOG_EVENTS,
+            &format!(
+                "cell initialized: {described}; {} paths, mode {}",
+                self.outputs.n_paths, self.outputs.mode
+            ),
+        );
+        self.run = Some(run);
+        Ok(())
+    }
+
+    fn tick(&mut self, _tick: &Tick) -> Result<(), StepError> {
+        let Some(run) = self.run.as_mut() else {
+            return Err(match &self.finished {
+                Some(f) => StepError::Discard(f.summary()),
+                None => FmuError::new("pathsnap_cell: tick without a running scenario").into(),
+            });
+        };
+        let msg = match run.pending.take() {
+            Some(m) => m,
+            None => run.worker.recv(),
+        };
+        match msg {
+            FromWorker::Step(o, events) => {
+                run.worker.request();
+                let next = run.worker.recv();
+                self.outputs = *o;
+                self.log_events(&events);
+                let pending = self.look_ahead(next)?;
+                if let Some(run) = self.run.as_mut() {
+                    run.pending = Some(pending);
+                }
+                Ok(())
+            }
+            FromWorker::Finished(f) => {
+                self.stop();
+                let result = match &f.error {
+                    Some((kind, e)) if *kind != ErrorKind::Interrupted => {
+                        Err(FmuError::new(format!("scenario failed at t = {} s: {e}", f.t)).into())
+                    }
+                    _ => Err(StepError::Discard(f.summary())),
+                };
+                self.finished = Some(f);
+                result
+            }
+            FromWorker::Failed(m) => {
+                self.stop();
+                Err(FmuError::new(m).into())
+            }
+            FromWorker::Start(_) => Err(FmuError::new("pathsnap_cell: unexpected start message (a bug)").into()),
+        }
+    }
+
+    fn terminate(&mut self) -> Result<(), FmuError> {
+        self.stop();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bundle_holds_every_committed_scenario_file() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let mut on_disk = Vec::new();
+        for (dir, keep) in [
+            (
+                "",
+                (|n: &str| n.ends_with(".rhai") || n == "README.md") as fn(&str) -> bool,
+            ),
+            ("regression", |n: &str| n.ends_with(".rhai")),
+            ("tasks", |_: &str| true),
+        ] {
+            for entry in std::fs::read_dir(root.join(dir)).expect("scenarios dir") {
+                let entry = entry.expect("entry");
+                let name = entry.file_name().to_string_lossy().into_owned();
+                if entry.path().is_file() && keep(&name) {
+                    let rel = if dir.is_empty() {
+                        format!("scenarios/{name}")
+                    } else {
+                        format!("scenarios/{dir}/{name}")
+                    };
+                    on_disk.push(rel);
+                }
+            }
+        }
+        on_disk.sort();
+        let mut bundled_names: Vec<String> = BUNDLED_FILES.iter().map(|(p, _)| p.to_string()).collect();
+        bundled_names.sort();
+        assert_eq!(
+            bundled_names, on_disk,
+            "fmu/fmus/src/cell.rs BUNDLED_FILES must list exactly the files of scenarios/ (add new ones there)"
+        );
+        for (rel, text) in BUNDLED_FILES {
+            let disk = std::fs::read_to_string(root.join("..").join(rel)).expect("read");
+            assert_eq!(&disk, text, "{rel}");
+        }
+        assert!(bundled(DEFAULT_SCENARIO).is_some());
+        assert!(bundled(SWEEP_SCENARIO.0).is_some());
+    }
+
+    #[test]
+    fn set_entries_parse_like_the_command_line() {
+        let o = parse_set(" snap.c_t=4; ;push_force = 60;").expect("valid");
+        assert_eq!(o.len(), 2);
+        assert_eq!(o[0].name, "snap.c_t");
+        assert_eq!(o[1].name, "push_force");
+        assert_eq!(o[1].value, serde_json::json!(60));
+        let e = parse_set("snap.c_t=4;novalue").expect_err("bad entry");
+        assert!(e.contains("entry 2") && e.contains("novalue"), "{e}");
+        assert!(parse_set("").expect("empty").is_empty());
+    }
+
+    #[test]
+    fn every_output_has_a_value_and_the_names_follow_the_table() {
+        let named = CellOutputs::initial().named_values();
+        let outputs = table()
+            .0
+            .iter()
+            .filter(|v| v.causality == pathsnap_fmu::Causality::Output)
+            .count();
+        assert_eq!(named.len(), outputs);
+        assert_eq!(named[0].0, "tcp_pos[1]");
+        assert!(named.iter().any(|(n, v)| n == "tcp_quat[1]" && *v == 1.0));
+        assert!(named.iter().any(|(n, _)| n == "scenario_done"));
+    }
+
+    fn fmu_with(body: JobBody) -> CellFmu {
+        let spec = pathsnap_fmu::ModelSpec::of::<CellFmu>().expect("valid spec");
+        let logger = Logger::disabled();
+        let ctx = InstantiateContext {
+            instance_name: "test",
+            resources: None,
+            visible: false,
+            logger: &logger,
+            spec: &spec,
+        };
+        let mut fmu = CellFmu::instantiate(&ctx).expect("instantiate");
+        fmu.body = Some(body);
+        fmu
+    }
+
+    fn tick(n: u64) -> Tick {
+        Tick {
+            index: n,
+            time: n as f64 * TICK,
+            dt: TICK,
+        }
+    }
+
+    #[test]
+    fn a_panic_on_the_worker_is_an_error_not_a_crash() {
+        // Before the first step: initialization fails.
+        let mut fmu = fmu_with(Box::new(|_, _, _| panic!("boom before the start")));
+        let e = fmu.exit_initialization_mode().expect_err("panicked");
+        assert!(e.message().contains("panicked") && e.message().contains("boom"), "{e}");
+        // While running: the tick that needs the step fails.
+        let mut fmu = fmu_with(Box::new(|_, ticks: Receiver<()>, tx: Sender<FromWorker>| {
+            let _ = tx.send(FromWorker::Start(Box::new(CellOutputs::initial())));
+            let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
+            let _ = ticks.recv();
+            let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
+            let _ = ticks.recv();
+            panic!("boom at step 3");
+        }));
+        fmu.exit_initialization_mode().expect("started");
+        fmu.tick(&tick(0)).expect("step 1");
+        // Step 2 is in hand, the panic is what follows it: reported at the next tick.
+        fmu.tick(&tick(1)).expect("step 2");
+        match fmu.tick(&tick(2)) {
+            Err(StepError::Error(e)) => assert!(e.message().contains("boom at step 3"), "{e}"),
+            other => panic!("expected an error, got {other:?}"),
+        }
+        assert!(fmu.run.is_none(), "the worker was joined");
+    }
+}
