@@ -26,6 +26,17 @@ Usage::
     python3 examples/fmpy_cosim.py --fmu-dir out/fmu --duration 3 --mode 3 \\
         --wrench push.csv --out cosim.csv
 
+Replaying a scenario: ``cargo run -p pathsnap-fmus --example record_scenario -- --out DIR
+[SCENARIO.rhai]`` runs a scenario natively (default: the Path Switch drilling experiment) and
+writes ``DIR/setup.json`` (how to configure the two FMUs like the scenario's cell: start
+joints, inertia sets, tool, its paths as inline ``tasks`` JSON, its controller parameters as
+inline ``preset`` JSON), ``DIR/wrench.csv`` (the operator + drill wrench at the TCP, the
+controller ``mode`` and ``follow_path`` of every step) and ``DIR/tcp.csv`` (the native TCP
+pose at every communication point). ``--replay DIR`` runs this loop over the recorded wrench
+and compares the TCP with the native run at every step::
+
+    python3 examples/fmpy_cosim.py --fmu-dir out/fmu --replay DIR
+
 ``--mode``: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch,
 4 path following on ``--follow-path``. ``--preset auto`` (default) picks the thesis's preset
 for the mode (teach_in for 2, path_switch for 3, snap_in otherwise). The robot starts at rest
@@ -35,14 +46,16 @@ output CSV has one row per step (t = 0 included): ``time``, the plant's ``tcp_po
 ``in_transition``, ``mu[1..n]`` and ``belief[1..n]`` (``n`` = number of task paths); numbers
 in Python's shortest round-trip form.
 
-Requires ``fmpy`` (and nothing else); importable (``run``, ``CoSimulation``).
+Requires ``fmpy`` (and nothing else); importable (``run``, ``replay``, ``CoSimulation``).
 """
 
 import argparse
 import bisect
 import csv
+import json
 import math
 import sys
+import time
 from pathlib import Path
 
 from fmpy import extract, read_model_description
@@ -128,6 +141,21 @@ class Slave:
     def set(self, name, values):
         self.fmu.setReal(self.vrs(name, len(values)), list(values))
 
+    def set_start(self, name, value):
+        """Sets a scalar parameter or input of any type by name (before initialization)."""
+        v = next((v for v in self.md.modelVariables if v.name == name), None)
+        if v is None:
+            raise KeyError(f"{self.md.coSimulation.modelIdentifier} has no variable {name!r}")
+        vr = [v.valueReference]
+        if v.type == "String":
+            self.fmu.setString(vr, [str(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean(vr, [bool(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            self.fmu.setInteger(vr, [int(value)])
+        else:
+            self.fmu.setReal(vr, [float(value)])
+
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
@@ -136,7 +164,10 @@ class Slave:
 class CoSimulation:
     """The controller and plant FMUs coupled at 1 ms (see the module docs)."""
 
-    def __init__(self, fmu_dir, mode=3, preset="auto", q0=None, follow_path=1, tasks=None):
+    def __init__(self, fmu_dir, mode=3, preset="auto", q0=None, follow_path=1, tasks=None, plant_settings=None,
+                 controller_settings=None):
+        """``plant_settings`` / ``controller_settings``: further start values by variable name
+        (e.g. ``{"inertia_set": "drake_menagerie"}``, ``{"tau_ext_feedback": True}``)."""
         fmu_dir = Path(fmu_dir)
         self.plant = Slave(str(fmu_dir / "pathsnap_plant.fmu"), "plant")
         self.ctrl = Slave(str(fmu_dir / "pathsnap_controller.fmu"), "controller")
@@ -146,8 +177,12 @@ class CoSimulation:
         c.setString(self.ctrl.vrs("preset"), [thesis_preset(mode) if preset == "auto" else preset])
         if tasks is not None:
             c.setString(self.ctrl.vrs("tasks"), [tasks])
-        c.setInteger(self.ctrl.vrs("mode"), [int(mode)])
-        c.setInteger(self.ctrl.vrs("follow_path"), [int(follow_path)])
+        self.mode, self.follow_path = int(mode), int(follow_path)
+        c.setInteger(self.ctrl.vrs("mode"), [self.mode])
+        c.setInteger(self.ctrl.vrs("follow_path"), [self.follow_path])
+        for slave, settings in ((self.plant, plant_settings), (self.ctrl, controller_settings)):
+            for name, value in (settings or {}).items():
+                slave.set_start(name, value)
         for s in (self.plant, self.ctrl):
             s.fmu.setupExperiment(startTime=0.0)
             s.fmu.enterInitializationMode()
@@ -165,6 +200,19 @@ class CoSimulation:
     @property
     def time(self):
         return self.k * DT
+
+    def set_mode(self, mode, follow_path=None):
+        """Changes the controller's ``mode`` (and ``follow_path``) input from the next step on."""
+        if follow_path is not None and int(follow_path) != self.follow_path:
+            self.follow_path = int(follow_path)
+            self.ctrl.fmu.setInteger(self.ctrl.vrs("follow_path"), [self.follow_path])
+        if int(mode) != self.mode:
+            self.mode = int(mode)
+            self.ctrl.fmu.setInteger(self.ctrl.vrs("mode"), [self.mode])
+
+    def tcp(self):
+        """The plant's TCP pose: ``tcp_pos[1..3] + tcp_quat[1..4]``."""
+        return self.plant.get("tcp_pos", 3) + self.plant.get("tcp_quat", 4)
 
     def step(self, wrench):
         """One communication step with ``wrench`` at the plant's TCP."""
@@ -215,6 +263,60 @@ def run(fmu_dir, duration=3.0, mode=3, wrench=None, preset="auto", q0=None, foll
         sim.close()
 
 
+def read_recording(recording_dir):
+    """A recording of ``record_scenario``: ``(setup dict, steps, native TCP rows)``; ``steps``
+    are ``(wrench, mode, follow_path)`` per step, the TCP rows ``[t, pos(3), quat(4)]`` per
+    communication point (t = 0 included)."""
+    d = Path(recording_dir)
+    setup = json.loads((d / "setup.json").read_text())
+
+    def rows(name, columns):
+        with open(d / name, newline="") as f:
+            r = csv.reader(f)
+            header = next(r)
+            if len(header) != columns:
+                raise ValueError(f"{d / name}: {len(header)} columns, expected {columns}")
+            return [[float(x) for x in line] for line in r if line]
+
+    steps = [(row[1:7], int(row[7]), int(row[8])) for row in rows("wrench.csv", 9)]
+    tcp = rows("tcp.csv", 8)
+    if not len(steps) == setup["steps"] == len(tcp) - 1:
+        raise ValueError(f"{d}: {len(steps)} wrench rows, {len(tcp)} TCP rows, setup says {setup['steps']} steps")
+    return setup, steps, tcp
+
+
+def replay(fmu_dir, recording_dir):
+    """Replays a recorded scenario through the FMU pair (configured from ``setup.json``, fed
+    the recorded wrench and mode of every step); returns a dict with ``steps``,
+    ``max_pos_dev`` [m] and ``max_quat_dev`` (largest deviation from the native TCP over all
+    communication points), ``worst_time`` [s] and ``wall_s``."""
+    setup, steps, native = read_recording(recording_dir)
+    sim = CoSimulation(fmu_dir, mode=setup["mode"], preset=setup["preset"], q0=setup["q0"],
+                       follow_path=setup["follow_path"], tasks=setup["tasks"],
+                       plant_settings={"inertia_set": setup["plant_inertia_set"], "tool": setup["tool"]},
+                       controller_settings={"inertia_set": setup["controller_inertia_set"], "tool": setup["tool"],
+                                            "tau_ext_feedback": setup["tau_ext_feedback"],
+                                            "torque_saturation": setup["torque_saturation"]})
+    started = time.perf_counter()
+    worst_pos, worst_quat, worst_k = 0.0, 0.0, 0
+    try:
+        for k in range(len(steps) + 1):
+            if k > 0:
+                wrench, mode, follow_path = steps[k - 1]
+                sim.set_mode(mode, follow_path)
+                sim.step(wrench)
+            tcp, ref = sim.tcp(), native[k][1:]
+            dp = max(abs(a - b) for a, b in zip(tcp[:3], ref[:3]))
+            dq = max(abs(a - b) for a, b in zip(tcp[3:], ref[3:]))
+            if dp > worst_pos:
+                worst_pos, worst_k = dp, k
+            worst_quat = max(worst_quat, dq)
+    finally:
+        sim.close()
+    return {"steps": len(steps), "max_pos_dev": worst_pos, "max_quat_dev": worst_quat, "worst_time": worst_k * DT,
+            "wall_s": time.perf_counter() - started}
+
+
 def write_csv(out, names, rows):
     out.write(",".join(names) + "\n")
     for r in rows:
@@ -233,7 +335,15 @@ def main(argv=None):
     p.add_argument("--q0", default=None, help="initial joints, 7 comma-separated values [rad]")
     p.add_argument("--wrench", default=None, help="CSV t,fx,fy,fz,tx,ty,tz of the operator wrench at the TCP")
     p.add_argument("--out", default="-", help="output CSV (default: stdout)")
+    p.add_argument("--replay", default=None, metavar="DIR",
+                   help="replay a recording of the record_scenario example and compare the TCP with it")
     a = p.parse_args(argv)
+    if a.replay is not None:
+        r = replay(a.fmu_dir, a.replay)
+        print(f"{r['steps']} steps replayed in {r['wall_s']:.1f} s of wall time "
+              f"(real-time factor {r['steps'] * DT / r['wall_s']:.2f}): max |TCP_fmu - TCP_native| = "
+              f"{r['max_pos_dev']:.3e} m (t = {r['worst_time']:.3f} s), quaternion {r['max_quat_dev']:.3e}")
+        return 0 if r["max_pos_dev"] <= 1e-9 else 1
     q0 = None if a.q0 is None else [float(x) for x in a.q0.split(",")]
     if q0 is not None and len(q0) != 7:
         p.error(f"--q0 needs 7 values, got {len(q0)}")

@@ -6,7 +6,9 @@ scripts/python_tests.sh builds everything and sets:
 * PATHSNAP_NATIVE_RUN: the `native_plant_run` example (native plant, CSV on stdout);
 * PATHSNAP_NATIVE_COSIM: the `native_cosim_run` example (native plant + controller loop, CSV);
 * PATHSNAP_NATIVE_CELL: the `native_cell_run` example (a scenario run natively as the cell FMU
-  runs it, its outputs as CSV).
+  runs it, its outputs as CSV);
+* PATHSNAP_RECORD_SCENARIO: the `record_scenario` example (a scenario run natively, recorded
+  for replay through the plant and controller FMUs).
 """
 
 import importlib.util
@@ -106,12 +108,20 @@ def native_cosim():
 @pytest.fixture(scope="session")
 def fmpy_cosim():
     """The module examples/fmpy_cosim.py."""
-    path = Path(__file__).resolve().parents[2] / "examples" / "fmpy_cosim.py"
-    spec = importlib.util.spec_from_file_location("fmpy_cosim", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["fmpy_cosim"] = module
-    spec.loader.exec_module(module)
-    return module
+    return _load_example("fmpy_cosim")
+
+
+@pytest.fixture(scope="session")
+def record_scenario():
+    """Records a scenario natively for replay (`record_scenario --out DIR [ARGS]`); returns the
+    example's stderr (its summary line)."""
+    exe = _required_path("PATHSNAP_RECORD_SCENARIO")
+
+    def run(out_dir, *args: str):
+        return subprocess.run([str(exe), "--out", str(out_dir), *args], check=True, capture_output=True,
+                              text=True).stderr
+
+    return run
 
 
 @pytest.fixture(scope="session")

@@ -1,8 +1,11 @@
 """The pathsnap_controller FMU as fmpy sees it: valid, the contract's variables and resources,
 and coupled with the plant FMU by examples/fmpy_cosim.py the same closed loop as the native
-plant + controller, bit for bit; exact FMU state save/restore of the coupled run."""
+plant + controller, bit for bit; the native Path Switch drilling scenario replayed through the
+two FMUs from its recorded operator and drill wrench; exact FMU state save/restore of the
+coupled run."""
 
 import json
+import math
 import zipfile
 
 import numpy as np
@@ -122,6 +125,22 @@ def test_fmpy_loop_reproduces_the_native_closed_loop_in_path_switch(fmu_dir, fmp
     assert col("active_path")[1] == 2
     assert 0.5 < col("time")[started] < 1.5, "the push starts a transition"
     assert col("belief[3]")[started] > 0.8
+
+
+def test_fmpy_loop_fed_the_recorded_wrench_reproduces_the_native_path_switch_scenario(fmu_dir, fmpy_cosim,
+                                                                                   record_scenario, tmp_path):
+    summary = record_scenario(tmp_path)  # the default: scenarios/path_switch_drilling.rhai
+    setup, steps, native = fmpy_cosim.read_recording(tmp_path)
+    assert len(steps) > 50_000 and {m for _, m, _ in steps} == {3}, "the whole experiment, Path Switch"
+    peak = max(math.sqrt(sum(f * f for f in w[:3])) for w, _, _ in steps)
+    assert peak > 30.0, f"the recorded wrench carries the pushes and the drilling ({peak} N)"
+    r = fmpy_cosim.replay(fmu_dir, tmp_path)
+    print(f"\n{summary.strip()}\nfmpy loop over the recorded wrench: {r['steps']} steps in {r['wall_s']:.1f} s "
+          f"(real-time factor {r['steps'] * 1e-3 / r['wall_s']:.2f}); max |TCP_fmu - TCP_native| = "
+          f"{r['max_pos_dev']:.3e} m at t = {r['worst_time']:.3f} s, quaternion {r['max_quat_dev']:.3e}")
+    assert r["steps"] == len(steps)
+    assert r["max_pos_dev"] <= 1e-9, f"TCP deviates by {r['max_pos_dev']} m at t = {r['worst_time']} s"
+    assert r["max_pos_dev"] == 0.0 and r["max_quat_dev"] == 0.0, "the coupling is the cell's own: bit-identical"
 
 
 def test_coupled_fmu_state_restores_bit_for_bit(fmu_dir, fmpy_cosim, push_csv):

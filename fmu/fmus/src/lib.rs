@@ -42,6 +42,7 @@ pub mod cell;
 pub mod controller;
 pub mod cosim;
 pub mod plant;
+pub mod replay;
 pub mod tasks;
 
 pub use cell::CellFmu;
