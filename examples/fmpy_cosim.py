@@ -189,13 +189,19 @@ class CoSimulation:
             s.fmu.exitInitializationMode()
         self.n_paths = c.getInteger(self.ctrl.vrs("n_paths"))[0]
         self.k = 0
+        # Value references of the exchanged signals, one FMI call per direction and step.
+        exchanged = ("q", "dq", "tau_ext")
+        self._measured_p = [vr for n in exchanged for vr in self.plant.vrs(n, 7)]
+        self._measured_c = [vr for n in exchanged for vr in self.ctrl.vrs(n, 7)]
+        self._tau_c = self.ctrl.vrs("tau", 7)
+        self._plant_in = self.plant.vrs("tau", 7) + self.plant.vrs("f_ext", 6)
+        self._tcp = self.plant.vrs("tcp_pos", 3) + self.plant.vrs("tcp_quat", 4)
         # The initial outputs: plant -> controller inputs, controller tau -> plant.
         self._plant_to_controller()
         self.plant.set("tau", self.ctrl.get("tau", 7))
 
     def _plant_to_controller(self):
-        for name in ("q", "dq", "tau_ext"):
-            self.ctrl.set(name, self.plant.get(name, 7))
+        self.ctrl.fmu.setReal(self._measured_c, self.plant.fmu.getReal(self._measured_p))
 
     @property
     def time(self):
@@ -212,14 +218,13 @@ class CoSimulation:
 
     def tcp(self):
         """The plant's TCP pose: ``tcp_pos[1..3] + tcp_quat[1..4]``."""
-        return self.plant.get("tcp_pos", 3) + self.plant.get("tcp_quat", 4)
+        return self.plant.fmu.getReal(self._tcp)
 
     def step(self, wrench):
         """One communication step with ``wrench`` at the plant's TCP."""
         t = self.time
         self.ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=DT)
-        self.plant.set("tau", self.ctrl.get("tau", 7))
-        self.plant.set("f_ext", wrench)
+        self.plant.fmu.setReal(self._plant_in, self.ctrl.fmu.getReal(self._tau_c) + list(wrench))
         self.plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=DT)
         self._plant_to_controller()
         self.k += 1

@@ -37,17 +37,20 @@
 //! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
 //! dedicated worker thread that loads the scenario and runs it (everything is built on that
 //! thread) with a step hook that, after every cell step, sends the step's outputs to the FMU
-//! and blocks until the FMU asks for the next step. The FMU keeps one step in hand: at each
-//! tick it takes the buffered step's outputs, lets the worker compute the next one and waits
-//! for it, so it knows at the scenario's last step that the script has ended (`scenario_done`,
-//! the final `expectations_failed`). Initialization waits for the first step, so a missing or
+//! through a bounded channel: the worker runs up to [`RUN_AHEAD`] steps ahead of the master
+//! (the cell has no inputs, so nothing the master does can change a step it has not reached
+//! yet; a hand-over per tick would cost more than the step). At each tick the FMU takes the
+//! next step's outputs and also waits for the one after it (one step in hand), so it knows at
+//! the scenario's last step that the script has ended (`scenario_done`, the final
+//! `expectations_failed`). Initialization waits for the first step, so a missing or
 //! malformed scenario, a bad `set` entry or a script error before the first step fail
 //! `fmi2ExitInitializationMode` with `fmi2Error` and a logged reason. Once the script has
 //! ended, `fmi2DoStep` returns `fmi2Discard` ("scenario finished at t = ...", terminated
 //! status true); a script that fails while running (a runtime error, a failing simulation)
 //! makes that step `fmi2Error` with the script's `file:line:column: reason`.
-//! `fmi2Terminate`, `fmi2Reset` and `fmi2FreeInstance` stop the worker (the hook returns
-//! false, which ends the run at its next step) and join it. A panic on the worker is caught
+//! `fmi2Terminate`, `fmi2Reset` and `fmi2FreeInstance` stop the worker (they drop the
+//! channel's receiver; the hook's next send fails, it returns false, which ends the run) and
+//! join it. A panic on the worker is caught
 //! there and reported as `fmi2Error`. The run is deterministic: the FMU's outputs equal the
 //! native run of the same scenario, seed and overrides ([`run_native`]) bit for bit.
 //!
@@ -63,7 +66,7 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
 use nalgebra::SVector;
@@ -84,6 +87,13 @@ pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
 /// Log category of the scenario's events.
 pub const LOG_SCENARIO: &str = "logScenario";
+
+/// How many steps the worker may compute ahead of the master. The cell has no inputs, so
+/// running ahead changes no output; it lets the worker step at its own pace instead of
+/// waiting for each tick (a thread hand-over per step costs more than the step itself).
+/// Only a recording (`out_dir`) shows it: it may run up to this many steps past the master's
+/// last communication point.
+pub const RUN_AHEAD: usize = 64;
 
 /// Name of the worker threads (`/proc/<pid>/task/<tid>/comm`).
 pub const WORKER_THREAD_NAME: &str = "pathsnap-cell";
@@ -752,7 +762,7 @@ struct Job {
     out_dir: Option<PathBuf>,
 }
 
-type JobBody = Box<dyn FnOnce(Job, Receiver<()>, Sender<FromWorker>) -> FromWorker + Send>;
+type JobBody = Box<dyn FnOnce(Job, SyncSender<FromWorker>) -> FromWorker + Send>;
 
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     p.downcast_ref::<&str>()
@@ -761,8 +771,8 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "(no message)".to_string())
 }
 
-/// The scenario run on the worker thread: load, run with the rendezvous hook, report the end.
-fn run_scenario(job: Job, ticks: Receiver<()>, tx: Sender<FromWorker>) -> FromWorker {
+/// The scenario run on the worker thread: load, run with the sending hook, report the end.
+fn run_scenario(job: Job, tx: SyncSender<FromWorker>) -> FromWorker {
     let loaded = match &job.source {
         Source::File(p) => Scenario::load(p),
         Source::Embedded(p, text) => Scenario::compile(p, text, Limits::default()),
@@ -792,14 +802,11 @@ fn run_scenario(job: Job, ticks: Receiver<()>, tx: Sender<FromWorker>) -> FromWo
                 return false;
             }
         }
-        if hook_tx
+        // Blocks while RUN_AHEAD steps wait unread; a dropped receiver (the FMU stopped the
+        // run) ends the run.
+        hook_tx
             .send(FromWorker::Step(Box::new(obs.outputs), obs.events))
-            .is_err()
-        {
-            return false;
-        }
-        // The rendezvous: wait for the FMU's next tick; a dropped sender stops the run.
-        ticks.recv().is_ok()
+            .is_ok()
     });
     let record = job.out_dir.is_some();
     let report = sc.run(RunOptions {
@@ -819,22 +826,21 @@ fn run_scenario(job: Job, ticks: Receiver<()>, tx: Sender<FromWorker>) -> FromWo
     }
 }
 
-/// The worker thread and its channels.
+/// The worker thread and its channel.
 struct Worker {
-    ticks: Option<Sender<()>>,
-    rx: Receiver<FromWorker>,
+    /// `None` once stopped.
+    rx: Option<Receiver<FromWorker>>,
     handle: Option<JoinHandle<()>>,
 }
 
 impl Worker {
     fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
-        let (tick_tx, tick_rx) = mpsc::channel::<()>();
-        let (tx, rx) = mpsc::channel::<FromWorker>();
+        let (tx, rx) = mpsc::sync_channel::<FromWorker>(RUN_AHEAD);
         let handle = std::thread::Builder::new()
             .name(WORKER_THREAD_NAME.to_string())
             .spawn(move || {
                 let tx_body = tx.clone();
-                let last = match catch_unwind(AssertUnwindSafe(move || body(job, tick_rx, tx_body))) {
+                let last = match catch_unwind(AssertUnwindSafe(move || body(job, tx_body))) {
                     Ok(m) => m,
                     Err(p) => FromWorker::Failed(format!(
                         "the scenario worker thread panicked: {}",
@@ -845,30 +851,22 @@ impl Worker {
             })
             .map_err(|e| FmuError::new(format!("cannot start the scenario worker thread: {e}")))?;
         Ok(Worker {
-            ticks: Some(tick_tx),
-            rx,
+            rx: Some(rx),
             handle: Some(handle),
         })
     }
 
     /// The next message (a vanished worker is a failure).
     fn recv(&self) -> FromWorker {
-        self.rx.recv().unwrap_or_else(|_| {
+        self.rx.as_ref().and_then(|rx| rx.recv().ok()).unwrap_or_else(|| {
             FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string())
         })
     }
 
-    /// Lets the worker compute the next step.
-    fn request(&self) {
-        if let Some(t) = &self.ticks {
-            // A worker that already ended has sent its last message; recv returns it.
-            let _ = t.send(());
-        }
-    }
-
-    /// Stops the run (the hook returns false at its next call) and joins the thread.
+    /// Stops the run (the hook's next send fails, so it returns false and the run ends) and
+    /// joins the thread.
     fn stop(&mut self) {
-        self.ticks = None;
+        self.rx = None;
         if let Some(h) = self.handle.take() {
             // Panics were caught on the thread; a join error cannot carry anything new.
             let _ = h.join();
@@ -1190,7 +1188,6 @@ impl FmuModel for CellFmu {
         };
         match msg {
             FromWorker::Step(o, events) => {
-                run.worker.request();
                 let next = run.worker.recv();
                 self.outputs = *o;
                 self.log_events(&events);
@@ -1321,16 +1318,14 @@ mod tests {
     #[test]
     fn a_panic_on_the_worker_is_an_error_not_a_crash() {
         // Before the first step: initialization fails.
-        let mut fmu = fmu_with(Box::new(|_, _, _| panic!("boom before the start")));
+        let mut fmu = fmu_with(Box::new(|_, _| panic!("boom before the start")));
         let e = fmu.exit_initialization_mode().expect_err("panicked");
         assert!(e.message().contains("panicked") && e.message().contains("boom"), "{e}");
         // While running: the tick that needs the step fails.
-        let mut fmu = fmu_with(Box::new(|_, ticks: Receiver<()>, tx: Sender<FromWorker>| {
+        let mut fmu = fmu_with(Box::new(|_, tx: SyncSender<FromWorker>| {
             let _ = tx.send(FromWorker::Start(Box::new(CellOutputs::initial())));
             let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
-            let _ = ticks.recv();
             let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
-            let _ = ticks.recv();
             panic!("boom at step 3");
         }));
         fmu.exit_initialization_mode().expect("started");

@@ -238,6 +238,12 @@ impl<'a> Instance<'a> {
         assert_eq!(s, OK, "fmi2GetReal:\n{}", self.log.dump());
         out
     }
+    /// `fmi2GetReal` into a caller's buffer (no allocation: for benchmarks).
+    pub fn get_reals_into(&self, vrs: &[Vr], out: &mut [f64]) -> c_int {
+        assert_eq!(vrs.len(), out.len());
+        // SAFETY: arrays of length vrs.len().
+        unsafe { (self.lib.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
     pub fn set_reals(&self, vrs: &[Vr], values: &[f64]) -> c_int {
         assert_eq!(vrs.len(), values.len());
         // SAFETY: arrays of length vrs.len().
