@@ -424,27 +424,3 @@ fn garbage_and_missing_files_are_clear_errors() {
     let err = plot_run_with(&garbage, dir.path(), &PlotOptions::default().size(10, 10)).expect_err("bad size");
     assert!(matches!(err, PlotError::InvalidOptions(_)), "{err:?}");
 }
-
-/// `cargo test -p pathsnap-plot --release -- --ignored --nocapture timing`: a 60 s run at
-/// 1 kHz, every figure at the default size. With `PATHSNAP_PLOT_OUT=dir` the figures are kept
-/// there (to look at them).
-#[test]
-#[ignore = "timing; run in release"]
-fn timing_of_a_60_s_run() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let out = std::env::var_os("PATHSNAP_PLOT_OUT").map_or_else(|| dir.path().to_path_buf(), Into::into);
-    for kind in [Kind::SnapIn, Kind::PathSwitch, Kind::TeachIn] {
-        let bytes = run(kind, 60.0, 1000.0, &[]);
-        let mcap = write(dir.path(), "long.mcap", &bytes);
-        let start = std::time::Instant::now();
-        let report = plot_run_report(&mcap, &out.join(format!("{kind:?}")), &PlotOptions::default()).expect("plot");
-        let elapsed = start.elapsed();
-        println!(
-            "{kind:?}: {} MB, {} messages, {} figures in {:.2} s",
-            bytes.len() / 1_000_000,
-            report.messages,
-            report.figures.len(),
-            elapsed.as_secs_f64()
-        );
-    }
-}
