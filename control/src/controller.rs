@@ -127,21 +127,12 @@ pub struct Signals {
     pub tcp_quat: [f64; 4],
 }
 
-/// The controller's evolving state (warm starts, rest configuration, last torque): small,
-/// serde-able, what an FMU snapshot stores.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ControllerState {
-    pub warm_theta: Vec<Option<f64>>,
-    pub q_rest: Option<Vec<f64>>,
-    pub last_tau: Option<Vec<f64>>,
-}
-
 /// Everything a controller carries from one step to the next, for an exact restore (an FMU
-/// state): unlike [`ControllerState`] it also holds the parameters, the mode, the observer,
-/// the Path Switch state (beliefs, transition, events), the time and the signals of the last
-/// step. Restored with [`Controller::restore`] into a controller built with the same model,
-/// paths and grid, the run continues bit for bit. Not included: per-step caches that every
-/// step recomputes before use (model data, path states). Signals may hold non-finite values
+/// state): the warm starts, the rest configuration and the last torque, the parameters, the
+/// mode, the observer, the Path Switch state (beliefs, transition, events), the time and the
+/// signals of the last step. Restored with [`Controller::restore`] into a controller built
+/// with the same model, paths and grid, the run continues bit for bit. Not included: per-step
+/// caches that every step recomputes before use (model data, path states). Signals may hold non-finite values
 /// (e.g. `candidate_theta`), so serialize it with a format that keeps them (not JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -404,42 +395,6 @@ impl<const N: usize> Controller<N> {
     pub fn set_rest_configuration(&mut self, q: SVector<f64, N>) -> Result<(), ControlError> {
         check_finite("q_rest", q.as_slice())?;
         self.q_rest = Some(q);
-        Ok(())
-    }
-
-    pub fn state(&self) -> ControllerState {
-        ControllerState {
-            warm_theta: self.warm.clone(),
-            q_rest: self.q_rest.map(|q| q.as_slice().to_vec()),
-            last_tau: self.last_tau.map(|t| t.as_slice().to_vec()),
-        }
-    }
-
-    pub fn set_state(&mut self, s: &ControllerState) -> Result<(), ControlError> {
-        if s.warm_theta.len() != self.paths.len() {
-            return Err(ControlError::invalid(
-                "state.warm_theta",
-                format!("{} entries", s.warm_theta.len()),
-                format!("{} (one per path)", self.paths.len()),
-            ));
-        }
-        let vec_n = |field: &str, v: &Option<Vec<f64>>| -> Result<Option<SVector<f64, N>>, ControlError> {
-            match v {
-                None => Ok(None),
-                Some(v) if v.len() == N => {
-                    check_finite(field, v)?;
-                    Ok(Some(SVector::from_column_slice(v)))
-                }
-                Some(v) => Err(ControlError::invalid(
-                    field,
-                    format!("{} entries", v.len()),
-                    format!("{N}"),
-                )),
-            }
-        };
-        self.q_rest = vec_n("state.q_rest", &s.q_rest)?;
-        self.last_tau = vec_n("state.last_tau", &s.last_tau)?;
-        self.warm.clone_from(&s.warm_theta);
         Ok(())
     }
 

@@ -29,7 +29,7 @@ pub mod rotation;
 pub mod transition;
 pub mod weights;
 
-pub use controller::{Controller, ControllerInput, ControllerSnapshot, ControllerState, Mode, PathSignals, Signals};
+pub use controller::{Controller, ControllerInput, ControllerSnapshot, Mode, PathSignals, Signals};
 pub use error::ControlError;
 pub use params::{ControllerParams, Coupling, Preset, WeightCombination};
 pub use path::{Path, PathSpec, TaskFile};

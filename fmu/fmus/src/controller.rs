@@ -1078,6 +1078,13 @@ impl ControllerFmu {
             return;
         }
         sim.events_logged = s.event_count;
+        // Nothing to format (and allocate) for a logger that would drop the message.
+        if !self
+            .logger
+            .is_enabled(pathsnap_fmu::ffi::fmi2Status::fmi2OK, pathsnap_fmu::logger::LOG_EVENTS)
+        {
+            return;
+        }
         let names = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
         let msg = match s.last_event {
             Some(SwitchEvent::Started { t0, t1, from, to }) => format!(

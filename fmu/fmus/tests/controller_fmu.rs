@@ -116,7 +116,8 @@ struct Coupled<'a> {
 
 impl<'a> Coupled<'a> {
     fn new(lib: &'a Library, cv: &'a Vrs, pv: &'a Vrs, setup: &CosimSetup) -> Coupled<'a> {
-        let ctrl = Instance::new(lib, &cv.guid(), false);
+        // Logging on for the controller: its Path Switch events are logged.
+        let ctrl = Instance::new(lib, &cv.guid(), true);
         let plant = Instance::new(lib, &pv.guid(), false);
         assert_eq!(plant.set_reals(&pv.arr("q0", 7), &setup.q0), OK);
         assert_eq!(ctrl.set_string(cv.vr("preset"), &setup.preset_name()), OK);
@@ -229,6 +230,11 @@ fn path_switch_push_fmu_loop_matches_the_native_loop_bit_for_bit() {
     assert_eq!(native[1].active_path, 2, "starts on hole2");
     let k0 = started.expect("the push starts a switch");
     assert!(k0 > 500 && k0 < 1500, "switch started at step {k0}");
+    assert!(
+        c.ctrl.log.has(OK, &["Path Switch transition 2 -> 3 (hole2 -> hole3)"]),
+        "the switch is logged:\n{}",
+        c.ctrl.log.dump()
+    );
     assert!(moved > 0.005, "the push moved the TCP");
 }
 
