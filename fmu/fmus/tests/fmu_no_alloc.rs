@@ -165,8 +165,8 @@ fn stepping_the_plant_and_controller_fmus_allocates_nothing() {
             plant.step(t);
             exchange();
             let p = plant.get(&tcp);
-            for i in 0..3 {
-                worst = worst.max((p[i] - step.tcp_pos[i]).abs());
+            for (a, b) in p.iter().zip(&step.tcp_pos) {
+                worst = worst.max((a - b).abs());
             }
         }
     });
