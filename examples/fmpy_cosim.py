@@ -311,8 +311,9 @@ def replay(fmu_dir, recording_dir):
                 sim.set_mode(mode, follow_path)
                 sim.step(wrench)
             tcp, ref = sim.tcp(), native[k][1:]
-            dp = max(abs(a - b) for a, b in zip(tcp[:3], ref[:3]))
-            dq = max(abs(a - b) for a, b in zip(tcp[3:], ref[3:]))
+            # A NaN deviation counts as infinite (max() and > would pass it over).
+            dev = [abs(a - b) if math.isfinite(a) else math.inf for a, b in zip(tcp, ref)]
+            dp, dq = max(dev[:3]), max(dev[3:])
             if dp > worst_pos:
                 worst_pos, worst_k = dp, k
             worst_quat = max(worst_quat, dq)

@@ -34,7 +34,7 @@ Usage::
 
 By default a ``LocalCluster`` (``--workers`` processes, one thread each) is started on this
 machine; ``--scheduler ADDRESS`` uses a running cluster instead. The FMU's bytes are scattered
-to every worker, which unpacks them once per process, so the workers need no shared file
+to every worker, and unpacked once per machine (shared by its worker processes), so the workers need no shared file
 system. Requires ``fmpy``, ``numpy`` and ``dask[distributed]``; importable (``grid``,
 ``run_sweep``, ``simulate``, ``Task``).
 """

@@ -158,6 +158,8 @@ pub struct RunReport {
     pub files: Vec<String>,
     /// Events of the run (also in `/log`), formatted.
     pub events: Vec<String>,
+    /// The same events with their level and source (for hosts that log them their own way).
+    pub event_records: Vec<pathsnap_sim::Event>,
 }
 
 impl RunReport {
@@ -484,6 +486,11 @@ impl Scenario {
             };
             ScenarioError::new(kind, loc, msg)
         });
+        if error.is_none() && st.interrupted {
+            // The script caught the stop and ended by itself: still an interrupted run.
+            let msg = st.stop_reason.clone().unwrap_or_else(|| "interrupted".to_string());
+            error = Some(ScenarioError::new(ErrorKind::Interrupted, &self.file, msg));
+        }
         if st.cell.is_none() && error.is_none() {
             // A scenario that never simulated still gets its (empty) recording and summary.
             if let Err(err) = st.cell() {
@@ -492,12 +499,11 @@ impl Scenario {
             }
         }
         let mut summary = st.cell.as_ref().map(|c| c.summary()).unwrap_or_default();
-        let events = st.cell.as_ref().map_or_else(Vec::new, |c| {
-            c.events()
-                .iter()
-                .map(|ev| format!("{:9.3} s  {:<10} {}", ev.t, ev.source, ev.message))
-                .collect()
-        });
+        let event_records = st.cell.as_ref().map_or_else(Vec::new, |c| c.events().to_vec());
+        let events = event_records
+            .iter()
+            .map(|ev| format!("{:9.3} s  {:<10} {}", ev.t, ev.source, ev.message))
+            .collect();
         let mut mcap = None;
         if let Some(cell) = st.cell.as_mut() {
             match cell.finish_recording() {
@@ -549,6 +555,7 @@ impl Scenario {
             summary_path,
             files: std::mem::take(&mut st.files_written),
             events,
+            event_records,
         })
     }
 }
@@ -575,6 +582,7 @@ fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
         files_written: Vec::new(),
         max_sim_time: limits.max_sim_time,
         interrupted: false,
+        stop_reason: None,
         vars_read: BTreeSet::new(),
         mcap: None,
     }

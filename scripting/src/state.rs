@@ -51,6 +51,8 @@ pub(crate) struct State {
     pub files_written: Vec<String>,
     pub max_sim_time: f64,
     pub interrupted: bool,
+    /// Why the run was stopped (Ctrl-C or the host's step hook), once it was.
+    pub stop_reason: Option<String>,
     pub vars_read: BTreeSet<String>,
     pub mcap: Option<PathBuf>,
 }
@@ -143,6 +145,12 @@ impl State {
     /// One control step, with the run-time limit, progress and interruption.
     pub fn step(&mut self) -> R<()> {
         let max = self.max_sim_time;
+        // Once interrupted or stopped by the host, no further step (a script that catches the
+        // error must not run on).
+        if self.interrupted {
+            let t = self.cell.as_ref().map_or(0.0, |c| c.t());
+            return fail(format!("the run was stopped at t = {t:.3} s"));
+        }
         let cell = self.cell()?;
         if cell.t() >= max {
             return fail(format!(
@@ -152,16 +160,20 @@ impl State {
         match cell.step() {
             Ok(()) => {}
             Err(SimError::Interrupted { t }) => {
+                let msg = format!("interrupted at t = {t:.3} s");
                 self.interrupted = true;
-                return fail(format!("interrupted at t = {t:.3} s"));
+                self.stop_reason = Some(msg.clone());
+                return fail(msg);
             }
             Err(e) => return fail(format!("simulation failed at t = {:.3} s: {e}", cell.t())),
         }
         let t = cell.t();
         if let (Some(hook), Some(cell)) = (&mut self.step_hook, &self.cell) {
             if !hook(cell) {
+                let msg = format!("stopped by the host at t = {t:.3} s");
                 self.interrupted = true;
-                return fail(format!("stopped by the host at t = {t:.3} s"));
+                self.stop_reason = Some(msg.clone());
+                return fail(msg);
             }
         }
         if t >= self.next_progress {

@@ -47,3 +47,33 @@ fn the_hook_sees_every_step_and_can_stop_the_run() {
     let e = report.error.expect("stopped");
     assert!(e.to_string().contains("stopped by the host"), "{e}");
 }
+
+#[test]
+fn a_script_that_catches_the_stop_does_not_step_on() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("stubborn.rhai");
+    std::fs::write(
+        &path,
+        "mode(\"path_switch\", \"path_switch\");\nstart_before_hole(1);\n\
+         for i in 0..50 { try { run(1.0); } catch (e) { note(`caught: ${e}`); } }\n",
+    )
+    .expect("write");
+    let sc = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let calls = Rc::new(RefCell::new(0u64));
+    let c2 = calls.clone();
+    let report = sc
+        .run(RunOptions {
+            record: false,
+            step_hook: Some(Box::new(move |cell| {
+                *c2.borrow_mut() += 1;
+                cell.steps() < 100
+            })),
+            ..RunOptions::default()
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    // The script caught the stop 50 times, but no further step was taken.
+    assert_eq!(report.summary.steps, 100, "no step after the host stopped the run");
+    assert_eq!(*calls.borrow(), 100);
+    let e = report.error.expect("stopped");
+    assert_eq!(e.kind, pathsnap_scripting::ErrorKind::Interrupted, "{e}");
+}

@@ -45,7 +45,8 @@ def test_model_description_contract(cell_fmu):
             assert v.unit, f"{v.name} has no unit"
     assert all(u.dependencies == [] for u in md.outputs), "no direct feed-through"
     e = md.defaultExperiment
-    assert (float(e.startTime), float(e.stopTime), float(e.stepSize)) == (0.0, 60.0, 1e-3)
+    assert (float(e.startTime), float(e.stopTime), float(e.stepSize)) == (0.0, 65.0, 1e-3), \
+        "the default experiment outlasts the default scenario (61.1 s)"
 
 
 def test_the_archive_bundles_the_repository_scenarios(cell_fmu):
@@ -82,15 +83,19 @@ def _compare(result, names, native, what):
 
 
 def test_simulate_fmu_of_the_default_scenario_equals_the_native_run(cell_fmu, native_cell):
-    result = simulate_fmu(cell_fmu)  # the default experiment: 0..60 s, samples every 64 ms
-    assert result["time"][-1] == pytest.approx(60.0)
-    names, native = native_cell("--stop-time", "60", "--every", "64")
+    result = simulate_fmu(cell_fmu)  # the default experiment: 0..65 s, fmpy's default output interval
+    steps = np.rint(result["time"] / DT).astype(int)
+    every = int(steps[1] - steps[0])
+    names, native = native_cell("--every", str(every))  # the whole default scenario
+    end = native[-1, names.index("time")]
+    assert 61.0 < end < 62.0, f"the default scenario ends at {end} s"
+    assert result["time"][-1] == pytest.approx(end, abs=1e-12), "fmpy stops at the scenario's end (Discard)"
     compared, samples = _compare(result, names, native, "default scenario")
     print(f"simulate_fmu(pathsnap_cell.fmu), default scenario and experiment: {compared} outputs x {samples} samples "
-          f"equal to the native run exactly; at 60 s: holes {result['holes_drilled'][-1]}, switches "
-          f"{result['switch_count'][-1]}")
-    assert result["holes_drilled"][-1] >= 2 and result["switch_count"][-1] == 2
-    assert not result["scenario_done"][-1], "the default scenario runs ~61 s, longer than the experiment"
+          f"(every {every} ms) equal to the native run exactly; at the end ({end} s): holes "
+          f"{result['holes_drilled'][-1]}, switches {result['switch_count'][-1]}")
+    assert result["holes_drilled"][-1] == 3 and result["switch_count"][-1] == 2
+    assert result["scenario_done"][-1] and result["expectations_failed"][-1] == 0
 
 
 def test_a_shorter_scenario_ends_with_a_discard_fmpy_stops_at(cell_fmu, native_cell):

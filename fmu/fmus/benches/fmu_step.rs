@@ -75,6 +75,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("fmu_plant_do_step", |b| {
         b.iter(|| {
             let s = fp.do_step(t, TICK);
+            assert_eq!(s, OK, "plant doStep at t = {t}");
             t += TICK;
             black_box(s)
         })
@@ -106,6 +107,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("fmu_controller_do_step", |b| {
         b.iter(|| {
             let s = fc.do_step(t, TICK);
+            assert_eq!(s, OK, "controller doStep at t = {t}");
             t += TICK;
             black_box(s)
         })
@@ -118,6 +120,7 @@ fn bench(c: &mut Criterion) {
             fc.set_reals(&dq_vr, &zeros);
             fc.set_reals(&ext_vr, &zeros);
             let s = fc.do_step(t, TICK);
+            assert_eq!(s, OK, "controller doStep at t = {t}");
             fc.get_reals_into(&tau_vr, &mut tau);
             t += TICK;
             black_box((s, tau[0]))
@@ -142,7 +145,7 @@ fn bench(c: &mut Criterion) {
     let scenario = dir.join("hold.rhai");
     std::fs::write(
         &scenario,
-        "mode(\"path_switch\", \"path_switch\");\nstart_before_hole(1);\nfor i in 0..100 { run(3600.0); }\n",
+        "mode(\"path_switch\", \"path_switch\");\nstart_before_hole(1);\nrun(3600.0);\n",
     )
     .expect("scenario");
     let cell_spec = ModelSpec::of::<CellFmu>().expect("cell spec");
@@ -154,6 +157,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("fmu_cell_do_step", |b| {
         b.iter(|| {
             let s = fcell.do_step(t, TICK);
+            assert_eq!(s, OK, "cell doStep at t = {t} (the scenario lasts 3600 s)");
             t += TICK;
             black_box(s)
         })
@@ -164,6 +168,8 @@ fn bench(c: &mut Criterion) {
 
 criterion_group! {
     name = fmu;
+    // 2.5 s per benchmark: the cell's scenario (3600 s, the scripting limit, at ~5 us per
+    // step) outlasts it.
     config = Criterion::default().warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     targets = bench
 }

@@ -37,7 +37,8 @@
 //! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
 //! dedicated worker thread that loads the scenario and runs it (everything is built on that
 //! thread) with a step hook that, after every cell step, sends the step's outputs to the FMU
-//! through a bounded channel: the worker runs up to [`RUN_AHEAD`] steps ahead of the master
+//! through a bounded channel: the worker computes up to [`RUN_AHEAD`] steps beyond the master's
+//! last communication point
 //! (the cell has no inputs, so nothing the master does can change a step it has not reached
 //! yet; a hand-over per tick would cost more than the step). At each tick the FMU takes the
 //! next step's outputs and also waits for the one after it (one step in hand), so it knows at
@@ -50,9 +51,11 @@
 //! makes that step `fmi2Error` with the script's `file:line:column: reason`.
 //! `fmi2Terminate`, `fmi2Reset` and `fmi2FreeInstance` stop the worker (they drop the
 //! channel's receiver; the hook's next send fails, it returns false, which ends the run) and
-//! join it. A panic on the worker is caught
-//! there and reported as `fmi2Error`. The run is deterministic: the FMU's outputs equal the
-//! native run of the same scenario, seed and overrides ([`run_native`]) bit for bit.
+//! join it. A panic on the worker is caught there and reported as `fmi2Error`. The run is
+//! deterministic: the FMU's outputs equal the native run of the same scenario, seed and
+//! overrides ([`run_native`]) bit for bit. A script that ends without a single control step
+//! is done at initialization: its outputs are those before initialization (all 0, no
+//! cell was stepped), `scenario_done` true, and the first `fmi2DoStep` is discarded.
 //!
 //! Logging: the cell's events (snaps, switches, drilling, script notes) are logged in the
 //! category `logScenario` (info), failed expectations and cell warnings as `fmi2Warning`, the
@@ -85,14 +88,20 @@ use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
+/// The default experiment's stop time [s]: past the end of [`DEFAULT_SCENARIO`] (61.1 s), so
+/// a plain `simulate_fmu` runs the whole experiment; the FMU discards the step after the
+/// scenario's end and fmpy stops there.
+pub const DEFAULT_STOP_TIME: f64 = 65.0;
+
 /// Log category of the scenario's events.
 pub const LOG_SCENARIO: &str = "logScenario";
 
-/// How many steps the worker may compute ahead of the master. The cell has no inputs, so
-/// running ahead changes no output; it lets the worker step at its own pace instead of
-/// waiting for each tick (a thread hand-over per step costs more than the step itself).
-/// Only a recording (`out_dir`) shows it: it may run up to this many steps past the master's
-/// last communication point.
+/// How many steps the worker may compute beyond the master's last communication point: the
+/// step the FMU holds in hand, the channel's `RUN_AHEAD - 2` and the one the worker has just
+/// computed while it waits to send it. The cell has no inputs, so running ahead changes no
+/// output; it lets the worker step at its own pace instead of waiting for each tick (a thread
+/// hand-over per step costs more than the step itself). Only a recording (`out_dir`) shows
+/// it: it may extend up to this many steps past the master's last communication point.
 pub const RUN_AHEAD: usize = 64;
 
 /// Name of the worker threads (`/proc/<pid>/task/<tid>/comm`).
@@ -163,6 +172,16 @@ pub struct LogLine {
     pub text: String,
 }
 
+impl LogLine {
+    /// A cell event as the FMU logs it: `t = 1.234 s, source: message`.
+    pub fn of(e: &pathsnap_sim::Event) -> LogLine {
+        LogLine {
+            level: e.level,
+            text: format!("t = {:.3} s, {}: {}", e.t, e.source, e.message),
+        }
+    }
+}
+
 /// Every output of the cell FMU at one communication point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellOutputs {
@@ -222,7 +241,8 @@ impl CellOutputs {
 
     /// The cell's state at `t = 0`, reconstructed from its configuration (the hook first sees
     /// the cell after its first step): the plant at rest at `q0` exactly as [`Cell::new`]
-    /// builds it, the configured mode, every signal and wrench 0.
+    /// builds it, the mode of the first step (a script may change the configured one before
+    /// it), every signal and wrench 0.
     pub fn at_start(cell: &Cell) -> Result<Self, String> {
         let c = cell.config();
         let model = iiwa14(c.plant_inertia, c.tool).map_err(|e| format!("plant model: {e}"))?;
@@ -235,7 +255,7 @@ impl CellOutputs {
             tcp_pos: o.tcp_pos.into(),
             tcp_quat: quat_wxyz(&o.tcp_rot),
             q: std::array::from_fn(|i| o.q[i]),
-            mode: mode_code(c.mode),
+            mode: mode_code(cell.controller().mode()),
             n_paths: count(cell.paths().len()),
             ..Self::initial()
         })
@@ -377,10 +397,7 @@ impl CellObserver {
             if e.source == "expect" && e.level == EventLevel::Error {
                 self.expectations_failed = self.expectations_failed.saturating_add(1);
             }
-            events.push(LogLine {
-                level: e.level,
-                text: format!("t = {:.3} s, {}: {}", e.t, e.source, e.message),
-            });
+            events.push(LogLine::of(e));
         }
         self.events_seen = cell.events().len();
         let mut outputs = CellOutputs::of(cell);
@@ -700,7 +717,7 @@ struct Finished {
     failed: u64,
     messages: Vec<String>,
     /// Events after the last observed step.
-    tail_events: Vec<String>,
+    tail_events: Vec<LogLine>,
     /// The final count of failed expectations for the last step's outputs.
     final_failed: i32,
 }
@@ -715,7 +732,13 @@ impl Finished {
             passed: e.passed,
             failed: e.failed,
             messages: e.messages.clone(),
-            tail_events: report.events.get(events_seen..).unwrap_or_default().to_vec(),
+            tail_events: report
+                .event_records
+                .get(events_seen..)
+                .unwrap_or_default()
+                .iter()
+                .map(LogLine::of)
+                .collect(),
             final_failed: i32::try_from(e.failed).unwrap_or(i32::MAX),
         }
     }
@@ -737,7 +760,7 @@ impl Finished {
 enum FromWorker {
     /// The outputs at `t = 0` (sent just before the first step's).
     Start(Box<CellOutputs>),
-    /// A step's outputs and the events since the previous one; the worker now waits.
+    /// A step's outputs and the events since the previous one.
     Step(Box<CellOutputs>, Vec<LogLine>),
     /// The run ended.
     Finished(Box<Finished>),
@@ -835,7 +858,7 @@ struct Worker {
 
 impl Worker {
     fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
-        let (tx, rx) = mpsc::sync_channel::<FromWorker>(RUN_AHEAD);
+        let (tx, rx) = mpsc::sync_channel::<FromWorker>(RUN_AHEAD - 2);
         let handle = std::thread::Builder::new()
             .name(WORKER_THREAD_NAME.to_string())
             .spawn(move || {
@@ -986,9 +1009,7 @@ impl CellFmu {
 
     /// The run has ended (known one step ahead): log it, remember it.
     fn ended(&mut self, f: Box<Finished>) {
-        for e in &f.tail_events {
-            self.logger.info(LOG_SCENARIO, e.trim());
-        }
+        self.log_events(&f.tail_events);
         let status = if f.failed > 0 || f.error.is_some() {
             fmi2Status::fmi2Warning
         } else {
@@ -1044,7 +1065,7 @@ impl FmuModel for CellFmu {
             )
             .with_default_experiment(DefaultExperiment {
                 start_time: Some(0.0),
-                stop_time: Some(60.0),
+                stop_time: Some(DEFAULT_STOP_TIME),
                 tolerance: None,
                 step_size: Some(TICK),
             })

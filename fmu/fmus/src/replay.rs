@@ -24,7 +24,8 @@
 //!   controller FMU's string parameters of those names);
 //! * `wrench.csv`: `t,fx,fy,fz,tx,ty,tz,mode,follow_path`: row `k` is the step starting at
 //!   `t = k * 1 ms` (the wrench in N and N.m, base frame, at the TCP; the controller FMU's
-//!   `mode` and `follow_path` inputs of that step);
+//!   `mode` and `follow_path` inputs of that step; a master that replays them sets
+//!   `follow_path` before `mode`, see [`mode_inputs`]);
 //! * `tcp.csv`: `t,tcp_pos[1..3],tcp_quat[1..4]`: the plant's TCP pose at `t = k * 1 ms`,
 //!   `k = 0..=steps` (quaternion w, x, y, z with w >= 0, as the plant FMU reports it).
 //!
@@ -96,11 +97,14 @@ pub struct Recording {
     pub report: RunReport,
 }
 
-/// The controller FMU's `(mode, follow_path)` inputs for a controller mode.
-pub fn mode_inputs(mode: Mode) -> (i32, i32) {
+/// The controller FMU's `(mode, follow_path)` inputs for a controller mode. `follow_path`
+/// only matters in path following; other modes keep `last_follow` (the previous step's), so a
+/// master that replays the inputs never changes `follow_path` outside path following and never
+/// passes through a path-following mode the cell did not run.
+pub fn mode_inputs(mode: Mode, last_follow: i32) -> (i32, i32) {
     let follow = match mode {
         Mode::PathFollowing { path } => i32::try_from(path + 1).unwrap_or(i32::MAX),
-        _ => 1,
+        _ => last_follow,
     };
     (mode_code(mode), follow)
 }
@@ -136,7 +140,7 @@ fn check_replayable(cell: &Cell) -> Result<(), String> {
 
 fn setup_of(cell: &Cell, scenario: &Path, params: &ControllerParams) -> Result<ReplaySetup, String> {
     let c = cell.config();
-    let (mode, follow_path) = mode_inputs(cell.controller().mode());
+    let (mode, follow_path) = mode_inputs(cell.controller().mode(), 1);
     Ok(ReplaySetup {
         scenario: scenario.display().to_string(),
         q0: c.q0,
@@ -193,14 +197,18 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, String
             }
         } else if a.params.as_ref() != Some(&params) {
             a.failure = Some(format!(
-                "the scenario changes controller parameters at t = {} s; the replay gives the controller FMU \
+                "the scenario changes controller parameters at t = {:.3} s; the replay gives the controller FMU \
                  one parameter set",
-                cell.t()
+                cell.t() - cell.dt()
             ));
             return false;
         }
         let w = cell.operator_wrench().total + cell.drill_output().wrench;
-        let (mode, follow_path) = mode_inputs(cell.controller().mode());
+        let last_follow = a
+            .steps
+            .last()
+            .map_or(a.setup.as_ref().map_or(1, |s| s.follow_path), |s| s.follow_path);
+        let (mode, follow_path) = mode_inputs(cell.controller().mode(), last_follow);
         let o = cell.plant().output();
         a.steps.push(RecordedStep {
             wrench: std::array::from_fn(|i| w[i]),

@@ -356,7 +356,7 @@ fn a_script_failing_while_running_fails_that_step() {
     assert_eq!(f.do_step(3.0 * DT, DT), ERROR);
     assert!(
         f.log
-            .has(ERROR, &["scenario failed at t = 0.00", "late.rhai:2:", "warp"]),
+            .has(ERROR, &["scenario failed at t = 0.003 s", "late.rhai:2:", "warp"]),
         "{}",
         f.log.dump()
     );

@@ -155,7 +155,7 @@ fn stepping_the_plant_and_controller_fmus_allocates_nothing() {
     exchange();
     plant.set(&tau_p, &ctrl.get(&tau_c));
 
-    let mut worst = 0.0f64;
+    let mut differing = 0u64;
     let n = allocations_during(|| {
         for (k, step) in rec.steps.iter().enumerate() {
             let t = Recording::time(k);
@@ -166,14 +166,17 @@ fn stepping_the_plant_and_controller_fmus_allocates_nothing() {
             exchange();
             let p = plant.get(&tcp);
             for (a, b) in p.iter().zip(&step.tcp_pos) {
-                worst = worst.max((a - b).abs());
+                differing += u64::from(a.to_bits() != b.to_bits());
             }
         }
     });
     eprintln!(
-        "{} steps of both FMUs: {n} allocations; TCP vs the native run {worst:e} m",
+        "{} steps of both FMUs: {n} allocations; {differing} TCP coordinates differ from the native run",
         rec.steps.len()
     );
-    assert_eq!(worst, 0.0, "the in-process FMU pair reproduces the native run too");
+    assert_eq!(
+        differing, 0,
+        "the in-process FMU pair reproduces the native run bit for bit"
+    );
     assert_eq!(n, 0, "fmi2SetReal / fmi2DoStep / fmi2GetReal allocated {n} times");
 }

@@ -77,10 +77,15 @@ fn replay(rec: &Recording) -> Vec<[f64; 7]> {
     let (mut mode, mut follow) = (s.mode, s.follow_path);
     for (k, step) in rec.steps.iter().enumerate() {
         let t = Recording::time(k);
-        if (step.mode, step.follow_path) != (mode, follow) {
-            (mode, follow) = (step.mode, step.follow_path);
-            assert_eq!(ctrl.set_integer(follow_vr, follow), OK);
-            assert_eq!(ctrl.set_integer(mode_vr, mode), OK);
+        // follow_path first (it only acts in path following, which the recording keeps it
+        // constant outside of), then mode.
+        if step.follow_path != follow {
+            follow = step.follow_path;
+            assert_eq!(ctrl.set_integer(follow_vr, follow), OK, "{}", ctrl.log.dump());
+        }
+        if step.mode != mode {
+            mode = step.mode;
+            assert_eq!(ctrl.set_integer(mode_vr, mode), OK, "{}", ctrl.log.dump());
         }
         assert_eq!(ctrl.do_step(t, TICK), OK, "controller at t = {t}:\n{}", ctrl.log.dump());
         assert_eq!(plant.set_reals(&tau_p, &ctrl.get_reals(&tau_c)), OK);
@@ -124,7 +129,12 @@ fn the_fmu_pair_fed_the_recorded_wrench_reproduces_the_native_path_switch_run() 
         let (p, q) = rec.tcp(k);
         let dp = (0..3).map(|i| (f[i] - p[i]).abs()).fold(0.0, f64::max);
         let dq = (0..4).map(|i| (f[3 + i] - q[i]).abs()).fold(0.0, f64::max);
-        assert!(dp <= 1e-9, "TCP deviates by {dp:e} m at t = {} s", Recording::time(k));
+        // Finite and `dp <= tol` (a NaN fails the comparison).
+        assert!(
+            f.iter().all(|x| x.is_finite()) && dp <= 1e-9,
+            "TCP deviates by {dp:e} m at t = {} s",
+            Recording::time(k)
+        );
         if dp > worst_pos {
             (worst_pos, at) = (dp, k);
         }
@@ -145,10 +155,61 @@ fn the_fmu_pair_fed_the_recorded_wrench_reproduces_the_native_path_switch_run() 
     );
     assert!(travelled > 0.5, "the TCP moved through the cell: {travelled} m");
     assert_eq!(
-        worst_pos, 0.0,
-        "the coupling is the cell's own: expected bit-identical positions"
+        max_position_deviation(&rec, &fmu),
+        0.0,
+        "the coupling is the cell's own: expected bit-identical poses"
     );
-    assert_eq!(worst_quat, 0.0, "and orientations");
+}
+
+/// 0 when the FMU pair's TCP poses equal the recording bit for bit; else the largest
+/// deviation (at least the smallest positive double, also for a -0.0 vs 0.0 difference).
+/// Any non-finite output fails.
+fn max_position_deviation(rec: &Recording, fmu: &[[f64; 7]]) -> f64 {
+    let mut worst = 0.0f64;
+    for (k, f) in fmu.iter().enumerate() {
+        let (p, q) = rec.tcp(k);
+        for (a, b) in f.iter().zip(p.iter().chain(&q)) {
+            assert!(a.is_finite(), "non-finite FMU output at step {k}");
+            if a.to_bits() != b.to_bits() {
+                worst = worst.max((a - b).abs()).max(f64::MIN_POSITIVE);
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn mode_changes_are_replayed_too() {
+    let dir = std::env::temp_dir().join(format!("pathsnap-replay-modes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("modes.rhai");
+    // Every mode the snap_in preset allows, path following on two paths, with the operator
+    // guiding the drill while the mode changes under it.
+    std::fs::write(
+        &file,
+        "mode(\"path_following\", 1);\nstart_before_hole(2);\nrun(0.3);\ngrab();\n\
+         move_tip_to([0.50, 0.05, 0.45], 2.0);\nrun(0.4);\nmode(\"snap_in\");\nrun(0.4);\n\
+         mode(\"gravity_compensation\");\nrun(0.4);\nmode(\"path_following\", 0);\nrun(0.4);\n\
+         mode(\"path_following\", 1);\nrun(0.4);\nmode(\"orientation_snap\");\nrun(0.4);\n\
+         release();\nrun(0.3);\n",
+    )
+    .expect("write");
+    let rec = record(&file, "", 0).expect("records");
+    let mut changes: Vec<(i32, i32)> = rec.steps.iter().map(|s| (s.mode, s.follow_path)).collect();
+    changes.dedup();
+    assert_eq!(
+        changes,
+        vec![(4, 2), (1, 2), (0, 2), (4, 1), (4, 2), (2, 2)],
+        "follow_path is kept outside path following"
+    );
+    let fmu = replay(&rec);
+    let worst = max_position_deviation(&rec, &fmu);
+    eprintln!(
+        "{} steps, mode changes {changes:?}: max TCP deviation {worst:e} m",
+        rec.steps.len()
+    );
+    assert_eq!(worst, 0.0, "bit-identical through every mode change");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -170,6 +231,6 @@ fn a_scenario_the_fmu_pair_cannot_express_is_refused_with_the_reason() {
     )
     .expect("write");
     let e = record(&file, "", 0).expect_err("parameters change");
-    assert!(e.contains("changes controller parameters at t = 0.01"), "{e}");
+    assert!(e.contains("changes controller parameters at t = 0.010 s"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
