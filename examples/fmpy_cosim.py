@@ -54,6 +54,7 @@ import bisect
 import csv
 import json
 import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -159,6 +160,7 @@ class Slave:
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)  # the unpacked FMU (fmpy leaves it)
 
 
 class CoSimulation:

@@ -94,8 +94,10 @@ def fmu_blob(path) -> tuple:
     return path.name, data, hashlib.sha256(data).hexdigest()
 
 
-def _unpacked(blob: tuple) -> str:
-    """The FMU unpacked on this machine (once per FMU content, shared by the worker processes).
+def _unpacked(blob: tuple, root=None) -> str:
+    """The FMU unpacked on this machine (once per FMU content, shared by the worker processes),
+    under ``root`` (default: the system's temporary directory; the unpacked copy stays there
+    for later sweeps of the same FMU).
 
     The directory is never rewritten once complete (a loaded shared library must not change
     under a running simulation): a process unpacks into a private directory and renames it into
@@ -104,7 +106,7 @@ def _unpacked(blob: tuple) -> str:
     from fmpy import extract
 
     name, data, sha = blob
-    root = Path(tempfile.gettempdir()) / f"pathsnap-sweep-{sha[:16]}"
+    root = Path(root or tempfile.gettempdir()) / f"pathsnap-sweep-{sha[:16]}"
     done = root / "unpacked"
     if (done / "modelDescription.xml").is_file():
         return str(done)
@@ -150,7 +152,8 @@ def analyse(task: Task, res, wall_s: float) -> dict:
     }
 
 
-def simulate(blob: tuple, task, scenario: str = SCENARIO, stop_time=None, output_interval=1e-3) -> dict:
+def simulate(blob: tuple, task, scenario: str = SCENARIO, stop_time=None, output_interval=1e-3,
+             unpack_root=None) -> dict:
     """One task (a :class:`Task` or its ``asdict``): ``fmpy.simulate_fmu`` of the cell FMU with
     the task's start values (runs on a worker). Without ``stop_time`` the FMU's default
     experiment applies (60 s); the scenario ends earlier, the FMU then discards the next step
@@ -161,7 +164,7 @@ def simulate(blob: tuple, task, scenario: str = SCENARIO, stop_time=None, output
         task = Task(**task)
     started = time.perf_counter()
     res = simulate_fmu(
-        _unpacked(blob),
+        _unpacked(blob, unpack_root),
         start_values={"scenario": scenario, "set": task.set_string(), "seed": task.seed},
         stop_time=stop_time,
         output_interval=output_interval,
@@ -170,9 +173,11 @@ def simulate(blob: tuple, task, scenario: str = SCENARIO, stop_time=None, output
     return analyse(task, res, time.perf_counter() - started)
 
 
-def run_sweep(tasks, fmu_path, scheduler=None, workers=2, scenario=SCENARIO, stop_time=None):
+def run_sweep(tasks, fmu_path, scheduler=None, workers=2, scenario=SCENARIO, stop_time=None, unpack_root=None):
     """Runs every task on a dask cluster (a new ``LocalCluster`` with ``workers`` processes, or
-    the running one at ``scheduler``); returns the result rows in task order."""
+    the running one at ``scheduler``); returns the result rows in task order. ``unpack_root``:
+    where the workers unpack the FMU (a directory on the workers' machines; default their
+    temporary directory)."""
     from dask.distributed import Client, LocalCluster
 
     cluster = None
@@ -190,7 +195,8 @@ def run_sweep(tasks, fmu_path, scheduler=None, workers=2, scenario=SCENARIO, sto
         blob = client.scatter(fmu_blob(fmu_path), broadcast=True)
         # Tasks as dicts (builtins travel without this module); pure=False: identical parameter
         # sets are simulated again, not deduplicated.
-        futures = [client.submit(simulate, blob, asdict(task), scenario, stop_time, pure=False) for task in tasks]
+        futures = [client.submit(simulate, blob, asdict(task), scenario, stop_time, 1e-3, unpack_root, pure=False)
+                   for task in tasks]
         return client.gather(futures)
     finally:
         client.close()

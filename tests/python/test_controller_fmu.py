@@ -10,7 +10,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
+from fmpy import extract, read_model_description
 from fmpy.validation import validate_fmu
 
 N_SLOTS = 8
@@ -173,7 +173,9 @@ def test_coupled_fmu_state_restores_bit_for_bit(fmu_dir, fmpy_cosim, push_csv):
     sim.close()
 
 
-def test_bad_parameters_fail_initialization_with_a_reason(controller_fmu):
+def test_bad_parameters_fail_initialization_with_a_reason(controller_fmu, tmp_path):
+    # Unpacked here: fmpy leaves its own temporary copy behind when a call fails.
+    unpacked = extract(controller_fmu, unzipdir=str(tmp_path / "fmu"))
     from fmpy import simulate_fmu
     from fmpy.fmi1 import FMICallException
 
@@ -183,9 +185,9 @@ def test_bad_parameters_fail_initialization_with_a_reason(controller_fmu):
         messages.append((status, message.decode()))
 
     with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(controller_fmu, stop_time=0.01, start_values={"preset": "turbo"}, logger=logger)
+        simulate_fmu(unpacked, stop_time=0.01, start_values={"preset": "turbo"}, logger=logger)
     assert any(s == 3 and "preset" in m and "turbo" in m for s, m in messages), messages
     messages.clear()
     with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(controller_fmu, stop_time=0.01, start_values={"tasks": "missing.json"}, logger=logger)
+        simulate_fmu(unpacked, stop_time=0.01, start_values={"tasks": "missing.json"}, logger=logger)
     assert any(s == 3 and "missing.json" in m and "cannot read" in m for s, m in messages), messages

@@ -11,7 +11,7 @@ def test_a_small_sweep_on_a_local_dask_cluster(cell_fmu, fmpy_sweep, tmp_path):
     tasks = fmpy_sweep.grid(c_t=[2.5], d0_t=[0.04, 0.10], offsets=[0.06, 0.12])
     tasks.append(tasks[1])  # repeated (pure=False: simulated again): must give the same result
     started = time.perf_counter()
-    rows = fmpy_sweep.run_sweep(tasks, cell_fmu, workers=2)
+    rows = fmpy_sweep.run_sweep(tasks, cell_fmu, workers=2, unpack_root=str(tmp_path / "unpacked"))
     wall = time.perf_counter() - started
     print(f"\n{fmpy_sweep.format_table(rows)}\n{len(rows)} simulations on 2 dask workers in {wall:.1f} s")
     with open(tmp_path / "sweep.csv", "w", newline="") as f:
