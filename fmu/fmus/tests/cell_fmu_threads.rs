@@ -24,6 +24,21 @@ fn workers() -> usize {
         .count()
 }
 
+/// [`workers`] once it equals `expected`, or after 2 s. A joined thread has returned from
+/// its function, but the kernel removes its `/proc/self/task` entry a moment later (the
+/// joiner is woken during the thread's exit, before the task is released), so a count taken
+/// right after the join can still see it; a worker that was not joined stays for good.
+fn workers_settled(expected: usize) -> usize {
+    let deadline = Instant::now() + Duration::from_secs(2);
+    loop {
+        let n = workers();
+        if n == expected || Instant::now() > deadline {
+            return n;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
 #[test]
 fn workers_are_joined_at_free_terminate_and_reset() {
     if !Path::new("/proc/self/task").is_dir() {
@@ -42,19 +57,23 @@ fn workers_are_joined_at_free_terminate_and_reset() {
         assert_eq!(f.enter_init(), OK);
         assert_eq!(f.exit_init(), OK, "{}", f.log.dump());
     };
-    assert_eq!(workers(), 0);
+    assert_eq!(workers_settled(0), 0);
     let mut slowest = Duration::ZERO;
     for cycle in 0..20 {
         let f = Instance::new(&lib, spec.guid(), false);
         start(&f);
-        assert_eq!(workers(), 1, "cycle {cycle}: one worker while running");
+        assert_eq!(workers_settled(1), 1, "cycle {cycle}: one worker while running");
         for k in 0..(10 * cycle) {
             assert_eq!(f.do_step(k as f64 * 1e-3, 1e-3), OK);
         }
         let t = Instant::now();
         drop(f); // fmi2FreeInstance with the worker waiting inside its step hook
         slowest = slowest.max(t.elapsed());
-        assert_eq!(workers(), 0, "cycle {cycle}: the worker was joined by fmi2FreeInstance");
+        assert_eq!(
+            workers_settled(0),
+            0,
+            "cycle {cycle}: the worker was joined by fmi2FreeInstance"
+        );
     }
     println!("20 instantiate/free cycles: slowest fmi2FreeInstance {slowest:?}");
     assert!(slowest < Duration::from_secs(2), "free took {slowest:?}");
@@ -63,18 +82,18 @@ fn workers_are_joined_at_free_terminate_and_reset() {
     start(&f);
     assert_eq!(f.do_step(0.0, 0.5), OK);
     assert_eq!(f.terminate(), OK);
-    assert_eq!(workers(), 0, "joined by fmi2Terminate");
+    assert_eq!(workers_settled(0), 0, "joined by fmi2Terminate");
     assert_eq!(f.reset(), OK);
     start(&f);
-    assert_eq!(workers(), 1);
+    assert_eq!(workers_settled(1), 1);
     assert_eq!(f.reset(), OK);
-    assert_eq!(workers(), 0, "joined by fmi2Reset");
+    assert_eq!(workers_settled(0), 0, "joined by fmi2Reset");
     // Freed in initialization mode (no worker yet) and after a failed initialization.
     assert_eq!(f.set_string(vr("set"), "nonsense"), OK);
     assert_eq!(f.setup(0.0), OK);
     assert_eq!(f.enter_init(), OK);
     assert_ne!(f.exit_init(), OK);
-    assert_eq!(workers(), 0, "no worker left by a failed initialization");
+    assert_eq!(workers_settled(0), 0, "no worker left by a failed initialization");
     drop(f);
     let bad_script = std::env::temp_dir().join(format!("pathsnap_cell_threads_{}.rhai", std::process::id()));
     std::fs::write(&bad_script, "run(0.01);\nlet x = ;\n").expect("write");
@@ -83,7 +102,11 @@ fn workers_are_joined_at_free_terminate_and_reset() {
     assert_eq!(f.setup(0.0), OK);
     assert_eq!(f.enter_init(), OK);
     assert_ne!(f.exit_init(), OK);
-    assert_eq!(workers(), 0, "no worker left by a script that does not compile");
+    assert_eq!(
+        workers_settled(0),
+        0,
+        "no worker left by a script that does not compile"
+    );
     drop(f);
-    assert_eq!(workers(), 0);
+    assert_eq!(workers_settled(0), 0);
 }
