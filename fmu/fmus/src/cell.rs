@@ -84,6 +84,7 @@ use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Sce
 use pathsnap_sim::{Cell, EventLevel};
 
 use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
+use crate::slots::{SlotTable, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
@@ -499,41 +500,13 @@ enum Slot {
     ScenarioDone,
 }
 
-struct Builder {
-    table: VariableTable,
-    slots: Vec<Slot>,
-}
-
-impl Builder {
-    fn add(&mut self, var: Variable, slot: Slot) {
-        self.table.add(var);
-        self.slots.push(slot);
-    }
-
-    fn array(
-        &mut self,
-        template: Variable,
-        n: usize,
-        slot: fn(usize) -> Slot,
-        each: impl Fn(usize, Variable) -> Variable,
-    ) {
-        self.table.add_array_with(template, n, each);
-        self.slots.extend((0..n).map(slot));
-    }
-}
-
-const XYZ: [&str; 3] = ["x", "y", "z"];
-
 fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
     let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
     (unit, format!("{whose}, {what} {} in the base frame", XYZ[i % 3]))
 }
 
 fn table() -> (VariableTable, Vec<Slot>) {
-    let mut b = Builder {
-        table: VariableTable::new(),
-        slots: Vec::new(),
-    };
+    let mut b = SlotTable::new();
     b.add(
         Variable::real("time")
             .independent()
@@ -597,7 +570,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
     b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
         v.description(format!(
             "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
-            ["w", "x", "y", "z"][i]
+            WXYZ[i]
         ))
     });
     b.array(out("q").unit("rad"), 7, Slot::Q, |i, v| {
@@ -689,8 +662,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
         ),
         Slot::ScenarioDone,
     );
-    debug_assert_eq!(b.table.len(), b.slots.len());
-    (b.table, b.slots)
+    b.finish()
 }
 
 fn slots() -> &'static [Slot] {

@@ -67,6 +67,7 @@ use pathsnap_fmu::{
 use pathsnap_models::{iiwa14, InertiaSet, RobotModel, ToolKind, IIWA_DOF};
 use serde::{Deserialize, Serialize};
 
+use crate::slots::{SlotTable, WXYZ, XYZ};
 use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
 
 const N: usize = IIWA_DOF;
@@ -309,38 +310,9 @@ enum Slot {
     Manipulability,
 }
 
-/// Builds the table and the slot of every value reference side by side.
-struct Builder {
-    table: VariableTable,
-    slots: Vec<Slot>,
-}
-
-impl Builder {
-    fn add(&mut self, var: Variable, slot: Slot) {
-        self.table.add(var);
-        self.slots.push(slot);
-    }
-
-    fn array(
-        &mut self,
-        template: Variable,
-        n: usize,
-        slot: fn(usize) -> Slot,
-        each: impl Fn(usize, Variable) -> Variable,
-    ) {
-        self.table.add_array_with(template, n, each);
-        self.slots.extend((0..n).map(slot));
-    }
-}
-
-const XYZ: [&str; 3] = ["x", "y", "z"];
-
 fn table() -> (VariableTable, Vec<Slot>) {
     let d = Params::default();
-    let mut b = Builder {
-        table: VariableTable::new(),
-        slots: Vec::new(),
-    };
+    let mut b = SlotTable::new();
     b.add(
         Variable::real("time")
             .independent()
@@ -540,7 +512,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
     b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
         v.description(format!(
             "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
-            ["w", "x", "y", "z"][i]
+            WXYZ[i]
         ))
     });
     b.add(
@@ -561,8 +533,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
         Slot::Manipulability,
     );
-    debug_assert_eq!(b.table.len(), b.slots.len());
-    (b.table, b.slots)
+    b.finish()
 }
 
 /// The slot of every value reference, built once.

@@ -43,6 +43,7 @@ pub mod controller;
 pub mod cosim;
 pub mod plant;
 pub mod replay;
+mod slots;
 pub mod tasks;
 
 pub use cell::CellFmu;

@@ -45,6 +45,7 @@
 //! if the plant exists its state (t, q, qd), the measured q/dq/tau_ext, `tau_applied`,
 //! `torque_saturated`, and the noise generator's word position (`u128` as two `u64`).
 
+use crate::slots::{SlotTable, WXYZ, XYZ};
 use std::cell::Cell;
 use std::cell::RefCell;
 
@@ -106,30 +107,6 @@ enum Slot {
     TorqueSaturated,
 }
 
-/// Builds the table and the slot of every value reference side by side.
-struct Builder {
-    table: VariableTable,
-    slots: Vec<Slot>,
-}
-
-impl Builder {
-    fn add(&mut self, var: Variable, slot: Slot) {
-        self.table.add(var);
-        self.slots.push(slot);
-    }
-
-    fn array(
-        &mut self,
-        template: Variable,
-        n: usize,
-        slot: fn(usize) -> Slot,
-        each: impl Fn(usize, Variable) -> Variable,
-    ) {
-        self.table.add_array_with(template, n, each);
-        self.slots.extend((0..n).map(slot));
-    }
-}
-
 fn names(prefix: &str, n: usize) -> Vec<String> {
     (1..=n).map(|i| format!("{prefix}[{i}]")).collect()
 }
@@ -137,10 +114,7 @@ fn names(prefix: &str, n: usize) -> Vec<String> {
 fn table() -> (VariableTable, Vec<Slot>) {
     let cfg = PlantConfig::<N>::default();
     let stops = EndStops::default();
-    let mut b = Builder {
-        table: VariableTable::new(),
-        slots: Vec::new(),
-    };
+    let mut b = SlotTable::new();
     b.add(
         Variable::real("time")
             .independent()
@@ -280,7 +254,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
         let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
         v.unit(unit).description(format!(
             "External wrench at the TCP, {what} {} in the base frame (held during the step)",
-            ["x", "y", "z"][i % 3]
+            XYZ[i % 3]
         ))
     });
 
@@ -298,13 +272,13 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .initial_depends_on([dq0[i].as_str(), "noise_seed", "dq_noise_std"])
     });
     b.array(out("tcp_pos").unit("m"), 3, Slot::TcpPos, |i, v| {
-        v.description(format!("TCP position {} in the base frame", ["x", "y", "z"][i]))
+        v.description(format!("TCP position {} in the base frame", XYZ[i]))
             .initial_depends_on(&pose_deps)
     });
     b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
         v.description(format!(
             "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), base frame",
-            ["w", "x", "y", "z"][i]
+            WXYZ[i]
         ))
         .initial_depends_on(&pose_deps)
     });
@@ -324,7 +298,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
             ("rad/s", "angular velocity")
         };
         v.unit(unit)
-            .description(format!("TCP {what} {} in the base frame", ["x", "y", "z"][i % 3]))
+            .description(format!("TCP {what} {} in the base frame", XYZ[i % 3]))
             .initial_depends_on(&twist_deps)
     });
     b.array(out("tau_applied").unit("N.m"), N, Slot::TauApplied, |i, v| {
@@ -367,8 +341,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .description("Some motor torque was clamped to its limit during the last step"),
         Slot::TorqueSaturated,
     );
-    debug_assert_eq!(b.table.len(), b.slots.len());
-    (b.table, b.slots)
+    b.finish()
 }
 
 /// The slot of every value reference, built once.
