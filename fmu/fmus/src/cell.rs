@@ -412,6 +412,21 @@ impl CellObserver {
     }
 }
 
+/// Runs `scenario` natively on this thread with the `set` overrides (as the `set` parameter),
+/// `seed` and a step hook, recording nothing.
+pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Result<RunReport, String> {
+    let overrides = parse_set(set)?;
+    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    sc.run(RunOptions {
+        record: false,
+        seed: Some(seed),
+        overrides,
+        step_hook: Some(hook),
+        ..RunOptions::default()
+    })
+    .map_err(|e| e.to_string())
+}
+
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
 /// hook on the calling thread): the outputs at `t = 0` and after every step, the last one
 /// finished with [`CellOutputs::finish`] if the script ended by itself.
@@ -427,8 +442,6 @@ pub struct NativeRun {
 pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, String> {
     use std::cell::RefCell;
     use std::rc::Rc;
-    let overrides = parse_set(set)?;
-    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
     let rows = Rc::new(RefCell::new(Vec::<CellOutputs>::new()));
     let failure = Rc::new(RefCell::new(None::<String>));
     let (r, f) = (rows.clone(), failure.clone());
@@ -447,15 +460,7 @@ pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>)
             false
         }
     });
-    let report = sc
-        .run(RunOptions {
-            record: false,
-            seed: Some(seed),
-            overrides,
-            step_hook: Some(hook),
-            ..RunOptions::default()
-        })
-        .map_err(|e| e.to_string())?;
+    let report = run_hooked(scenario, set, seed, hook)?;
     if let Some(e) = failure.borrow_mut().take() {
         return Err(e);
     }

@@ -39,11 +39,11 @@ use std::rc::Rc;
 use pathsnap_control::{ControllerParams, Mode, TaskFile};
 use pathsnap_models::spatial::quat_wxyz;
 use pathsnap_plant::PlantConfig;
-use pathsnap_scripting::{RunOptions, RunReport, Scenario, StepHook};
+use pathsnap_scripting::{RunReport, StepHook};
 use pathsnap_sim::Cell;
 use serde::{Deserialize, Serialize};
 
-use crate::cell::parse_set;
+use crate::cell::run_hooked;
 use crate::controller::{mode_code, MAX_PATHS, TICK};
 
 /// How to configure the two FMUs like the recorded cell.
@@ -170,8 +170,6 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, String
         steps: Vec<RecordedStep>,
         failure: Option<String>,
     }
-    let overrides = parse_set(set)?;
-    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
     let acc = Rc::new(RefCell::new(Acc::default()));
     let a = acc.clone();
     let path = scenario.to_path_buf();
@@ -219,15 +217,7 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, String
         });
         true
     });
-    let report = sc
-        .run(RunOptions {
-            record: false,
-            seed: Some(seed),
-            overrides,
-            step_hook: Some(hook),
-            ..RunOptions::default()
-        })
-        .map_err(|e| e.to_string())?;
+    let report = run_hooked(scenario, set, seed, hook)?;
     let mut acc = acc.take();
     if let Some(e) = acc.failure.take() {
         return Err(format!("{}: cannot replay through the FMUs: {e}", scenario.display()));
