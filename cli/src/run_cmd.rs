@@ -240,7 +240,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if args.events {
-        for e in &report.events {
+        for e in report.event_lines() {
             println!("{e}");
         }
     }

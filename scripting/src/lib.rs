@@ -156,13 +156,19 @@ pub struct RunReport {
     pub summary_path: Option<PathBuf>,
     /// Files the script wrote (`write_tasks`).
     pub files: Vec<String>,
-    /// Events of the run (also in `/log`), formatted.
-    pub events: Vec<String>,
-    /// The same events with their level and source (for hosts that log them their own way).
-    pub event_records: Vec<pathsnap_sim::Event>,
+    /// Events of the run (also in `/log`), with their level and source; [`RunReport::event_lines`]
+    /// formats them.
+    pub events: Vec<pathsnap_sim::Event>,
 }
 
 impl RunReport {
+    /// The events as `pathsnap run --events` prints them: time, source, message.
+    pub fn event_lines(&self) -> impl Iterator<Item = String> + '_ {
+        self.events
+            .iter()
+            .map(|ev| format!("{:9.3} s  {:<10} {}", ev.t, ev.source, ev.message))
+    }
+
     /// 0 when every expectation held, 1 when one failed, 2 on an error, 130 when interrupted.
     pub fn exit_code(&self) -> u8 {
         match &self.error {
@@ -479,17 +485,16 @@ impl Scenario {
         let mut st = state.borrow_mut();
         let mut error = result.err().map(|err| {
             let (loc, msg) = describe(&self.file, &err);
-            let kind = if st.interrupted {
+            let kind = if st.stop_reason.is_some() {
                 ErrorKind::Interrupted
             } else {
                 ErrorKind::Runtime
             };
             ScenarioError::new(kind, loc, msg)
         });
-        if error.is_none() && st.interrupted {
+        if let (None, Some(msg)) = (&error, &st.stop_reason) {
             // The script caught the stop and ended by itself: still an interrupted run.
-            let msg = st.stop_reason.clone().unwrap_or_else(|| "interrupted".to_string());
-            error = Some(ScenarioError::new(ErrorKind::Interrupted, &self.file, msg));
+            error = Some(ScenarioError::new(ErrorKind::Interrupted, &self.file, msg.clone()));
         }
         if st.cell.is_none() && error.is_none() {
             // A scenario that never simulated still gets its (empty) recording and summary.
@@ -499,11 +504,7 @@ impl Scenario {
             }
         }
         let mut summary = st.cell.as_ref().map(|c| c.summary()).unwrap_or_default();
-        let event_records = st.cell.as_ref().map_or_else(Vec::new, |c| c.events().to_vec());
-        let events = event_records
-            .iter()
-            .map(|ev| format!("{:9.3} s  {:<10} {}", ev.t, ev.source, ev.message))
-            .collect();
+        let events = st.cell.as_ref().map_or_else(Vec::new, |c| c.events().to_vec());
         let mut mcap = None;
         if let Some(cell) = st.cell.as_mut() {
             match cell.finish_recording() {
@@ -555,7 +556,6 @@ impl Scenario {
             summary_path,
             files: std::mem::take(&mut st.files_written),
             events,
-            event_records,
         })
     }
 }
@@ -581,7 +581,6 @@ fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
         expectations: Expectations::default(),
         files_written: Vec::new(),
         max_sim_time: limits.max_sim_time,
-        interrupted: false,
         stop_reason: None,
         vars_read: BTreeSet::new(),
         mcap: None,

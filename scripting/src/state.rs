@@ -50,8 +50,7 @@ pub(crate) struct State {
     pub expectations: Expectations,
     pub files_written: Vec<String>,
     pub max_sim_time: f64,
-    pub interrupted: bool,
-    /// Why the run was stopped (Ctrl-C or the host's step hook), once it was.
+    /// Why the run was stopped (Ctrl-C or the host's step hook), once it was: no step after.
     pub stop_reason: Option<String>,
     pub vars_read: BTreeSet<String>,
     pub mcap: Option<PathBuf>,
@@ -147,7 +146,7 @@ impl State {
         let max = self.max_sim_time;
         // Once interrupted or stopped by the host, no further step (a script that catches the
         // error must not run on).
-        if self.interrupted {
+        if self.stop_reason.is_some() {
             let t = self.cell.as_ref().map_or(0.0, |c| c.t());
             return fail(format!("the run was stopped at t = {t:.3} s"));
         }
@@ -161,7 +160,6 @@ impl State {
             Ok(()) => {}
             Err(SimError::Interrupted { t }) => {
                 let msg = format!("interrupted at t = {t:.3} s");
-                self.interrupted = true;
                 self.stop_reason = Some(msg.clone());
                 return fail(msg);
             }
@@ -171,7 +169,6 @@ impl State {
         if let (Some(hook), Some(cell)) = (&mut self.step_hook, &self.cell) {
             if !hook(cell) {
                 let msg = format!("stopped by the host at t = {t:.3} s");
-                self.interrupted = true;
                 self.stop_reason = Some(msg.clone());
                 return fail(msg);
             }

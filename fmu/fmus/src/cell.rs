@@ -710,7 +710,7 @@ impl Finished {
             failed: e.failed,
             messages: e.messages.clone(),
             tail_events: report
-                .event_records
+                .events
                 .get(events_seen..)
                 .unwrap_or_default()
                 .iter()
