@@ -940,6 +940,12 @@ impl<const N: usize> Controller<N> {
         let traj = Transition::plan(t, dur, &start, &end, p.switch.shape);
 
         self.switch.transition = Some((traj, to));
+        // The trajectory point of this (first) transition step, so that every step with
+        // `in_transition` reports the point it tracks (at t0: the matched start pose).
+        let k = traj.eval(t);
+        self.signals.kappa_pos = k.pos.into();
+        self.signals.kappa_quat = crate::rotation::quat_to_wxyz(&k.rot);
+        self.signals.transition_progress = 0.0;
         self.switch.push_event(SwitchEvent::Started {
             t0: t,
             t1: t + dur,

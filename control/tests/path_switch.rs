@@ -288,6 +288,13 @@ fn switch_run_with(
         if started.is_none() && l.ctrl.signals().in_transition {
             started = Some((k, t));
             let (traj, _) = l.ctrl.switch_state().transition.expect("transition");
+            // The first transition step already reports the trajectory point it tracks: the
+            // matched start pose (4.47), millimetres from the TCP, not the origin.
+            let k0 = traj.eval(t);
+            let sig = l.ctrl.signals();
+            assert_eq!(sig.kappa_pos, <[f64; 3]>::from(k0.pos), "kappa_pos at t0");
+            let tcp = Vector3::from(sig.tcp_pos);
+            assert!((k0.pos - tcp).norm() < 0.05, "kappa(t0) {:?} vs TCP {tcp:?}", k0.pos);
             capture = Some(TransitionStart::capture(&l, traj));
         }
         if let Some((k0, _)) = started {
