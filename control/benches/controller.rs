@@ -178,7 +178,7 @@ fn path_switch(c: &mut Criterion) {
     let z = Vector3::zeros();
     c.bench_function("path_switch_planning", |b| {
         b.iter(|| {
-            let start = pathsnap_control::path_switch::start_boundary(
+            let start = pathsnap_control::boundary::start_boundary(
                 &here,
                 &st,
                 &p,
@@ -191,8 +191,8 @@ fn path_switch(c: &mut Criterion) {
                 &z,
                 None,
             );
-            let end = pathsnap_control::path_switch::end_boundary(&target, 0.05, &p);
-            let ok = pathsnap_control::path_switch::reachable(&model, &mut scratch, &o.q, &end.pos, &end.rot);
+            let end = pathsnap_control::boundary::end_boundary(&target, 0.05, &p);
+            let ok = pathsnap_control::reachability::reachable(&model, &mut scratch, &o.q, &end.pos, &end.rot);
             let traj = pathsnap_control::transition::Transition::plan(0.0, 5.0, &start, &end, p.switch.shape);
             black_box((ok, traj.a_t[3]))
         })

@@ -40,12 +40,16 @@ pub fn winner_take_all(b: &[f64], bhat: &[f64], rates: &mut [f64]) {
     rates[w] -= sum;
 }
 
-/// Beliefs over `n` paths.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+/// Beliefs over `n` paths (`clone_from` reuses the allocations).
+#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Beliefs {
+    /// The beliefs, in [0, 1], summing to 1.
     pub b: Vec<f64>,
+    /// Their rates of the last update [1/s].
     pub rates: Vec<f64>,
 }
+
+crate::clone_reusing!(Beliefs { b, rates });
 
 impl Beliefs {
     /// All belief on path `active`.

@@ -1,180 +1,86 @@
 //! The controller: a mode, a set of paths and the parameters in; joint torques and every
 //! internal signal out, every control step, without allocating.
 //!
-//! All path modes share one law, (3.32) with the combined virtual input of (4.11)/(4.12):
+//! One step is the sequence of the thesis's blocks:
 //!
-//! `tau = n + M (J^+ (v - Jdot qdot) + (I - J^+ J) v_n) [- tau_e]`
+//! 1. model terms at the measured state (FK, `J`, `Jdot qdot`, `M`, `C`, `g`) and the
+//!    (damped) pseudoinverse `J^+` (3.30);
+//! 2. the momentum observer (4.25)-(4.27) and the force estimate the belief system takes;
+//! 3. the fed-back external wrench ([`crate::feedback`]; zero without feedback, as in the
+//!    thesis's experiments);
+//! 4. the mode's Cartesian virtual input `v`: path following / Path Switch
+//!    ([`crate::path_switch`]), Snap-In ([`crate::snap_in`]), Orientation Snap
+//!    ([`crate::orientation_snap`]); or the gravity-compensation torque
+//!    ([`crate::gravity_comp`]);
+//! 5. the law shared by all path modes, (3.32) with the combined input of (4.11)/(4.12),
+//!    `tau = n + M (J^+ (v - Jdot qdot) + (I - J^+ J) v_n) - tau_fb`, `n = C qdot + g`, with the
+//!    nullspace input `v_n` (3.43)-(3.45) ([`crate::nullspace`]);
+//! 6. the joint-limit guard of every mode ([`crate::joint_limits`]);
+//! 7. the hand-over blend after a change of the law ([`crate::handover`]);
+//! 8. the optional rate limit, the torque limits, the finiteness check.
 //!
-//! where `v = [v_t; v_w]` is the Cartesian virtual input, `n = C qdot + g`, and the bracketed
-//! term is present only with external-torque feedback. For a single path (path following)
-//! `v` is that path's input (3.38) mapped to Cartesian form (see [`crate::path_coordinates`]);
-//! this equals (3.39) because `J_hat^+ = J^+ blockdiag(B^-1, I)` (4.15).
+//! The step works on a copy of the state and commits it only when it succeeded: a rejected
+//! step leaves the controller exactly as it was.
 
-use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{SMatrix, SVector, Vector3, Vector6};
 use pathsnap_models::{compute_all_terms, Data, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, ControlError};
+use crate::feedback::{largest_apparent_mass, passive_cutoff};
+use crate::impedance::Tcp;
+use crate::joint_limits::guard_torque;
+pub use crate::mode::Mode;
 use crate::nullspace::{nullspace_input, project};
-use crate::observer::MomentumObserver;
 use crate::orientation_grid::orientation_paths;
-use crate::params::{ControllerParams, Coupling};
+use crate::params::ControllerParams;
 use crate::path::Path;
-use crate::path_coordinates::{path_state, PathState};
-use crate::path_switch::{
-    end_boundary, reachable, start_boundary, tracking_input, update_beliefs, SwitchEvent, SwitchState,
-};
-use crate::pseudoinverse::pseudoinverse;
-use crate::transition::{duration, Transition};
-use crate::weights::{combine, damping_weight, sigmoid_weight};
+use crate::path_coordinates::PathState;
+use crate::path_switch::{BeliefForce, Start, SwitchState};
+use crate::pseudoinverse::{pseudoinverse, Pseudoinverse};
+pub use crate::signals::{PathSignals, Signals};
+use crate::state::{ControllerState, StepContext, Workspace};
 
-/// What the controller does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "mode")]
-pub enum Mode {
-    /// Gravity compensation with Cartesian damping: the free mode the operator starts in.
-    GravityCompensation,
-    /// Path-following impedance control on one path (Chapter 3), 0-based index.
-    PathFollowing { path: usize },
-    /// Path Snap-In over all paths with a translational part (4.1.1).
-    SnapIn,
-    /// Orientation Snap over the orientation grid, translation free and damped (4.1.2).
-    OrientationSnap,
-    /// Path Switch (4.2): always on one active path (initially the closest), switching on the
-    /// operator's push.
-    PathSwitch,
-}
+pub use crate::impedance::{tcp_acceleration_of, virtual_input};
 
 /// Sensor values for one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerInput<const N: usize> {
+    /// Measured joint positions [rad].
     pub q: SVector<f64, N>,
+    /// Measured joint velocities [rad/s].
     pub qd: SVector<f64, N>,
-    /// Measured external joint torques (used only with feedback on).
+    /// Measured external joint torques [Nm] (used only with feedback on).
     pub tau_ext: SVector<f64, N>,
 }
 
-/// Per-path internal signals (for logging and checks).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct PathSignals {
-    pub theta: f64,
-    pub xi: [f64; 3],
-    pub xi_dot: [f64; 3],
-    /// Distance to the path [m] and rotation error norm ||eps|| (4.7).
-    pub d_t: f64,
-    pub d_r: f64,
-    pub mu_t: f64,
-    pub mu_r: f64,
-    pub mu: f64,
-    /// alpha (3.13); the second-order condition is alpha < 1.
-    pub alpha: f64,
-    /// theta* clamped at an open end with the TCP beyond it.
-    pub beyond_end: bool,
-    /// Weighted transversal spring term `mu_t |K_t e_transversal|` [N] (Fig. 4.4).
-    pub attraction_t: f64,
-}
-
-/// Controller-wide internal signals.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct Signals {
-    pub mode: Option<Mode>,
-    /// One entry per task path (path modes), empty otherwise.
-    pub paths: Vec<PathSignals>,
-    /// Orientation Snap: `mu_r` and `||eps||` per grid orientation.
-    pub orientation_mu_r: Vec<f64>,
-    pub orientation_d_r: Vec<f64>,
-    /// Sums of the weights and the damping weights (4.6), (4.10).
-    pub mu_t: f64,
-    pub mu_r: f64,
-    pub mu: f64,
-    pub nu_t: f64,
-    pub nu_r: f64,
-    /// The path (or grid orientation) whose weight exceeds 0.5, if any.
-    pub active: Option<usize>,
-    /// Cartesian virtual input `[v_t; v_w]`.
-    pub v: [f64; 6],
-    /// Estimated TCP wrench `(J^+)^T tau_ext` [N, Nm].
-    pub f_ext: [f64; 6],
-    pub manipulability: f64,
-    pub lambda_sq: f64,
-    /// Nullspace torque `tau_n = M (I - J^+ J) v_n` (3.41) (path modes).
-    pub tau_n: Vec<f64>,
-    /// Momentum-observer estimate of the TCP wrench `(J^+)^T tau_e_est` (4.27) [N, Nm], and
-    /// whether its force passes the threshold (Section 4.2.1).
-    pub f_est: [f64; 6],
-    pub f_est_valid: bool,
-    /// Path Switch: beliefs, their rates, candidates (with theta-bar*), switching forces and
-    /// force mismatches per path (4.31)-(4.38).
-    pub beliefs: Vec<f64>,
-    pub belief_rates: Vec<f64>,
-    pub candidate: Vec<bool>,
-    pub candidate_theta: Vec<f64>,
-    pub switching_force: Vec<[f64; 3]>,
-    pub force_mismatch: Vec<f64>,
-    /// Path Switch: the active path, whether a transition runs, its progress in [0, 1] and the
-    /// trajectory point (position, quaternion w, x, y, z).
-    pub switch_active: Option<usize>,
-    pub in_transition: bool,
-    pub transition_progress: f64,
-    pub kappa_pos: [f64; 3],
-    pub kappa_quat: [f64; 4],
-    /// Path Switch events so far, and the latest.
-    pub event_count: u64,
-    pub last_event: Option<crate::path_switch::SwitchEvent>,
-    /// Controller time [s] (sample time times steps).
-    pub t: f64,
-    pub tcp_pos: [f64; 3],
-    pub tcp_quat: [f64; 4],
-}
-
-/// Everything a controller carries from one step to the next, for an exact restore (an FMU
-/// state): the warm starts, the rest configuration and the last torque, the parameters, the
-/// mode, the observer, the Path Switch state (beliefs, transition, events), the time and the
-/// signals of the last step. Restored with [`Controller::restore`] into a controller built
-/// with the same model, paths and grid, the run continues bit for bit. Not included: per-step
-/// caches that every step recomputes before use (model data, path states). Signals may hold non-finite values
-/// (e.g. `candidate_theta`), so serialize it with a format that keeps them (not JSON).
+/// The complete evolving state of a controller, for an exact restore (an FMU state): the
+/// mode and parameters of the moment and the [`ControllerState`]. Restored with
+/// [`Controller::restore`] into a controller built with the same model, paths and grid, the
+/// run continues bit for bit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct ControllerSnapshot<const N: usize> {
+    /// The parameters.
     pub params: ControllerParams,
+    /// The mode.
     pub mode: Mode,
-    pub warm_theta: Vec<Option<f64>>,
-    pub xi_par_d: Vec<Option<f64>>,
-    pub q_rest: Option<SVector<f64, N>>,
-    pub last_tau: Option<SVector<f64, N>>,
-    pub tau: SVector<f64, N>,
-    pub observer: crate::observer::ObserverState<N>,
-    pub switch: SwitchState,
-    pub time: f64,
-    pub prev_twist: Option<Vector6<f64>>,
-    pub signals: Signals,
+    /// Everything else that evolves.
+    pub state: ControllerState<N>,
 }
 
-/// The path-following / Snap-In controller for an `N`-joint robot.
+/// The controller for an `N`-joint robot.
 #[derive(Debug, Clone)]
 pub struct Controller<const N: usize> {
-    pub(crate) model: RobotModel<N>,
-    pub(crate) data: Data<N>,
-    pub(crate) ik_data: Data<N>,
-    pub(crate) params: ControllerParams,
-    pub(crate) mode: Mode,
-    pub(crate) paths: Vec<Path>,
-    pub(crate) grid: Vec<Path>,
-    pub(crate) states: Vec<Option<PathState>>,
-    pub(crate) grid_states: Vec<Option<PathState>>,
-    pub(crate) warm: Vec<Option<f64>>,
-    /// Per-path tangential set point set when a path becomes active in Path Switch.
-    pub(crate) xi_par_d: Vec<Option<f64>>,
-    pub(crate) q_rest: Option<SVector<f64, N>>,
-    pub(crate) last_tau: Option<SVector<f64, N>>,
-    pub(crate) tau: SVector<f64, N>,
-    pub(crate) observer: MomentumObserver<N>,
-    pub(crate) switch: SwitchState,
-    pub(crate) time: f64,
-    /// The TCP twist of the previous step (for the acceleration estimate at a transition start).
-    pub(crate) prev_twist: Option<Vector6<f64>>,
-    pub(crate) signals: Signals,
+    model: RobotModel<N>,
+    params: ControllerParams,
+    mode: Mode,
+    paths: Vec<Path>,
+    grid: Vec<Path>,
+    ws: Workspace<N>,
+    state: ControllerState<N>,
+    /// The state a step works on before it commits.
+    next: ControllerState<N>,
 }
 
 /// The default Orientation Snap grid (Section 5.1): N_phi = 4, N_theta = 5, N_psi = 4.
@@ -182,7 +88,8 @@ pub const DEFAULT_GRID: (usize, usize, usize) = (4, 5, 4);
 
 impl<const N: usize> Controller<N> {
     /// A controller with its own robot model (which may differ from the plant's), validated
-    /// parameters for `mode`, the task paths and the default orientation grid.
+    /// parameters for `mode`, the task paths and the default orientation grid. It starts the
+    /// mode's law at the first step (a path mode: the path controller at once).
     pub fn new(
         model: RobotModel<N>,
         params: ControllerParams,
@@ -208,193 +115,160 @@ impl<const N: usize> Controller<N> {
                 "fixed orientations only",
             ));
         }
-        let n_paths = paths.len();
-        let n_grid = grid.len();
-        let data = Data::new(&model);
-        let ik_data = Data::new(&model);
-        let mut c = Self {
+        crate::config::validate(&params, &mode, &paths, &grid)?;
+        let ws = Workspace::new(&model, paths.len(), grid.len());
+        let mut state = ControllerState::new(paths.len(), grid.len(), Default::default());
+        state.signals.mode = Some(mode);
+        Ok(Self {
             model,
-            data,
-            ik_data,
             params,
             mode,
-            states: vec![None; n_paths],
-            grid_states: vec![None; n_grid],
-            warm: vec![None; n_paths],
-            xi_par_d: vec![None; n_paths],
             paths,
             grid,
-            q_rest: None,
-            last_tau: None,
-            tau: SVector::zeros(),
-            observer: MomentumObserver::new(params.observer.gain),
-            switch: SwitchState::new(n_paths),
-            time: 0.0,
-            prev_twist: None,
-            signals: Signals {
-                paths: vec![PathSignals::default(); n_paths],
-                orientation_mu_r: vec![0.0; n_grid],
-                orientation_d_r: vec![0.0; n_grid],
-                tau_n: vec![0.0; N],
-                beliefs: vec![0.0; n_paths],
-                belief_rates: vec![0.0; n_paths],
-                candidate: vec![false; n_paths],
-                candidate_theta: vec![0.0; n_paths],
-                switching_force: vec![[0.0; 3]; n_paths],
-                force_mismatch: vec![0.0; n_paths],
-                ..Signals::default()
-            },
-        };
-        Self::validate(&c.params, &c.mode, &c.paths, &c.grid)?;
-        c.signals.mode = Some(mode);
-        Ok(c)
+            ws,
+            next: state.clone(),
+            state,
+        })
     }
 
-    fn validate(params: &ControllerParams, mode: &Mode, paths: &[Path], grid: &[Path]) -> Result<(), ControlError> {
-        params.validate_common()?;
-        match *mode {
-            Mode::GravityCompensation => Ok(()),
-            Mode::PathFollowing { path } => {
-                if path >= paths.len() {
-                    return Err(ControlError::invalid(
-                        "mode.path",
-                        path,
-                        format!("a path index 0 ..= {} ({} paths)", paths.len() as i64 - 1, paths.len()),
-                    ));
-                }
-                if !paths[path].has_position() {
-                    return Err(ControlError::invalid(
-                        "mode.path",
-                        format!("{path} ({} is an orientation without position)", paths[path].name()),
-                        "a path with a position (use the Orientation Snap for orientations)",
-                    ));
-                }
-                params.impedance.validate("impedance", true, true)
-            }
-            Mode::SnapIn => {
-                if !paths.iter().any(Path::has_position) {
-                    return Err(ControlError::invalid(
-                        "paths",
-                        format!("{} paths with a position", 0),
-                        "at least one path for Path Snap-In",
-                    ));
-                }
-                params.impedance.validate("impedance", true, true)?;
-                params.snap.validate(&params.impedance, true)
-            }
-            Mode::PathSwitch => {
-                let with_pos = paths.iter().filter(|p| p.has_position()).count();
-                if with_pos < 2 || with_pos != paths.len() {
-                    return Err(ControlError::invalid(
-                        "paths",
-                        format!("{} paths, {with_pos} with a position", paths.len()),
-                        "at least two paths for Path Switch, all with a position",
-                    ));
-                }
-                params.impedance.validate("impedance", true, true)?;
-                // The transition ends on the path at rest transversally ((4.57)-(4.62), the
-                // thesis's special case of (4.54)-(4.56)).
-                let sp = &params.setpoint;
-                for (name, v) in [
-                    ("setpoint.xi", &sp.xi),
-                    ("setpoint.xi_dot", &sp.xi_dot),
-                    ("setpoint.xi_ddot", &sp.xi_ddot),
-                ] {
-                    if v[1] != 0.0 || v[2] != 0.0 {
-                        return Err(ControlError::invalid(
-                            name,
-                            format!("{v:?}"),
-                            "zero transversal entries ([1], [2]) in Path Switch (transitions end on the path)",
-                        ));
-                    }
-                }
-                params.switch.validate()
-            }
-            Mode::OrientationSnap => {
-                if grid.is_empty() {
-                    return Err(ControlError::invalid(
-                        "grid",
-                        "0 orientations",
-                        "at least one orientation",
-                    ));
-                }
-                params.impedance.validate("impedance", false, true)?;
-                params.snap.validate(&params.impedance, false)
-            }
-        }
-    }
-
+    /// The controller's robot model.
     pub fn model(&self) -> &RobotModel<N> {
         &self.model
     }
+    /// The parameters.
     pub fn params(&self) -> &ControllerParams {
         &self.params
     }
+    /// The mode.
     pub fn mode(&self) -> Mode {
         self.mode
     }
+    /// The task paths.
     pub fn paths(&self) -> &[Path] {
         &self.paths
     }
+    /// The Orientation Snap targets.
     pub fn grid(&self) -> &[Path] {
         &self.grid
     }
     /// Internal signals of the last step.
     pub fn signals(&self) -> &Signals {
-        &self.signals
+        &self.state.signals
     }
     /// The torque of the last step.
     pub fn tau(&self) -> &SVector<f64, N> {
-        &self.tau
+        &self.state.tau
     }
     /// The model data of the last step (kinematics, Jacobian, M, C, g).
     pub fn data(&self) -> &Data<N> {
-        &self.data
+        &self.ws.data
     }
     /// The last path state of path `i` (path modes).
     pub fn path_state(&self, i: usize) -> Option<&PathState> {
-        self.states.get(i).and_then(|s| s.as_ref())
+        self.ws.states.get(i).and_then(|s| s.as_ref())
+    }
+    /// The state of the path-holding modes (active path, beliefs, transition).
+    pub fn switch_state(&self) -> &SwitchState {
+        &self.state.switch
+    }
+    /// The evolving state.
+    pub fn state(&self) -> &ControllerState<N> {
+        &self.state
     }
 
-    /// Switches mode at run time (validated; warm starts are kept).
-    pub fn set_mode(&mut self, mode: Mode) -> Result<(), ControlError> {
-        Self::validate(&self.params, &mode, &self.paths, &self.grid)?;
-        if mode == Mode::PathSwitch && self.mode != Mode::PathSwitch {
-            self.switch.needs_init = true;
-            self.switch.transition = None;
+    /// Changes mode and parameters at run time as one change: validated as a whole (only
+    /// the resulting configuration counts), applied entirely or not at all. Entering path
+    /// following or the Path Switch from another mode plans a transition onto the path at the
+    /// next step; its target must be reachable from the last measured configuration. Any
+    /// change of the law is blended ([`crate::handover`]).
+    pub fn configure(&mut self, mode: Mode, params: ControllerParams) -> Result<(), ControlError> {
+        crate::config::validate(&params, &mode, &self.paths, &self.grid)?;
+        let mode_changed = mode != self.mode;
+        if !mode_changed && params == self.params {
+            return Ok(());
         }
-        if mode != self.mode {
-            // Tangential set points taken over in Path Switch do not outlive it.
-            self.xi_par_d.fill(None);
-            self.signals.in_transition = false;
+        if mode_changed && mode.holds_a_path() {
+            self.check_entry(mode)?;
         }
+        let st = &mut self.state;
+        if mode_changed {
+            let sw = &mut st.switch;
+            sw.planning = None;
+            if mode.holds_a_path() {
+                sw.start = Some(if st.last_tau.is_some() {
+                    Start::Enter
+                } else {
+                    Start::Direct
+                });
+            } else {
+                sw.transition = None;
+                sw.entering = false;
+                sw.following = None;
+                sw.start = None;
+                st.signals.in_transition = false;
+            }
+        }
+        st.handover.request();
+        st.signals.mode = Some(mode);
         self.mode = mode;
-        self.signals.mode = Some(mode);
+        self.params = params;
         Ok(())
     }
 
-    /// The Path Switch state (active path, beliefs, transition).
-    pub fn switch_state(&self) -> &SwitchState {
-        &self.switch
+    /// Switches mode at run time (see [`Controller::configure`]).
+    pub fn set_mode(&mut self, mode: Mode) -> Result<(), ControlError> {
+        self.configure(mode, self.params)
+    }
+
+    /// Replaces the parameters at run time (see [`Controller::configure`]).
+    pub fn set_params(&mut self, params: ControllerParams) -> Result<(), ControlError> {
+        self.configure(self.mode, params)
+    }
+
+    /// Refuses to enter a path-holding mode whose target point is out of reach from the last
+    /// measured configuration (nothing to check before the first step).
+    fn check_entry(&mut self, mode: Mode) -> Result<(), ControlError> {
+        let Some(q) = self.state.last_q else { return Ok(()) };
+        let d = &mut self.ws.ik_data;
+        pathsnap_models::forward_kinematics(&self.model, d, &q);
+        let (y, rot) = (d.tcp_pos, crate::rotation::quat_from_matrix(&d.tcp_rot));
+        let target = match mode {
+            Mode::PathFollowing { path } => path,
+            _ => (0..self.paths.len())
+                .min_by(|&a, &b| {
+                    let da = self.paths[a].project(&y, self.state.warm[a]).distance;
+                    let db = self.paths[b].project(&y, self.state.warm[b]).distance;
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(0),
+        };
+        if self.state.switch.following == Some(target) {
+            return Ok(());
+        }
+        let path = &self.paths[target];
+        let s = path.sample(path.project(&y, self.state.warm[target]).theta);
+        let _ = rot;
+        if crate::reachability::reachable(&self.model, &mut self.ws.ik_data, &q, &s.pos, &s.rot) {
+            Ok(())
+        } else {
+            Err(ControlError::invalid(
+                "mode",
+                format!("{} (target: the closest point of {})", mode.label(), path.name()),
+                "a path point reachable within the joint limits from the current configuration",
+            ))
+        }
     }
 
     /// Takes the observer's current estimate as its bias (call at rest without contact).
     pub fn calibrate_observer_bias(&mut self) {
-        self.observer.calibrate_bias();
-    }
-
-    /// Replaces the parameters at run time (validated for the current mode).
-    pub fn set_params(&mut self, params: ControllerParams) -> Result<(), ControlError> {
-        Self::validate(&params, &self.mode, &self.paths, &self.grid)?;
-        self.params = params;
-        self.observer.gain = params.observer.gain;
-        Ok(())
+        let o = &mut self.state.observer;
+        o.bias = o.tau_est;
     }
 
     /// The nullspace rest configuration `q0` of (3.43); by default the first step's q.
     pub fn set_rest_configuration(&mut self, q: SVector<f64, N>) -> Result<(), ControlError> {
         check_finite("q_rest", q.as_slice())?;
-        self.q_rest = Some(q);
+        self.state.q_rest = Some(q);
         Ok(())
     }
 
@@ -403,91 +277,53 @@ impl<const N: usize> Controller<N> {
         ControllerSnapshot {
             params: self.params,
             mode: self.mode,
-            warm_theta: self.warm.clone(),
-            xi_par_d: self.xi_par_d.clone(),
-            q_rest: self.q_rest,
-            last_tau: self.last_tau,
-            tau: self.tau,
-            observer: self.observer.state,
-            switch: self.switch.clone(),
-            time: self.time,
-            prev_twist: self.prev_twist,
-            signals: self.signals.clone(),
+            state: self.state.clone(),
         }
     }
 
     /// Restores a [`Controller::snapshot`] taken of a controller with the same paths and grid
-    /// (validated: the parameters for the mode, and one entry per path / grid orientation);
+    /// (validated: the parameters for the mode, the size of every vector, the path indices);
     /// on error nothing changes.
     pub fn restore(&mut self, s: &ControllerSnapshot<N>) -> Result<(), ControlError> {
-        Self::validate(&s.params, &s.mode, &self.paths, &self.grid)?;
-        let n = self.paths.len();
-        let sig = &s.signals;
-        let sw = &s.switch;
-        for (field, len, want) in [
-            ("snapshot.warm_theta", s.warm_theta.len(), n),
-            ("snapshot.xi_par_d", s.xi_par_d.len(), n),
-            ("snapshot.switch.beliefs", sw.beliefs.b.len(), n),
-            ("snapshot.switch.belief_rates", sw.beliefs.rates.len(), n),
-            ("snapshot.switch.bhat", sw.bhat.len(), n),
-            ("snapshot.switch.candidates", sw.candidates.len(), n),
-            ("snapshot.switch.switching_force", sw.switching_force.len(), n),
-            ("snapshot.switch.mismatch", sw.mismatch.len(), n),
-            ("snapshot.signals.paths", sig.paths.len(), n),
-            ("snapshot.signals.beliefs", sig.beliefs.len(), n),
-            ("snapshot.signals.belief_rates", sig.belief_rates.len(), n),
-            ("snapshot.signals.candidate", sig.candidate.len(), n),
-            ("snapshot.signals.candidate_theta", sig.candidate_theta.len(), n),
-            ("snapshot.signals.switching_force", sig.switching_force.len(), n),
-            ("snapshot.signals.force_mismatch", sig.force_mismatch.len(), n),
-            (
-                "snapshot.signals.orientation_mu_r",
-                sig.orientation_mu_r.len(),
-                self.grid.len(),
-            ),
-            (
-                "snapshot.signals.orientation_d_r",
-                sig.orientation_d_r.len(),
-                self.grid.len(),
-            ),
-            ("snapshot.signals.tau_n", sig.tau_n.len(), N),
-        ] {
+        crate::config::validate(&s.params, &s.mode, &self.paths, &self.grid)?;
+        let fresh = ControllerState::<N>::new(self.paths.len(), self.grid.len(), Default::default());
+        for ((field, len), (_, want)) in s.state.lengths().zip(fresh.lengths()) {
             if len != want {
                 return Err(ControlError::invalid(
-                    field,
+                    format!("snapshot.{field}"),
                     format!("{len} entries"),
                     format!(
-                        "{want} (this controller has {n} paths, {} grid orientations)",
+                        "{want} (this controller has {} paths, {} grid orientations)",
+                        self.paths.len(),
                         self.grid.len()
                     ),
                 ));
             }
         }
-        if sw.active >= n.max(1) || sw.transition.is_some_and(|(_, to)| to >= n) {
+        let n = self.paths.len();
+        let sw = &s.state.switch;
+        let indices = [
+            Some(sw.active),
+            sw.transition.map(|(_, to)| to),
+            sw.following,
+            sw.refused,
+            sw.planning.map(|(to, _)| to),
+        ];
+        if let Some(bad) = indices.into_iter().flatten().find(|i| *i >= n.max(1)) {
             return Err(ControlError::invalid(
-                "snapshot.switch.active",
-                sw.active,
+                "snapshot.switch (a path index)",
+                bad,
                 format!("a path index below {n}"),
             ));
         }
         self.params = s.params;
         self.mode = s.mode;
-        self.warm.clone_from(&s.warm_theta);
-        self.xi_par_d.clone_from(&s.xi_par_d);
-        self.q_rest = s.q_rest;
-        self.last_tau = s.last_tau;
-        self.tau = s.tau;
-        self.observer = MomentumObserver::new(s.params.observer.gain);
-        self.observer.state = s.observer;
-        self.switch.clone_from(&s.switch);
-        self.time = s.time;
-        self.prev_twist = s.prev_twist;
-        self.signals.clone_from(&s.signals);
+        self.state.clone_from(&s.state);
         Ok(())
     }
 
     /// One control step: joint torques for the measured state. Non-finite inputs are rejected;
-    /// the controller never returns a non-finite torque.
+    /// the controller never returns a non-finite torque, and a rejected step changes nothing.
     pub fn step(&mut self, input: &ControllerInput<N>) -> Result<&SVector<f64, N>, ControlError> {
         if !input
             .q
@@ -500,546 +336,252 @@ impl<const N: usize> Controller<N> {
             check_finite("input.qd", input.qd.as_slice())?;
             check_finite("input.tau_ext", input.tau_ext.as_slice())?;
         }
-        let (q, qd) = (input.q, input.qd);
-        if self.q_rest.is_none() {
-            self.q_rest = Some(q);
-        }
-        compute_all_terms(&self.model, &mut self.data, &q, &qd);
-        let pinv = pseudoinverse(&self.data.jacobian, &self.params.pseudoinverse).ok_or_else(|| {
-            ControlError::invalid(
-                "input.q",
-                format!("{:?}", q.as_slice()),
-                "a configuration with a finite Jacobian",
-            )
-        })?;
-        let feedback = self.params.tau_ext_feedback;
-        let f_ext: Vector6<f64> = pinv.pinv.transpose() * input.tau_ext;
-        // Momentum observer (4.25) with the torque commanded over the last period.
-        let dt = self.params.sample_time;
-        let tau_prev = self.last_tau.unwrap_or_else(SVector::zeros);
-        let d = &self.data;
-        let tau_est = self
-            .observer
-            .update(dt, &d.mass_matrix, &d.coriolis, &d.gravity, &qd, &tau_prev);
-        let mut f_est: Vector6<f64> = pinv.pinv.transpose() * tau_est;
-        let op = self.params.observer;
-        if let Some(hz) = op.lowpass_hz {
-            let a = 1.0 - (-std::f64::consts::TAU * hz * dt).exp();
-            self.observer.state.wrench_filtered += a * (f_est - self.observer.state.wrench_filtered);
-            f_est = self.observer.state.wrench_filtered;
-        }
-        let f_est_t = Vector3::new(f_est[0], f_est[1], f_est[2]);
-        let f_mag = (f_est_t.norm() - op.deadband).max(0.0);
-        let f_est_valid = f_mag > op.force_threshold;
-        let f_belief = if f_est_t.norm() > 0.0 {
-            f_est_t * (f_mag / f_est_t.norm())
-        } else {
-            f_est_t
+        self.next.clone_from(&self.state);
+        let ctx = StepContext {
+            model: &self.model,
+            params: &self.params,
+            mode: self.mode,
+            paths: &self.paths,
+            grid: &self.grid,
         };
-        self.signals.f_est = f_est.into();
-        self.signals.f_est_valid = f_est_valid;
-        let d = &self.data;
-        let y = d.tcp_pos;
-        let y_dot = Vector3::new(d.tcp_twist[0], d.tcp_twist[1], d.tcp_twist[2]);
-        let omega = Vector3::new(d.tcp_twist[3], d.tcp_twist[4], d.tcp_twist[5]);
-        let q_t = crate::rotation::quat_from_matrix(&d.tcp_rot);
-        let f_t = if feedback {
-            Vector3::new(f_ext[0], f_ext[1], f_ext[2])
-        } else {
-            Vector3::zeros()
-        };
-        let f_r = if feedback {
-            Vector3::new(f_ext[3], f_ext[4], f_ext[5])
-        } else {
-            Vector3::zeros()
-        };
+        run(&ctx, &mut self.ws, &mut self.next, input)?;
+        std::mem::swap(&mut self.state, &mut self.next);
+        Ok(&self.state.tau)
+    }
+}
 
-        let s = &mut self.signals;
-        s.f_ext = f_ext.into();
-        s.manipulability = pinv.manipulability;
-        s.lambda_sq = pinv.lambda_sq;
-        s.tcp_pos = y.into();
-        s.tcp_quat = crate::rotation::quat_to_wxyz(&q_t);
-        s.active = None;
+/// The step's measured external wrench, what the laws feed back, and the force estimate.
+struct Forces<const N: usize> {
+    /// `[force; torque]` the impedance laws see (zero without feedback).
+    wrench: Vector6<f64>,
+    /// The joint torque the law cancels (zero without feedback).
+    tau: SVector<f64, N>,
+}
 
-        let p = self.params;
-        let tau = match self.mode {
-            Mode::GravityCompensation => {
-                let gc = p.gravity_comp;
-                let damp = Vector6::new(
-                    gc.d_t * y_dot.x,
-                    gc.d_t * y_dot.y,
-                    gc.d_t * y_dot.z,
-                    gc.d_r * omega.x,
-                    gc.d_r * omega.y,
-                    gc.d_r * omega.z,
-                );
-                let tau = d.gravity - d.jacobian.transpose() * damp - gc.d_joint * qd;
-                self.signals.v = [0.0; 6];
-                (
-                    self.signals.mu_t,
-                    self.signals.mu_r,
-                    self.signals.mu,
-                    self.signals.nu_t,
-                    self.signals.nu_r,
-                ) = (0.0, 0.0, 0.0, 1.0, 1.0);
-                tau
-            }
-            mode => {
-                let v = match mode {
-                    Mode::PathFollowing { path } => {
-                        let st = self.update_path(path, &y, &y_dot, &q_t);
-                        let (vt, vw) = virtual_input(
-                            &st,
-                            &p,
-                            &omega,
-                            &f_t,
-                            &f_r,
-                            self.paths[path].is_closed(),
-                            self.paths[path].length(),
-                            self.xi_par_d[path],
-                        );
-                        let sig = &mut self.signals;
-                        (sig.mu_t, sig.mu_r, sig.mu, sig.nu_t, sig.nu_r) = (1.0, 1.0, 1.0, 0.0, 0.0);
-                        sig.active = Some(path);
-                        sig.paths[path].mu_t = 1.0;
-                        sig.paths[path].mu_r = 1.0;
-                        sig.paths[path].mu = 1.0;
-                        stack(&vt, &vw)
-                    }
-                    Mode::SnapIn => self.snap_in(&y, &y_dot, &omega, &q_t, &f_t, &f_r),
-                    Mode::OrientationSnap => self.orientation_snap(&y_dot, &omega, &q_t, &f_t, &f_r),
-                    Mode::PathSwitch => {
-                        self.path_switch(&q, &y, &y_dot, &q_t, &omega, &f_t, &f_r, &f_belief, f_est_valid)
-                    }
-                    Mode::GravityCompensation => Vector6::zeros(),
-                };
-                self.signals.v = v.into();
-                let d = &self.data;
-                let q_rest = self.q_rest.unwrap_or(q);
-                let v_n = nullspace_input(&q, &qd, &q_rest, self.model.q_min(), self.model.q_max(), &p.nullspace);
-                let qdd_n = project(&d.jacobian, &pinv.pinv, &v_n);
-                let tau_n = d.mass_matrix * qdd_n;
-                self.signals.tau_n.copy_from_slice(tau_n.as_slice());
-                let qdd = pinv.pinv * (v - d.jdot_qdot);
-                let mut tau = d.coriolis * qd + d.gravity + d.mass_matrix * qdd + tau_n;
-                if feedback {
-                    tau -= input.tau_ext;
+/// The steps 1-8 of the module docs on the state `st`.
+fn run<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &mut Workspace<N>,
+    st: &mut ControllerState<N>,
+    input: &ControllerInput<N>,
+) -> Result<(), ControlError> {
+    let p = ctx.params;
+    let dt = p.sample_time;
+    let (q, qd) = (input.q, input.qd);
+    if st.q_rest.is_none() {
+        st.q_rest = Some(q);
+    }
+    // 1. Model terms and the pseudoinverse.
+    compute_all_terms(ctx.model, &mut ws.data, &q, &qd);
+    let pinv = pseudoinverse(&ws.data.jacobian, &p.pseudoinverse).ok_or_else(|| {
+        ControlError::invalid(
+            "input.q",
+            format!("{:?}", q.as_slice()),
+            "a configuration with a finite Jacobian",
+        )
+    })?;
+    // 2. The observer with the torque commanded over the last period.
+    let belief = estimate(ctx, ws, st, &pinv, &qd);
+    // Cholesky factor of M, for the apparent mass and the entry's matched acceleration.
+    let mut chol = SMatrix::<f64, N, N>::zeros();
+    let chol_ok = pathsnap_models::cholesky(&ws.data.mass_matrix, &mut chol).is_ok();
+    // 3. The fed-back external wrench.
+    let f_ext: Vector6<f64> = pinv.pinv.transpose() * input.tau_ext;
+    let forces = feedback(ctx, ws, st, &input.tau_ext, &f_ext, chol_ok.then_some(&chol));
+    let tcp = Tcp::of(&ws.data, &forces.wrench);
+    let s = &mut st.signals;
+    s.f_ext = f_ext.into();
+    s.manipulability = pinv.manipulability;
+    s.lambda_sq = pinv.lambda_sq;
+    s.tcp_pos = tcp.pos.into();
+    s.tcp_quat = crate::rotation::quat_to_wxyz(&tcp.rot);
+    s.active = None;
+    s.mode = Some(ctx.mode);
+    // 4.-5. The mode's law.
+    let tau_law = match ctx.mode {
+        Mode::GravityCompensation => {
+            let s = &mut st.signals;
+            s.v = [0.0; 6];
+            (s.mu_t, s.mu_r, s.mu, s.nu_t, s.nu_r) = (0.0, 0.0, 0.0, 1.0, 1.0);
+            crate::gravity_comp::torque(&ws.data, &qd, &tcp, &p.gravity_comp)
+        }
+        mode => {
+            let v = match mode {
+                Mode::SnapIn => crate::snap_in::step(ctx, ws, st, &tcp),
+                Mode::OrientationSnap => crate::orientation_snap::step(ctx, ws, st, &tcp),
+                _ => {
+                    let acc_prev = if st.switch.start == Some(Start::Enter) && chol_ok {
+                        commanded_acceleration(&ws.data, &chol, &qd, st.last_tau.as_ref(), &forces.tau)
+                    } else {
+                        Vector6::zeros()
+                    };
+                    crate::path_switch::step(ctx, ws, st, &q, &tcp, &acc_prev, &belief)
                 }
-                tau
-            }
-        };
-        let mut tau = tau;
-        if let (Some(limit), Some(last)) = (p.torque_rate_limit, self.last_tau) {
-            tau = SVector::from_fn(|i, _| last[i] + (tau[i] - last[i]).clamp(-limit, limit));
-        }
-        if p.torque_saturation {
-            let max = self.model.tau_max();
-            tau = SVector::from_fn(|i, _| tau[i].clamp(-max[i], max[i]));
-        }
-        if !tau.iter().all(|x| x.is_finite()) {
-            return Err(ControlError::invalid(
-                "tau",
-                "non-finite",
-                "finite torques (the step was rejected)",
-            ));
-        }
-        self.tau = tau;
-        self.last_tau = Some(tau);
-        self.prev_twist = Some(self.data.tcp_twist);
-        self.time += dt;
-        self.signals.t = self.time;
-        Ok(&self.tau)
-    }
-
-    /// Updates path `i`'s state and its signals; returns the state.
-    fn update_path(
-        &mut self,
-        i: usize,
-        y: &Vector3<f64>,
-        y_dot: &Vector3<f64>,
-        q_t: &UnitQuaternion<f64>,
-    ) -> PathState {
-        let st = path_state(&self.paths[i], y, y_dot, q_t, self.warm[i]);
-        self.warm[i] = Some(st.projection.theta);
-        self.states[i] = Some(st);
-        let sig = &mut self.signals.paths[i];
-        sig.theta = st.projection.theta;
-        sig.xi = st.xi.into();
-        sig.xi_dot = st.xi_dot.into();
-        sig.d_t = st.d_t;
-        sig.d_r = st.d_r;
-        sig.alpha = st.projection.alpha;
-        sig.beyond_end = st.projection.clamped_at_end.is_some();
-        st
-    }
-
-    fn snap_in(
-        &mut self,
-        y: &Vector3<f64>,
-        y_dot: &Vector3<f64>,
-        omega: &Vector3<f64>,
-        q_t: &UnitQuaternion<f64>,
-        f_t: &Vector3<f64>,
-        f_r: &Vector3<f64>,
-    ) -> Vector6<f64> {
-        let p = self.params;
-        let sp = p.snap;
-        let (mut vt, mut vw) = (Vector3::zeros(), Vector3::zeros());
-        let (mut mu_t_sum, mut mu_r_sum, mut mu_sum) = (0.0, 0.0, 0.0);
-        let mut best = (0.5, None);
-        for i in 0..self.paths.len() {
-            let st = self.update_path(i, y, y_dot, q_t);
-            let mu_t = if self.paths[i].has_position() {
-                sigmoid_weight(st.d_t, sp.d0_t, sp.c_t)
-            } else {
-                0.0
             };
-            let mu_r = sigmoid_weight(st.d_r, sp.d0_r, sp.c_r);
-            let mu = combine(mu_t, mu_r, sp.combination);
-            let (vt_i, vw_i) = virtual_input(
-                &st,
-                &p,
-                omega,
-                f_t,
-                f_r,
-                self.paths[i].is_closed(),
-                self.paths[i].length(),
-                None,
-            );
-            let (wt, wr) = match sp.coupling {
-                Coupling::Coupled => (mu, mu),
-                Coupling::Decoupled => (mu_t, mu_r),
-            };
-            vt += wt * vt_i;
-            vw += wr * vw_i;
-            mu_t_sum += mu_t;
-            mu_r_sum += mu_r;
-            mu_sum += mu;
-            let k = &p.impedance.stiffness;
-            let e = st.xi - Vector3::from(p.setpoint.xi);
-            let sig = &mut self.signals.paths[i];
-            sig.mu_t = mu_t;
-            sig.mu_r = mu_r;
-            sig.mu = mu;
-            sig.attraction_t = wt * (k[1] * e[1]).hypot(k[2] * e[2]);
-            let active_weight = if sp.coupling == Coupling::Coupled {
-                mu
-            } else {
-                mu_t.max(mu_r)
-            };
-            if active_weight > best.0 {
-                best = (active_weight, Some(i));
-            }
+            st.signals.v = v.into();
+            let d = &ws.data;
+            let q_rest = st.q_rest.unwrap_or(q);
+            let v_n = nullspace_input(&q, &qd, &q_rest, ctx.model.q_min(), ctx.model.q_max(), &p.nullspace);
+            let tau_n = d.mass_matrix * project(&d.jacobian, &pinv.pinv, &v_n);
+            st.signals.tau_n.copy_from_slice(tau_n.as_slice());
+            let qdd = pinv.pinv * (v - d.jdot_qdot);
+            d.coriolis * qd + d.gravity + d.mass_matrix * qdd + tau_n - forces.tau
         }
-        let (nu_t, nu_r) = match sp.coupling {
-            Coupling::Coupled => {
-                let nu = damping_weight(mu_sum, sp.c_dam_t);
-                (nu, damping_weight(mu_sum, sp.c_dam_r))
-            }
-            Coupling::Decoupled => (
-                damping_weight(mu_t_sum, sp.c_dam_t),
-                damping_weight(mu_r_sum, sp.c_dam_r),
-            ),
-        };
-        vt += nu_t * (f_t / sp.free_mass_t - Vector3::from(sp.d_dam_t).component_mul(y_dot));
-        vw += nu_r * (f_r / sp.free_inertia_r - Vector3::from(sp.d_dam_r).component_mul(omega));
-        let s = &mut self.signals;
-        (s.mu_t, s.mu_r, s.mu, s.nu_t, s.nu_r, s.active) = (mu_t_sum, mu_r_sum, mu_sum, nu_t, nu_r, best.1);
-        stack(&vt, &vw)
+    };
+    // 6. The joint-limit guard.
+    let d = &ws.data;
+    let tau_lim = guard_torque(
+        &d.mass_matrix,
+        &q,
+        &qd,
+        ctx.model.q_min(),
+        ctx.model.q_max(),
+        &p.joint_limits,
+    );
+    st.signals.tau_limit.copy_from_slice(tau_lim.as_slice());
+    let tau_law = tau_law + tau_lim;
+    // 7. The hand-over blend.
+    let mut tau = st
+        .handover
+        .apply(st.time, dt, &tau_law, st.last_tau.as_ref(), &p.handover);
+    st.signals.handover_weight = st.handover.weight(st.time);
+    // 8. Rate limit, torque limits, finiteness.
+    if let (Some(limit), Some(last)) = (p.torque_rate_limit, st.last_tau) {
+        tau = SVector::from_fn(|i, _| last[i] + (tau[i] - last[i]).clamp(-limit, limit));
     }
+    if p.torque_saturation {
+        let max = ctx.model.tau_max();
+        tau = SVector::from_fn(|i, _| tau[i].clamp(-max[i], max[i]));
+    }
+    if !tau.iter().all(|x| x.is_finite()) {
+        return Err(ControlError::invalid(
+            "tau",
+            "non-finite",
+            "finite torques (the step was rejected)",
+        ));
+    }
+    st.tau = tau;
+    st.last_tau = Some(tau);
+    st.last_q = Some(q);
+    st.prev_twist = Some(ws.data.tcp_twist);
+    st.time += dt;
+    st.signals.t = st.time;
+    Ok(())
+}
 
-    /// One Path Switch step; returns the Cartesian virtual input.
-    #[allow(clippy::too_many_arguments)]
-    fn path_switch(
-        &mut self,
-        q: &SVector<f64, N>,
-        y: &Vector3<f64>,
-        y_dot: &Vector3<f64>,
-        q_t: &UnitQuaternion<f64>,
-        omega: &Vector3<f64>,
-        f_t: &Vector3<f64>,
-        f_r: &Vector3<f64>,
-        f_belief: &Vector3<f64>,
-        f_valid: bool,
-    ) -> Vector6<f64> {
-        let p = self.params;
-        let t = self.time;
-        let n = self.paths.len();
-        // Path states of every path (distances for the belief system, the active PFC).
-        for i in 0..n {
-            self.update_path(i, y, y_dot, q_t);
-        }
-        if self.switch.needs_init {
-            let closest = (0..n)
-                .min_by(|&a, &b| self.signals.paths[a].d_t.total_cmp(&self.signals.paths[b].d_t))
-                .unwrap_or(0);
-            self.switch.active = closest;
-            self.switch.beliefs.reset_to(closest);
-            self.switch.needs_init = false;
-            self.xi_par_d[closest] = None;
-        }
-        let v = if let Some((traj, to)) = self.switch.transition {
-            if t >= traj.t1() {
-                // Hand over to the new path's controller; its tangential set point starts where
-                // the TCP is (Section 4.2.2).
-                let from = self.switch.active;
-                self.switch.active = to;
-                self.switch.transition = None;
-                self.switch.beliefs.reset_to(to);
-                self.switch.refused = None;
-                self.xi_par_d[to] = self.states[to].map(|s| s.xi[0]);
-                let _ = from;
-                self.switch.push_event(SwitchEvent::Completed { t, path: to });
-                self.path_following_input(to, omega, f_t, f_r)
-            } else {
-                let (v, k) = tracking_input(&traj, t, &p, y, y_dot, q_t, omega, f_t, f_r);
-
-                self.signals.kappa_pos = k.pos.into();
-                self.signals.kappa_quat = crate::rotation::quat_to_wxyz(&k.rot);
-                self.signals.transition_progress = ((t - traj.t0) / traj.duration).clamp(0.0, 1.0);
-                v
-            }
+/// The momentum observer (4.25), the TCP wrench estimate (4.27) with the optional low-pass,
+/// and the force the belief system takes (threshold and deadband, Section 4.2.1).
+fn estimate<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &Workspace<N>,
+    st: &mut ControllerState<N>,
+    pinv: &Pseudoinverse<N>,
+    qd: &SVector<f64, N>,
+) -> BeliefForce {
+    let p = ctx.params;
+    let dt = p.sample_time;
+    let d = &ws.data;
+    let tau_prev = st.last_tau.unwrap_or_else(SVector::zeros);
+    let tau_est = st.observer.update(
+        p.observer.gain,
+        dt,
+        &d.mass_matrix,
+        &d.coriolis,
+        &d.gravity,
+        qd,
+        &tau_prev,
+    );
+    let mut f_est: Vector6<f64> = pinv.pinv.transpose() * tau_est;
+    let op = p.observer;
+    if let Some(hz) = op.lowpass_hz {
+        let a = 1.0 - (-std::f64::consts::TAU * hz * dt).exp();
+        let w = &mut st.observer.wrench_filtered;
+        *w += a * (f_est - *w);
+        f_est = *w;
+    }
+    let f_t = Vector3::new(f_est[0], f_est[1], f_est[2]);
+    let f_mag = (f_t.norm() - op.deadband).max(0.0);
+    let valid = f_mag > op.force_threshold;
+    st.signals.f_est = f_est.into();
+    st.signals.f_est_valid = valid;
+    BeliefForce {
+        force: if f_t.norm() > 0.0 {
+            f_t * (f_mag / f_t.norm())
         } else {
-            let active = self.switch.active;
-            let states = &self.signals.paths;
-            update_beliefs(
-                &mut self.switch,
-                &self.paths,
-                y,
-                f_belief,
-                f_valid,
-                |i| states[i].d_t,
-                &p,
-                p.sample_time,
-            );
-            let v = self.path_following_input(active, omega, f_t, f_r);
-            // A non-active belief above the threshold starts a transition.
-            let winner = self.switch.beliefs.leader();
-            if let Some(r) = self.switch.refused {
-                if self.switch.beliefs.b[r] <= p.switch.b_th {
-                    self.switch.refused = None;
-                }
-            }
-            if winner != active && self.switch.beliefs.b[winner] > p.switch.b_th && self.switch.refused != Some(winner)
-            {
-                self.start_transition(q, active, winner, y, y_dot, q_t, omega, f_t, f_r);
-            }
-            v
-        };
-        let sig = &mut self.signals;
-        let sw = &self.switch;
-        sig.beliefs.copy_from_slice(&sw.beliefs.b);
-        sig.belief_rates.copy_from_slice(&sw.beliefs.rates);
-        for i in 0..n {
-            sig.candidate[i] = sw.candidates[i].is_some();
-            sig.candidate_theta[i] = sw.candidates[i].map_or(f64::NAN, |c| c.theta);
-            sig.switching_force[i] = sw.switching_force[i].into();
-            sig.force_mismatch[i] = sw.mismatch[i];
-            let on = sw.transition.is_none() && i == sw.active;
-            sig.paths[i].mu = if on { 1.0 } else { 0.0 };
-            sig.paths[i].mu_t = sig.paths[i].mu;
-            sig.paths[i].mu_r = sig.paths[i].mu;
-        }
-        sig.in_transition = sw.transition.is_some();
-        if !sig.in_transition {
-            sig.transition_progress = 0.0;
-        }
-        sig.switch_active = if sw.transition.is_some() { None } else { Some(sw.active) };
-        sig.active = sig.switch_active;
-        sig.event_count = sw.event_count;
-        sig.last_event = sw.last_event;
-        (sig.mu_t, sig.mu_r, sig.mu, sig.nu_t, sig.nu_r) = if sig.in_transition {
-            (0.0, 0.0, 0.0, 0.0, 0.0)
-        } else {
-            (1.0, 1.0, 1.0, 0.0, 0.0)
-        };
-        v
-    }
-
-    fn path_following_input(
-        &self,
-        i: usize,
-        omega: &Vector3<f64>,
-        f_t: &Vector3<f64>,
-        f_r: &Vector3<f64>,
-    ) -> Vector6<f64> {
-        let Some(st) = self.states[i] else {
-            return Vector6::zeros();
-        };
-        let (vt, vw) = virtual_input(
-            &st,
-            &self.params,
-            omega,
-            f_t,
-            f_r,
-            self.paths[i].is_closed(),
-            self.paths[i].length(),
-            self.xi_par_d[i],
-        );
-        stack(&vt, &vw)
-    }
-
-    /// Plans the transition from `from` to `to` with the boundary conditions (4.47)-(4.62) and
-    /// the duration (4.71)-(4.74), unless the target is unreachable.
-    #[allow(clippy::too_many_arguments)]
-    fn start_transition(
-        &mut self,
-        q: &SVector<f64, N>,
-        from: usize,
-        to: usize,
-        y: &Vector3<f64>,
-        y_dot: &Vector3<f64>,
-        q_t: &UnitQuaternion<f64>,
-        omega: &Vector3<f64>,
-        f_t: &Vector3<f64>,
-        f_r: &Vector3<f64>,
-    ) {
-        let p = self.params;
-        let t = self.time;
-        let (Some(st), Some(st_to)) = (self.states[from], self.states[to]) else {
-            return;
-        };
-        // The target point: the constrained closest point if the push found one, else the
-        // unconstrained projection.
-        let theta = self.switch.candidates[to].map_or(st_to.projection.theta, |c| c.theta);
-        let end = end_boundary(&self.paths[to], theta, &p);
-        if p.switch.check_reachability && !reachable(&self.model, &mut self.ik_data, q, &end.pos, &end.rot) {
-            self.switch.push_event(SwitchEvent::Refused { t, to });
-            self.switch.refused = Some(to);
-            return;
-        }
-        // The TCP's acceleration now, from the measured twist of this and the last period
-        // (the observer's force estimate lags too much for the light wrist).
-        let xdd = match self.prev_twist {
-            Some(prev) => (self.data.tcp_twist - prev) / p.sample_time,
-            None => self.path_following_input(from, omega, f_t, f_r),
-        };
-        let start = start_boundary(
-            &self.paths[from],
-            &st,
-            &p,
-            y,
-            y_dot,
-            q_t,
-            omega,
-            &xdd,
-            f_t,
-            f_r,
-            self.xi_par_d[from],
-        );
-
-        let eps_to = crate::rotation::quat_error(q_t, &end.rot);
-        let dur = duration(
-            p.switch.c_t,
-            (end.pos - y).norm(),
-            p.switch.c_r,
-            eps_to.norm(),
-            p.switch.duration_floor,
-        );
-        let traj = Transition::plan(t, dur, &start, &end, p.switch.shape);
-
-        self.switch.transition = Some((traj, to));
-        // The trajectory point of this (first) transition step, so that every step with
-        // `in_transition` reports the point it tracks (at t0: the matched start pose).
-        let k = traj.eval(t);
-        self.signals.kappa_pos = k.pos.into();
-        self.signals.kappa_quat = crate::rotation::quat_to_wxyz(&k.rot);
-        self.signals.transition_progress = 0.0;
-        self.switch.push_event(SwitchEvent::Started {
-            t0: t,
-            t1: t + dur,
-            from,
-            to,
-        });
-    }
-
-    fn orientation_snap(
-        &mut self,
-        y_dot: &Vector3<f64>,
-        omega: &Vector3<f64>,
-        q_t: &UnitQuaternion<f64>,
-        f_t: &Vector3<f64>,
-        f_r: &Vector3<f64>,
-    ) -> Vector6<f64> {
-        let p = self.params;
-        let sp = p.snap;
-        let mut vw = Vector3::zeros();
-        let mut mu_r_sum = 0.0;
-        let mut best = (0.5, None);
-        let zero = Vector3::zeros();
-        for i in 0..self.grid.len() {
-            let st = path_state(&self.grid[i], &zero, &zero, q_t, None);
-            let mu_r = sigmoid_weight(st.d_r, sp.d0_r, sp.c_r);
-            self.signals.orientation_mu_r[i] = mu_r;
-            self.signals.orientation_d_r[i] = st.d_r;
-            self.grid_states[i] = Some(st);
-            mu_r_sum += mu_r;
-            if mu_r > 1e-12 {
-                vw += mu_r * rotational_input(&st, &p, omega, f_r);
-            }
-            if mu_r > best.0 {
-                best = (mu_r, Some(i));
-            }
-        }
-        // No translational path: mu_t = 0, so the translation is only damped (4.12).
-        let nu_t = damping_weight(0.0, sp.c_dam_t);
-        let nu_r = damping_weight(mu_r_sum, sp.c_dam_r);
-        let vt = nu_t * (f_t / sp.free_mass_t - Vector3::from(sp.d_dam_t).component_mul(y_dot));
-        vw += nu_r * (f_r / sp.free_inertia_r - Vector3::from(sp.d_dam_r).component_mul(omega));
-        let s = &mut self.signals;
-        (s.mu_t, s.mu_r, s.mu, s.nu_t, s.nu_r, s.active) = (0.0, mu_r_sum, mu_r_sum, nu_t, nu_r, best.1);
-        stack(&vt, &vw)
+            f_t
+        },
+        valid,
     }
 }
 
-fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
-    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
-}
-
-/// The rotational virtual input of (3.38): `omega_D_dot + (M_r)^-1 (f_r - D_r (w - w_D) - K_r eps)`.
-fn rotational_input(st: &PathState, p: &ControllerParams, omega: &Vector3<f64>, f_r: &Vector3<f64>) -> Vector3<f64> {
+/// What the laws feed back: nothing without feedback; with it the measured wrench, its
+/// translational part low-passed within the passivity bound ([`crate::feedback`]).
+fn feedback<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &Workspace<N>,
+    st: &mut ControllerState<N>,
+    tau_ext: &SVector<f64, N>,
+    f_ext: &Vector6<f64>,
+    chol: Option<&SMatrix<f64, N, N>>,
+) -> Forces<N> {
+    let p = ctx.params;
+    if !p.tau_ext_feedback || ctx.mode == Mode::GravityCompensation {
+        st.feedback.force = None;
+        return Forces {
+            wrench: Vector6::zeros(),
+            tau: SVector::zeros(),
+        };
+    }
+    if !p.feedback.passive {
+        return Forces {
+            wrench: *f_ext,
+            tau: *tau_ext,
+        };
+    }
+    let j_t = ws.data.jacobian.fixed_rows::<3>(0).into_owned();
+    let m = chol.map_or(f64::INFINITY, |l| largest_apparent_mass(l, &j_t));
     let imp = &p.impedance;
-    let dw = omega - st.omega_d;
-    Vector3::from_fn(|i, _| {
-        st.omega_d_dot[i] + (f_r[i] - imp.damping[3 + i] * dw[i] - imp.stiffness[3 + i] * st.eps[i]) / imp.mass[3 + i]
-    })
+    let traj = &p.switch.trajectory;
+    let sp = &p.snap;
+    let in_transition = st.switch.transition.is_some();
+    let w_c = passive_cutoff(
+        m,
+        (0..3).flat_map(|i| {
+            let path = (imp.mass[i], imp.damping[i]);
+            let tracking = (traj.mass[i], traj.damping[i]);
+            let free = (sp.free_mass_t, sp.free_mass_t * sp.d_dam_t[i]);
+            match ctx.mode {
+                Mode::PathFollowing { .. } | Mode::PathSwitch if in_transition => [Some(tracking), None],
+                Mode::PathFollowing { .. } | Mode::PathSwitch => [Some(path), Some(tracking)],
+                Mode::SnapIn => [Some(path), Some(free)],
+                _ => [Some(free), None],
+            }
+            .into_iter()
+            .flatten()
+        }),
+    )
+    .min(std::f64::consts::TAU * p.feedback.max_cutoff_hz);
+    let f_t = Vector3::new(f_ext[0], f_ext[1], f_ext[2]);
+    let f_f = st.feedback.filter(&f_t, w_c, p.sample_time);
+    let mut wrench = *f_ext;
+    wrench.fixed_rows_mut::<3>(0).copy_from(&f_f);
+    Forces {
+        wrench,
+        tau: tau_ext - j_t.transpose() * (f_t - f_f),
+    }
 }
 
-/// The path's virtual input (3.38) in Cartesian form (4.4): `(v_t, v_w)`. `xi_par_d`
-/// overrides the tangential set point.
-#[allow(clippy::too_many_arguments)]
-pub fn virtual_input(
-    st: &PathState,
-    p: &ControllerParams,
-    omega: &Vector3<f64>,
-    f_t: &Vector3<f64>,
-    f_r: &Vector3<f64>,
-    closed: bool,
-    length: f64,
-    xi_par_d: Option<f64>,
-) -> (Vector3<f64>, Vector3<f64>) {
-    let vw = rotational_input(st, p, omega, f_r);
-    if st.d_t.is_infinite() {
-        return (Vector3::zeros(), vw);
-    }
-    let imp = &p.impedance;
-    let sp = &p.setpoint;
-    let e = crate::path_coordinates::path_error(st, &Vector3::from(sp.xi), xi_par_d, closed, length);
-    let ed = st.xi_dot - Vector3::from(sp.xi_dot);
-    let f_hat = st.b_inv_t(f_t);
-    let v_xi = Vector3::from_fn(|i, _| {
-        sp.xi_ddot[i] + (f_hat[i] - imp.damping[i] * ed[i] - imp.stiffness[i] * e[i]) / imp.mass[i]
-    });
-    (st.b_inv(&(v_xi - st.bdot_ydot)), vw)
-}
-
-/// `J M^-1 tau` for checks: the TCP acceleration a torque causes.
-pub fn tcp_acceleration_of<const N: usize>(data: &Data<N>, tau: &SVector<f64, N>) -> Vector6<f64> {
-    let mut l = SMatrix::<f64, N, N>::zeros();
-    let mut x = *tau;
-    if pathsnap_models::cholesky(&data.mass_matrix, &mut l).is_ok() {
-        pathsnap_models::cholesky_solve(&l, &mut x);
-    }
-    data.jacobian * x
+/// The TCP acceleration `[y_ddot; omega_dot] = J M^-1 (tau - n + tau_fb) + Jdot qdot` that the
+/// last torque commands at this state (`tau = n` before the first step).
+fn commanded_acceleration<const N: usize>(
+    d: &Data<N>,
+    chol: &SMatrix<f64, N, N>,
+    qd: &SVector<f64, N>,
+    last: Option<&SVector<f64, N>>,
+    tau_fb: &SVector<f64, N>,
+) -> Vector6<f64> {
+    let n = d.coriolis * qd + d.gravity;
+    let mut x = last.map_or_else(SVector::zeros, |t| t - n) + tau_fb;
+    pathsnap_models::cholesky_solve(chol, &mut x);
+    d.jacobian * x + d.jdot_qdot
 }

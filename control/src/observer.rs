@@ -29,7 +29,52 @@ pub struct ObserverState<const N: usize> {
     pub wrench_filtered: Vector6<f64>,
 }
 
-/// The momentum observer.
+impl<const N: usize> ObserverState<N> {
+    /// The state before the first step.
+    pub fn new() -> Self {
+        Self {
+            p_prev: None,
+            drift_prev: SVector::zeros(),
+            tau_est: SVector::zeros(),
+            bias: SVector::zeros(),
+            wrench_filtered: Vector6::zeros(),
+        }
+    }
+
+    /// One observer step with gain `K_O = gain I` at the measured state: `mass`, `coriolis`,
+    /// `gravity` at `(q, qdot)`, `tau_applied` the torque commanded over the last period of
+    /// length `dt`. Returns the estimated external joint torque (bias removed).
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        gain: f64,
+        dt: f64,
+        mass: &SMatrix<f64, N, N>,
+        coriolis: &SMatrix<f64, N, N>,
+        gravity: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau_applied: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let p = mass * qd;
+        let drift = coriolis.tr_mul(qd) - gravity;
+        if let Some(p_prev) = self.p_prev {
+            let raw = (p - p_prev) / dt - 0.5 * (drift + self.drift_prev) - tau_applied;
+            let alpha = 1.0 - (-gain * dt).exp();
+            self.tau_est += alpha * (raw - self.tau_est);
+        }
+        self.p_prev = Some(p);
+        self.drift_prev = drift;
+        self.tau_est - self.bias
+    }
+}
+
+impl<const N: usize> Default for ObserverState<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The momentum observer (a gain and its state; the controller keeps the two apart).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MomentumObserver<const N: usize> {
     /// Observer gain `K_O = k I` [1/s].
@@ -38,16 +83,11 @@ pub struct MomentumObserver<const N: usize> {
 }
 
 impl<const N: usize> MomentumObserver<N> {
+    /// An observer with gain `K_O = gain I` [1/s] before its first step.
     pub fn new(gain: f64) -> Self {
         Self {
             gain,
-            state: ObserverState {
-                p_prev: None,
-                drift_prev: SVector::zeros(),
-                tau_est: SVector::zeros(),
-                bias: SVector::zeros(),
-                wrench_filtered: Vector6::zeros(),
-            },
+            state: ObserverState::new(),
         }
     }
 
@@ -63,17 +103,8 @@ impl<const N: usize> MomentumObserver<N> {
         qd: &SVector<f64, N>,
         tau_applied: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        let p = mass * qd;
-        let drift = coriolis.tr_mul(qd) - gravity;
-        let s = &mut self.state;
-        if let Some(p_prev) = s.p_prev {
-            let raw = (p - p_prev) / dt - 0.5 * (drift + s.drift_prev) - tau_applied;
-            let alpha = 1.0 - (-self.gain * dt).exp();
-            s.tau_est += alpha * (raw - s.tau_est);
-        }
-        s.p_prev = Some(p);
-        s.drift_prev = drift;
-        s.tau_est - s.bias
+        self.state
+            .update(self.gain, dt, mass, coriolis, gravity, qd, tau_applied)
     }
 
     /// Takes the current estimate as a constant bias (call at rest with no contact): model

@@ -370,13 +370,27 @@ pub struct ControllerParams {
     pub tau_ext_feedback: bool,
     /// Saturate the output at the robot's torque limits.
     pub torque_saturation: bool,
-    /// Optional largest per-step change of any joint torque [Nm]; off for replication.
+    /// Optional largest per-step change of any joint torque [Nm]; off for replication. A
+    /// safety net only: the hand-over blend keeps the torque smooth without it.
     pub torque_rate_limit: Option<f64>,
+    /// How the measured external torque is fed back when `tau_ext_feedback` is on.
+    #[serde(default)]
+    pub feedback: crate::feedback::FeedbackParams,
+    /// The blend that carries the torque over a change of the control law.
+    #[serde(default)]
+    pub handover: crate::handover::HandoverParams,
+    /// The joint-limit guard of every mode.
+    #[serde(default)]
+    pub joint_limits: crate::joint_limits::JointLimitParams,
 }
 
 impl ControllerParams {
+    /// The checks every mode needs.
     pub fn validate_common(&self) -> Result<(), ControlError> {
         self.nullspace.validate()?;
+        self.feedback.validate()?;
+        self.handover.validate()?;
+        self.joint_limits.validate()?;
         self.pseudoinverse.validate()?;
         self.gravity_comp.validate()?;
         check_finite("setpoint.xi", &self.setpoint.xi)?;
@@ -512,6 +526,9 @@ impl Preset {
             tau_ext_feedback: false,
             torque_saturation: true,
             torque_rate_limit: None,
+            feedback: crate::feedback::FeedbackParams::default(),
+            handover: crate::handover::HandoverParams::default(),
+            joint_limits: crate::joint_limits::JointLimitParams::default(),
         };
         match self {
             Preset::TeachIn => ControllerParams {

@@ -1,67 +1,129 @@
-//! The Path Switch mode (Section 4.2): the TCP follows the active path; the momentum
-//! observer's force estimate drives the belief system through the candidate search; a belief
-//! above `b_th` starts a transition whose boundary conditions at t0 match the path
-//! controller's torque (4.47)-(4.49); at t1 the new path's controller takes over.
+//! The modes that hold the TCP on a path: path following (Chapter 3) and the Path Switch
+//! (Section 4.2).
+//!
+//! The TCP follows the active path; in the Path Switch the momentum observer's force estimate
+//! drives the belief system through the candidate search; a belief above `b_th` starts a
+//! transition (TTC) whose boundary conditions at t0 match the path controller's torque
+//! (4.47)-(4.49); at t1 the new path's controller takes over.
+//!
+//! Entering either mode at run time from anywhere else (gravity compensation, Snap-In,
+//! Orientation Snap, another path) starts the same way the Path Switch reaches a path: a
+//! transition from the TCP's current pose and twist to the closest point of the target path,
+//! its start matched to the torque commanded before ([`crate::boundary::matched_start`]). A
+//! controller constructed in one of these modes starts its path controller directly.
+//!
+//! The reachability check of a switch's target runs a few inverse-kinematics iterations per
+//! step ([`crate::reachability`]); the active path controller runs meanwhile.
 
-use nalgebra::{SVector, UnitQuaternion, Vector3, Vector6};
-use pathsnap_models::{forward_kinematics, kinematics::tcp_jacobian, Data, RobotModel};
+use nalgebra::{SVector, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::belief::Beliefs;
+use crate::boundary::{end_boundary, matched_start, start_boundary, tracking_input};
 use crate::candidates::{constrained_closest, Candidate};
+use crate::impedance::{stack, virtual_input, Tcp};
+use crate::mode::Mode;
 use crate::params::ControllerParams;
 use crate::path::Path;
-use crate::path_coordinates::PathState;
-use crate::rotation::quat_error;
-use crate::transition::{rotation_with_error, Boundary, Shape, Transition};
+use crate::reachability::{IkSearch, Reach, IK_ITERATIONS_PER_STEP};
+pub use crate::signals::SwitchEvent;
+use crate::state::{update_path, ControllerState, StepContext, Workspace};
+use crate::transition::{duration, Transition};
 
-/// Something the Path Switch did.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "event", rename_all = "snake_case")]
-pub enum SwitchEvent {
-    /// A transition from `from` to `to` started at `t0` and will end at `t1` (0-based paths).
-    Started { t0: f64, t1: f64, from: usize, to: usize },
-    /// The transition ended; `path` is active.
-    Completed { t: f64, path: usize },
-    /// A transition to `to` was not started: its target pose is unreachable.
-    Refused { t: f64, to: usize },
+/// How a path-holding mode begins at its next step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Start {
+    /// Start the path controller at once (a controller constructed in this mode).
+    Direct,
+    /// Enter the path with a transition, unless its controller already runs (a mode change).
+    Enter,
 }
 
-/// Path Switch state.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The state of the path-holding modes (the Path Switch's beliefs and transitions; the
+/// transitions that enter a path).
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct SwitchState {
+    /// The active path.
     pub active: usize,
+    /// The beliefs (4.35).
     pub beliefs: Beliefs,
+    /// The running transition and its target path.
     pub transition: Option<(Transition, usize)>,
+    /// The running transition enters a path from off the paths (a mode change) rather than
+    /// switching between two paths.
+    pub entering: bool,
+    /// Desired belief rates (4.34)/(4.38).
     pub(crate) bhat: Vec<f64>,
+    /// Candidates (4.30) of the last step.
     pub(crate) candidates: Vec<Option<Candidate>>,
+    /// Switching forces (4.37).
     pub(crate) switching_force: Vec<Vector3<f64>>,
+    /// Force mismatches (4.38).
     pub(crate) mismatch: Vec<f64>,
-    /// Events so far and the latest one.
+    /// Events so far.
     pub event_count: u64,
+    /// The latest event.
     pub last_event: Option<SwitchEvent>,
-    /// Set by a mode change into Path Switch: pick the closest path at the next step.
-    pub(crate) needs_init: bool,
+    /// Set by construction or a mode change: how to begin at the next step.
+    pub(crate) start: Option<Start>,
     /// A target whose transition was refused: not planned again until its belief falls below
     /// the threshold.
     pub refused: Option<usize>,
+    /// The path whose controller produced the last step's torque (no transition running).
+    pub following: Option<usize>,
+    /// A switch whose target's reachability is being checked: the target path and theta-bar*.
+    pub planning: Option<(usize, f64)>,
 }
 
+crate::clone_reusing!(SwitchState {
+    active,
+    beliefs,
+    transition,
+    entering,
+    bhat,
+    candidates,
+    switching_force,
+    mismatch,
+    event_count,
+    last_event,
+    start,
+    refused,
+    following,
+    planning,
+});
+
 impl SwitchState {
+    /// The state for `n` paths, beginning directly at the next step.
     pub fn new(n: usize) -> Self {
         Self {
             active: 0,
             beliefs: Beliefs::one_hot(n, 0),
             transition: None,
+            entering: false,
             bhat: vec![0.0; n],
             candidates: vec![None; n],
             switching_force: vec![Vector3::zeros(); n],
             mismatch: vec![0.0; n],
             event_count: 0,
             last_event: None,
-            needs_init: true,
+            start: Some(Start::Direct),
             refused: None,
+            following: None,
+            planning: None,
         }
+    }
+
+    /// The length of every per-path vector, named (a restored snapshot must match).
+    pub fn lengths(&self) -> [(&'static str, usize); 6] {
+        [
+            ("switch.beliefs", self.beliefs.b.len()),
+            ("switch.belief_rates", self.beliefs.rates.len()),
+            ("switch.bhat", self.bhat.len()),
+            ("switch.candidates", self.candidates.len()),
+            ("switch.switching_force", self.switching_force.len()),
+            ("switch.mismatch", self.mismatch.len()),
+        ]
     }
 
     pub(crate) fn push_event(&mut self, e: SwitchEvent) {
@@ -117,181 +179,331 @@ pub fn update_beliefs(
     st.beliefs.update(dt, &st.bhat);
 }
 
-/// The trajectory's start (4.47)-(4.49) matching the path controller of the active path at t0:
-/// with diagonal impedances and `J J_hat^+ = blockdiag(B^-1, I)` (4.15) each line decouples.
-/// `f_t`, `f_r` are the feedback wrench terms (zero without feedback).
-///
-/// For [`Shape::JerkMatched`] the jerk and angular jerk at t0 are chosen so that the time
-/// derivative of the trajectory controller's virtual input equals the path controller's, both
-/// evaluated by central differences along the TCP's motion with the acceleration `xdd` (the
-/// commanded task acceleration plus, without feedback, the observed external force's share).
-#[allow(clippy::too_many_arguments)]
-pub fn start_boundary(
-    path: &Path,
-    st: &PathState,
-    p: &ControllerParams,
-    y: &Vector3<f64>,
-    y_dot: &Vector3<f64>,
-    q_t: &UnitQuaternion<f64>,
-    omega: &Vector3<f64>,
-    xdd: &Vector6<f64>,
-    f_t: &Vector3<f64>,
-    f_r: &Vector3<f64>,
-    xi_d_par: Option<f64>,
-) -> Boundary {
-    let (m, d, k) = (&p.impedance.mass, &p.impedance.damping, &p.impedance.stiffness);
-    let (mk, dk, kk) = (
-        &p.switch.trajectory.mass,
-        &p.switch.trajectory.damping,
-        &p.switch.trajectory.stiffness,
-    );
-    let sp = &p.setpoint;
-    let e = crate::path_coordinates::path_error(st, &Vector3::from(sp.xi), xi_d_par, path.is_closed(), path.length());
-    let ed = st.xi_dot - Vector3::from(sp.xi_dot);
-    let spring = st.b_inv(&Vector3::from_fn(|i, _| k[i] / m[i] * e[i]));
-    let damper = st.b_inv(&Vector3::from_fn(|i, _| d[i] / m[i] * ed[i]));
-    let f_hat = st.b_inv_t(f_t);
-    let ff = st.b_inv(&(Vector3::from(sp.xi_ddot) - st.bdot_ydot + Vector3::from_fn(|i, _| f_hat[i] / m[i])));
-    let pos = y - Vector3::from_fn(|i, _| mk[i] / kk[i] * spring[i]);
-    let vel = y_dot - Vector3::from_fn(|i, _| mk[i] / dk[i] * damper[i]);
-    let acc = ff - Vector3::from_fn(|i, _| f_t[i] / mk[i]);
-    let eps_k = Vector3::from_fn(|i, _| mk[3 + i] / kk[3 + i] * k[3 + i] / m[3 + i] * st.eps[i]);
-    let dw = omega - st.omega_d;
-    let omega_k = omega - Vector3::from_fn(|i, _| mk[3 + i] / dk[3 + i] * d[3 + i] / m[3 + i] * dw[i]);
-    let omega_dot_k = st.omega_d_dot + Vector3::from_fn(|i, _| f_r[i] / m[3 + i] - f_r[i] / mk[3 + i]);
-    let rot = rotation_with_error(q_t, &eps_k);
-    let mut b = Boundary {
-        pos,
-        vel,
-        acc,
-        rot,
-        omega: omega_k,
-        omega_dot: omega_dot_k,
-        jerk: Vector3::zeros(),
-        omega_ddot: Vector3::zeros(),
+/// The observer's force estimate as the belief system takes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeliefForce {
+    /// The estimated TCP force after the deadband [N].
+    pub force: Vector3<f64>,
+    /// Whether it passes the threshold (Section 4.2.1).
+    pub valid: bool,
+}
+
+/// The path controller's virtual input for path `i` (zero before its first state).
+pub(crate) fn path_input<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &Workspace<N>,
+    st: &ControllerState<N>,
+    i: usize,
+    tcp: &Tcp,
+) -> Vector6<f64> {
+    let Some(ps) = ws.states[i] else {
+        return Vector6::zeros();
     };
-    if p.switch.shape == Shape::JerkMatched {
-        let h = 1e-4;
-        let ydd = Vector3::new(xdd[0], xdd[1], xdd[2]);
-        let wd = Vector3::new(xdd[3], xdd[4], xdd[5]);
-        let shifted = |sgn: f64| {
-            let dt = sgn * h;
-            let ys = y + dt * y_dot + 0.5 * dt * dt * ydd;
-            let yds = y_dot + dt * ydd;
-            let ws = omega + dt * wd;
-            let qs = UnitQuaternion::from_scaled_axis(dt * omega + 0.5 * dt * dt * wd) * q_t;
-            let sts = crate::path_coordinates::path_state(path, &ys, &yds, &qs, Some(st.projection.theta));
-            let (vt, vw) =
-                crate::controller::virtual_input(&sts, p, &ws, f_t, f_r, path.is_closed(), path.length(), xi_d_par);
-            // The trajectory controller's input without the (unknown) jerk terms.
-            let ks = b.pos + dt * b.vel + 0.5 * dt * dt * b.acc;
-            let kds = b.vel + dt * b.acc;
-            let wks = b.omega + dt * b.omega_dot;
-            let qks = UnitQuaternion::from_scaled_axis(dt * b.omega + 0.5 * dt * dt * b.omega_dot) * b.rot;
-            let eps = quat_error(&qs, &qks);
-            let gt = Vector3::from_fn(|i, _| (f_t[i] - dk[i] * (yds[i] - kds[i]) - kk[i] * (ys[i] - ks[i])) / mk[i]);
-            let gr = Vector3::from_fn(|i, _| (f_r[i] - dk[3 + i] * (ws[i] - wks[i]) - kk[3 + i] * eps[i]) / mk[3 + i]);
-            (vt - gt, vw - gr)
-        };
-        let (tp, rp) = shifted(1.0);
-        let (tm, rm) = shifted(-1.0);
-        b.jerk = (tp - tm) / (2.0 * h);
-        b.omega_ddot = (rp - rm) / (2.0 * h);
-    }
-    b
+    let path = &ctx.paths[i];
+    let (vt, vw) = virtual_input(
+        &ps,
+        ctx.params,
+        &tcp.omega,
+        &tcp.f_t,
+        &tcp.f_r,
+        path.is_closed(),
+        path.length(),
+        st.xi_par_d[i],
+    );
+    stack(&vt, &vw)
 }
 
-/// The trajectory's end (4.57)-(4.62): on the new path at `theta`, moving with the desired
-/// tangential speed and acceleration of the setpoint.
-pub fn end_boundary(path: &Path, theta: f64, p: &ControllerParams) -> Boundary {
-    let s = path.sample(theta);
-    let (v, a) = (p.setpoint.xi_dot[0], p.setpoint.xi_ddot[0]);
-    let speed = s.d1.norm();
-    let theta_dot = v / speed;
-    // xi_par_ddot = |sigma'| theta_ddot + (e_par . sigma'') theta_dot^2.
-    let theta_ddot = (a - s.e_par.dot(&s.d2) * theta_dot * theta_dot) / speed;
-    Boundary {
-        pos: s.pos,
-        vel: s.e_par * v,
-        acc: s.de_par * theta_dot * v + s.e_par * a,
-        rot: s.rot,
-        omega: s.w * theta_dot,
-        omega_dot: s.dw * theta_dot * theta_dot + s.w * theta_ddot,
-        jerk: Vector3::zeros(),
-        omega_ddot: Vector3::zeros(),
-    }
-}
-
-/// The trajectory-tracking virtual input of (4.44) in Cartesian form.
-#[allow(clippy::too_many_arguments)]
-pub fn tracking_input(
-    traj: &Transition,
-    t: f64,
-    p: &ControllerParams,
-    y: &Vector3<f64>,
-    y_dot: &Vector3<f64>,
-    q_t: &UnitQuaternion<f64>,
-    omega: &Vector3<f64>,
-    f_t: &Vector3<f64>,
-    f_r: &Vector3<f64>,
-) -> (Vector6<f64>, crate::transition::TrajectoryPoint) {
-    let k = traj.eval(t);
-    let imp = &p.switch.trajectory;
-    let eps = quat_error(q_t, &k.rot);
-    let ep = y - k.pos;
-    let ev = y_dot - k.vel;
-    let ew = omega - k.omega;
-    let v = Vector6::from_fn(|i, _| {
-        if i < 3 {
-            k.acc[i] + (f_t[i] - imp.damping[i] * ev[i] - imp.stiffness[i] * ep[i]) / imp.mass[i]
-        } else {
-            let j = i - 3;
-            k.omega_dot[j] + (f_r[j] - imp.damping[i] * ew[j] - imp.stiffness[i] * eps[j]) / imp.mass[i]
-        }
-    });
-    (v, k)
-}
-
-/// At most this many inverse-kinematics iterations per reachability check (~0.3 us each; a
-/// reachable target converges in ~10).
-const IK_ITERATIONS: usize = 100;
-
-/// Whether the pose `(pos, rot)` is reachable within the joint limits (with a 2 deg margin):
-/// damped least-squares inverse kinematics from `q` with joint-centring in the nullspace (at
-/// most [`IK_ITERATIONS`]). Uses `data` as scratch.
-pub fn reachable<const N: usize>(
-    model: &RobotModel<N>,
-    data: &mut Data<N>,
+/// One step of a path-holding mode ([`Mode::PathFollowing`] or [`Mode::PathSwitch`]): the
+/// Cartesian virtual input. `acc_prev` is the TCP acceleration the last torque commands
+/// (for a matched entry), `q` the measured joints.
+pub(crate) fn step<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &mut Workspace<N>,
+    st: &mut ControllerState<N>,
     q: &SVector<f64, N>,
-    pos: &Vector3<f64>,
-    rot: &UnitQuaternion<f64>,
-) -> bool {
-    let margin = 2f64.to_radians();
-    let (lo, hi) = (model.q_min().add_scalar(margin), model.q_max().add_scalar(-margin));
-    let mut q = q.zip_zip_map(&lo, &hi, |x, l, h| x.clamp(l, h));
-    for _ in 0..IK_ITERATIONS {
-        forward_kinematics(model, data, &q);
-        let q_t = crate::rotation::quat_from_matrix(&data.tcp_rot);
-        let e_p = pos - data.tcp_pos;
-        let e_r = (rot * q_t.inverse()).scaled_axis();
-        if e_p.norm() < 1e-4 && e_r.norm() < 1e-3 {
-            return true;
+    tcp: &Tcp,
+    acc_prev: &Vector6<f64>,
+    belief: &BeliefForce,
+) -> Vector6<f64> {
+    let p = ctx.params;
+    let t = st.time;
+    let switching = ctx.mode == Mode::PathSwitch;
+    // Path states: every path in the Path Switch (the belief system needs the distances),
+    // the followed one in path following.
+    match ctx.mode {
+        Mode::PathFollowing { path } => {
+            update_path(ctx, ws, st, path, tcp);
         }
-        let j = *tcp_jacobian(model, data, &q);
-        let e = Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
-        let jjt = j * j.transpose() + nalgebra::Matrix6::identity() * 1e-4;
-        let Some(chol) = jjt.cholesky() else { return false };
-        let mut dq = j.transpose() * chol.solve(&e);
-        // Secondary task in the nullspace: stay near the middle of the joint ranges, so the
-        // search does not get stuck at a limit when another elbow position reaches the pose.
-        let mid = 0.5 * (lo + hi);
-        let centre = (mid - q).component_div(&(hi - lo).map(|r| r * r)).scale(0.5);
-        dq += centre - j.transpose() * chol.solve(&(j * centre));
-        let n = dq.abs().max();
-        if n > 0.2 {
-            dq *= 0.2 / n;
+        _ => {
+            for i in 0..ctx.paths.len() {
+                update_path(ctx, ws, st, i, tcp);
+            }
         }
-        q = (q + dq).zip_zip_map(&lo, &hi, |x, l, h| x.clamp(l, h));
     }
-    false
+    if let Some(start) = st.switch.start.take() {
+        begin(ctx, ws, st, start, tcp, acc_prev);
+    }
+    let v = if let Some((traj, to)) = st.switch.transition {
+        if t >= traj.t1() {
+            // Hand over to the new path's controller; its tangential set point starts where
+            // the TCP is (Section 4.2.2).
+            let sw = &mut st.switch;
+            sw.active = to;
+            sw.transition = None;
+            sw.beliefs.reset_to(to);
+            sw.refused = None;
+            sw.push_event(if sw.entering {
+                SwitchEvent::Entered { t, path: to }
+            } else {
+                SwitchEvent::Completed { t, path: to }
+            });
+            sw.entering = false;
+            st.xi_par_d[to] = ws.states[to].map(|s| s.xi[0]);
+            st.handover.request();
+            path_input(ctx, ws, st, to, tcp)
+        } else {
+            let (v, k) = tracking_input(
+                &traj, t, p, &tcp.pos, &tcp.vel, &tcp.rot, &tcp.omega, &tcp.f_t, &tcp.f_r,
+            );
+            st.signals.kappa_pos = k.pos.into();
+            st.signals.kappa_quat = crate::rotation::quat_to_wxyz(&k.rot);
+            st.signals.transition_progress = ((t - traj.t0) / traj.duration).clamp(0.0, 1.0);
+            v
+        }
+    } else {
+        let active = st.switch.active;
+        if switching {
+            let sig = &st.signals.paths;
+            update_beliefs(
+                &mut st.switch,
+                ctx.paths,
+                &tcp.pos,
+                &belief.force,
+                belief.valid,
+                |i| sig[i].d_t,
+                p,
+                p.sample_time,
+            );
+        }
+        let v = path_input(ctx, ws, st, active, tcp);
+        if switching {
+            consider_switch(ctx, ws, st, q, tcp, active);
+        }
+        v
+    };
+    st.switch.following = if st.switch.transition.is_none() {
+        Some(st.switch.active)
+    } else {
+        None
+    };
+    write_signals(ctx, st);
+    v
+}
+
+/// The first step of a path-holding mode: choose the path (its own in path following, the
+/// closest in the Path Switch) and, when entering from elsewhere, plan the entry transition.
+fn begin<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &Workspace<N>,
+    st: &mut ControllerState<N>,
+    start: Start,
+    tcp: &Tcp,
+    acc_prev: &Vector6<f64>,
+) {
+    let target = match ctx.mode {
+        Mode::PathFollowing { path } => path,
+        _ => (0..ctx.paths.len())
+            .min_by(|&a, &b| st.signals.paths[a].d_t.total_cmp(&st.signals.paths[b].d_t))
+            .unwrap_or(0),
+    };
+    let sw = &mut st.switch;
+    let continuing = sw.following == Some(target) && sw.transition.is_none();
+    sw.active = target;
+    sw.beliefs.reset_to(target);
+    sw.refused = None;
+    sw.planning = None;
+    if continuing {
+        return;
+    }
+    sw.transition = None;
+    sw.entering = false;
+    st.xi_par_d[target] = None;
+    if start == Start::Direct {
+        return;
+    }
+    let Some(ps) = ws.states[target] else { return };
+    let p = ctx.params;
+    let t = st.time;
+    let start = matched_start(tcp, acc_prev, p);
+    let end = end_boundary(&ctx.paths[target], ps.projection.theta, p);
+    let eps_to = crate::rotation::quat_error(&tcp.rot, &end.rot);
+    let dur = duration(
+        p.switch.c_t,
+        (end.pos - tcp.pos).norm(),
+        p.switch.c_r,
+        eps_to.norm(),
+        p.switch.duration_floor,
+    );
+    let traj = Transition::plan(t, dur, &start, &end, p.switch.shape);
+    set_kappa(st, &traj, t);
+    let sw = &mut st.switch;
+    sw.transition = Some((traj, target));
+    sw.entering = true;
+    sw.push_event(SwitchEvent::Entering {
+        t0: t,
+        t1: t + dur,
+        to: target,
+    });
+}
+
+/// A non-active belief above the threshold checks its target's reachability (a few IK
+/// iterations per step) and then starts a transition.
+fn consider_switch<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &mut Workspace<N>,
+    st: &mut ControllerState<N>,
+    q: &SVector<f64, N>,
+    tcp: &Tcp,
+    active: usize,
+) {
+    let p = ctx.params;
+    let t = st.time;
+    let sw = &mut st.switch;
+    let winner = sw.beliefs.leader();
+    if let Some(r) = sw.refused {
+        if sw.beliefs.b[r] <= p.switch.b_th {
+            sw.refused = None;
+        }
+    }
+    if sw.planning.is_none() {
+        if winner == active || sw.beliefs.b[winner] <= p.switch.b_th || sw.refused == Some(winner) {
+            return;
+        }
+        let Some(st_to) = ws.states[winner] else { return };
+        // The target point: the constrained closest point if the push found one, else the
+        // unconstrained projection.
+        let theta = sw.candidates[winner].map_or(st_to.projection.theta, |c| c.theta);
+        sw.planning = Some((winner, theta));
+        st.ik = IkSearch::new(ctx.model, q);
+    }
+    let Some((to, theta)) = sw.planning else { return };
+    let end = end_boundary(&ctx.paths[to], theta, p);
+    let reach = if p.switch.check_reachability {
+        st.ik
+            .iterate(ctx.model, &mut ws.ik_data, &end.pos, &end.rot, IK_ITERATIONS_PER_STEP)
+    } else {
+        Reach::Reachable
+    };
+    match reach {
+        Reach::Pending => {}
+        Reach::Unreachable => {
+            sw.planning = None;
+            sw.push_event(SwitchEvent::Refused { t, to });
+            sw.refused = Some(to);
+        }
+        Reach::Reachable => {
+            sw.planning = None;
+            start_switch(ctx, ws, st, active, to, &end, tcp);
+        }
+    }
+}
+
+/// Plans the transition from `from` to `to` with the boundary conditions (4.47)-(4.62) and
+/// the duration (4.71)-(4.74).
+fn start_switch<const N: usize>(
+    ctx: &StepContext<'_, N>,
+    ws: &Workspace<N>,
+    st: &mut ControllerState<N>,
+    from: usize,
+    to: usize,
+    end: &crate::transition::Boundary,
+    tcp: &Tcp,
+) {
+    let p = ctx.params;
+    let t = st.time;
+    let Some(ps) = ws.states[from] else { return };
+    // The TCP's acceleration now, from the measured twist of this and the last period
+    // (the observer's force estimate lags too much for the light wrist).
+    let xdd = match st.prev_twist {
+        Some(prev) => (tcp.twist() - prev) / p.sample_time,
+        None => path_input(ctx, ws, st, from, tcp),
+    };
+    let path = &ctx.paths[from];
+    let start = start_boundary(
+        path,
+        &ps,
+        p,
+        &tcp.pos,
+        &tcp.vel,
+        &tcp.rot,
+        &tcp.omega,
+        &xdd,
+        &tcp.f_t,
+        &tcp.f_r,
+        st.xi_par_d[from],
+    );
+    let eps_to = crate::rotation::quat_error(&tcp.rot, &end.rot);
+    let dur = duration(
+        p.switch.c_t,
+        (end.pos - tcp.pos).norm(),
+        p.switch.c_r,
+        eps_to.norm(),
+        p.switch.duration_floor,
+    );
+    let traj = Transition::plan(t, dur, &start, end, p.switch.shape);
+    // The trajectory point of this (first) transition step, so that every step with
+    // `in_transition` reports the point it tracks (at t0: the matched start pose).
+    set_kappa(st, &traj, t);
+    st.handover.request();
+    let sw = &mut st.switch;
+    sw.transition = Some((traj, to));
+    sw.entering = false;
+    sw.push_event(SwitchEvent::Started {
+        t0: t,
+        t1: t + dur,
+        from,
+        to,
+    });
+}
+
+fn set_kappa<const N: usize>(st: &mut ControllerState<N>, traj: &Transition, t: f64) {
+    let k = traj.eval(t);
+    st.signals.kappa_pos = k.pos.into();
+    st.signals.kappa_quat = crate::rotation::quat_to_wxyz(&k.rot);
+    st.signals.transition_progress = 0.0;
+}
+
+fn write_signals<const N: usize>(ctx: &StepContext<'_, N>, st: &mut ControllerState<N>) {
+    let sig = &mut st.signals;
+    let sw = &st.switch;
+    let n = ctx.paths.len();
+    let switching = ctx.mode == Mode::PathSwitch;
+    sig.beliefs.copy_from_slice(&sw.beliefs.b);
+    sig.belief_rates.copy_from_slice(&sw.beliefs.rates);
+    for i in 0..n {
+        sig.candidate[i] = sw.candidates[i].is_some();
+        sig.candidate_theta[i] = sw.candidates[i].map_or(f64::NAN, |c| c.theta);
+        sig.switching_force[i] = sw.switching_force[i].into();
+        sig.force_mismatch[i] = sw.mismatch[i];
+        let on = sw.transition.is_none() && i == sw.active;
+        let path_mu = &mut sig.paths[i];
+        if switching || i == sw.active {
+            path_mu.mu = if on { 1.0 } else { 0.0 };
+            path_mu.mu_t = path_mu.mu;
+            path_mu.mu_r = path_mu.mu;
+        }
+    }
+    sig.in_transition = sw.transition.is_some();
+    if !sig.in_transition {
+        sig.transition_progress = 0.0;
+    }
+    sig.switch_active = if sw.transition.is_some() { None } else { Some(sw.active) };
+    sig.active = sig.switch_active;
+    sig.event_count = sw.event_count;
+    sig.last_event = sw.last_event;
+    (sig.mu_t, sig.mu_r, sig.mu, sig.nu_t, sig.nu_r) = if sig.in_transition {
+        (0.0, 0.0, 0.0, 0.0, 0.0)
+    } else {
+        (1.0, 1.0, 1.0, 0.0, 0.0)
+    };
 }

@@ -5,6 +5,7 @@ mod common;
 use common::*;
 use nalgebra::{Vector3, Vector6};
 use pathsnap_control::controller::tcp_acceleration_of;
+use pathsnap_control::joint_limits::JointLimitParams;
 use pathsnap_control::*;
 use pathsnap_plant::{EndStops, PlantConfig, PointWrench};
 
@@ -100,9 +101,10 @@ fn the_barrier_keeps_a_joint_inside_its_limits_and_pd_alone_does_not() {
     // it. The plant's end stops are off, so only the controller can keep the joint inside.
     let mut q0 = q_start();
     q0[2] = 145f64.to_radians();
-    let run = |kind: pathsnap_control::params::NullspaceKind| {
+    let run = |kind: pathsnap_control::params::NullspaceKind, guard: bool| {
         let mut p = params(Preset::SnapIn, false);
         p.nullspace.kind = kind;
+        p.joint_limits.enabled = guard;
         let config = PlantConfig {
             end_stops: EndStops {
                 enabled: false,
@@ -138,14 +140,28 @@ fn the_barrier_keeps_a_joint_inside_its_limits_and_pd_alone_does_not() {
         }
         (highest, l.plant.model().q_max()[2])
     };
-    let (barrier, limit) = run(pathsnap_control::params::NullspaceKind::PdAndBarrier);
-    let (pd, _) = run(pathsnap_control::params::NullspaceKind::Pd);
+    // The nullspace barrier alone (the joint-limit guard off), then PD alone, then PD with
+    // the guard that every mode has by default.
+    use pathsnap_control::params::NullspaceKind;
+    let (barrier, limit) = run(NullspaceKind::PdAndBarrier, false);
+    let (pd, _) = run(NullspaceKind::Pd, false);
+    let (guarded, _) = run(NullspaceKind::Pd, true);
     println!(
-        "q3 limit {:.2} deg: with barrier at most {:.2} deg, PD only {:.2} deg",
+        "q3 limit {:.2} deg: with barrier at most {:.2} deg, PD only {:.2} deg, PD and guard {:.2} deg",
         limit.to_degrees(),
         barrier.to_degrees(),
-        pd.to_degrees()
+        pd.to_degrees(),
+        guarded.to_degrees()
     );
     assert!(barrier < limit, "the barrier let joint 3 pass its limit");
     assert!(pd > limit, "the push is too weak to show the barrier matters");
+    // The guard stops the joint more than a degree short of its limit, where the energy
+    // balance of `closest_approach` says it must (its speed entering the zone is below
+    // 1 rad/s here, and the push's share of the joint's acceleration far below 300 rad/s^2).
+    let bound = JointLimitParams::default().closest_approach(1.0, 300.0);
+    assert!(
+        limit - guarded > bound.max(1f64.to_radians()),
+        "the guard let joint 3 within {:.2} deg of its limit",
+        (limit - guarded).to_degrees()
+    );
 }

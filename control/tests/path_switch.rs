@@ -397,9 +397,8 @@ fn the_transition_meets_its_boundary_conditions_and_stays_in_so3() {
     }
     // Torque matching: the trajectory controller's virtual input equals the path controller's.
     let zero = Vector3::zeros();
-    let (v_ttc, _) = pathsnap_control::path_switch::tracking_input(
-        &traj, traj.t0, p, &c.y, &c.y_dot, &c.q_t, &c.omega, &zero, &zero,
-    );
+    let (v_ttc, _) =
+        pathsnap_control::boundary::tracking_input(&traj, traj.t0, p, &c.y, &c.y_dot, &c.q_t, &c.omega, &zero, &zero);
     let dv = (v_ttc - c.v_pfc).norm();
     println!("t0: |v_ttc - v_pfc| = {dv:.1e}");
     assert!(dv < 1e-9);
@@ -495,7 +494,7 @@ fn torques_stay_smooth_at_t0_and_t1_and_the_boundary_conditions_are_why() {
         c.params.switch.shape,
     );
     let zero = Vector3::zeros();
-    let (v_naive, _) = pathsnap_control::path_switch::tracking_input(
+    let (v_naive, _) = pathsnap_control::boundary::tracking_input(
         &naive, naive.t0, &c.params, &c.y, &c.y_dot, &c.q_t, &c.omega, &zero, &zero,
     );
     let jump = (c.mass * (c.pinv * (v_naive - c.v_pfc))).abs().max();

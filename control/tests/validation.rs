@@ -60,7 +60,15 @@ fn zero_virtual_masses_and_non_positive_gains_are_rejected_where_used() {
         vec![a_line()],
         Mode::PathFollowing { path: 0 },
     ));
-    assert!(e.contains("impedance.mass[0]") && e.contains("> 0"), "{e}");
+    assert!(
+        e.contains("impedance.mass[0..3]") && e.contains("> 0") && e.contains("path following on path 1"),
+        "{e}"
+    );
+    // One zero mass among the three is named by its index.
+    let mut p = Preset::SnapIn.params();
+    p.impedance.mass[1] = 0.0;
+    let e = err(Controller::new(model(), p, vec![a_line()], Mode::SnapIn));
+    assert!(e.contains("impedance.mass[1]") && e.contains("Path Snap-In"), "{e}");
     let mut p = Preset::SnapIn.params();
     p.impedance.damping[4] = -1.0;
     assert!(err(Controller::new(model(), p, vec![a_line()], Mode::SnapIn)).contains("impedance.damping[4]"));

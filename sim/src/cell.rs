@@ -593,6 +593,14 @@ impl Cell {
                         let msg = format!("switch completed: {} active", name(path));
                         self.event(EventLevel::Info, "controller", msg);
                     }
+                    SwitchEvent::Entering { t0, t1, to } => {
+                        let msg = format!("entering {} (transition {:.2} s)", name(to), t1 - t0);
+                        self.event(EventLevel::Info, "controller", msg);
+                    }
+                    SwitchEvent::Entered { path, .. } => {
+                        let msg = format!("entered {}: its path controller is active", name(path));
+                        self.event(EventLevel::Info, "controller", msg);
+                    }
                     SwitchEvent::Refused { to, .. } => {
                         let msg = format!("switch to {} refused: target pose unreachable", name(to));
                         self.event(EventLevel::Warning, "controller", msg);

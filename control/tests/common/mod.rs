@@ -101,10 +101,17 @@ pub fn force(f: Vector3<f64>) -> Vector6<f64> {
 }
 
 /// Path following with feedback on and the given preset.
+/// A preset with feedback off, or on with ideal sensing (the thesis's unfiltered (3.32) and
+/// (3.38): these tests check the law itself; `passive_feedback` tests the filtered variant).
 pub fn params(preset: Preset, feedback: bool) -> ControllerParams {
+    let p = preset.params();
     ControllerParams {
         tau_ext_feedback: feedback,
-        ..preset.params()
+        feedback: pathsnap_control::feedback::FeedbackParams {
+            passive: false,
+            ..p.feedback
+        },
+        ..p
     }
 }
 

@@ -1068,6 +1068,14 @@ impl ControllerFmu {
             Some(SwitchEvent::Completed { path, .. }) => {
                 format!("t = {t} s: Path Switch on path {} ({})", path + 1, names(path))
             }
+            Some(SwitchEvent::Entering { t0, t1, to }) => format!(
+                "t = {t} s: transition onto path {} ({}) after a mode change, from {t0} s to {t1} s",
+                to + 1,
+                names(to)
+            ),
+            Some(SwitchEvent::Entered { path, .. }) => {
+                format!("t = {t} s: on path {} ({})", path + 1, names(path))
+            }
             Some(SwitchEvent::Refused { to, .. }) => format!(
                 "t = {t} s: Path Switch to path {} ({}) refused: target pose unreachable",
                 to + 1,

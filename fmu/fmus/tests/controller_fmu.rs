@@ -621,6 +621,6 @@ fn a_controller_snapshot_restores_a_fresh_controller_bit_for_bit() {
     let err = other
         .restore(&snap)
         .expect_err("3-path snapshot into a 2-path controller");
-    assert!(err.to_string().contains("warm_theta"), "{err}");
+    assert!(err.to_string().contains("snapshot.warm"), "{err}");
     assert_eq!(encode(&other), before);
 }

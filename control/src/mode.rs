@@ -1,0 +1,149 @@
+//! The controller's modes and their names (one vocabulary for scripts, FMUs and recordings).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ControlError;
+
+/// What the controller does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "mode")]
+pub enum Mode {
+    /// Gravity compensation with Cartesian damping: the free mode the operator starts in.
+    GravityCompensation,
+    /// Path-following impedance control on one path (Chapter 3), 0-based index.
+    PathFollowing {
+        /// The followed path (0-based).
+        path: usize,
+    },
+    /// Path Snap-In over all paths with a translational part (4.1.1).
+    SnapIn,
+    /// Orientation Snap over the orientation grid, translation free and damped (4.1.2).
+    OrientationSnap,
+    /// Path Switch (4.2): always on one active path (initially the closest), switching on the
+    /// operator's push.
+    PathSwitch,
+}
+
+impl Mode {
+    /// The snake_case names, as scripts and recordings spell them (`path_following` takes a
+    /// path index besides its name).
+    pub const NAMES: [&'static str; 5] = [
+        "gravity_compensation",
+        "path_following",
+        "snap_in",
+        "orientation_snap",
+        "path_switch",
+    ];
+
+    /// The snake_case name (without the path of `path_following`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::GravityCompensation => "gravity_compensation",
+            Mode::PathFollowing { .. } => "path_following",
+            Mode::SnapIn => "snap_in",
+            Mode::OrientationSnap => "orientation_snap",
+            Mode::PathSwitch => "path_switch",
+        }
+    }
+
+    /// The mode's name in prose ("Path Switch", "path following on path 2", 1-based as in
+    /// the thesis's figures).
+    pub fn label(self) -> String {
+        match self {
+            Mode::GravityCompensation => "gravity compensation".into(),
+            Mode::SnapIn => "Path Snap-In".into(),
+            Mode::OrientationSnap => "Orientation Snap".into(),
+            Mode::PathSwitch => "Path Switch".into(),
+            Mode::PathFollowing { path } => format!("path following on path {}", path + 1),
+        }
+    }
+
+    /// Whether the mode holds the TCP on a path (a path controller or the Path Switch's
+    /// trajectory controller is always in charge).
+    pub fn holds_a_path(self) -> bool {
+        matches!(self, Mode::PathFollowing { .. } | Mode::PathSwitch)
+    }
+
+    /// The mode of a name and, for `path_following`, a 0-based path index.
+    pub fn from_name(name: &str, path: Option<usize>) -> Result<Self, ControlError> {
+        Ok(match (name, path) {
+            ("gravity_compensation", None) => Mode::GravityCompensation,
+            ("snap_in", None) => Mode::SnapIn,
+            ("orientation_snap", None) => Mode::OrientationSnap,
+            ("path_switch", None) => Mode::PathSwitch,
+            ("path_following", Some(path)) => Mode::PathFollowing { path },
+            ("path_following", None) => {
+                return Err(ControlError::invalid(
+                    "mode",
+                    "\"path_following\" without a path",
+                    "path_following with a path index",
+                ))
+            }
+            (n, Some(_)) if Mode::NAMES.contains(&n) => {
+                return Err(ControlError::invalid(
+                    "mode",
+                    format!("{n:?} with a path index"),
+                    "a path index only for path_following",
+                ))
+            }
+            _ => {
+                return Err(ControlError::invalid(
+                    "mode",
+                    format!("{name:?}"),
+                    Mode::NAMES.join(", "),
+                ))
+            }
+        })
+    }
+}
+
+impl std::fmt::Display for Mode {
+    /// `snap_in`, `path_following(2)` (0-based path).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Mode::PathFollowing { path } => write!(f, "path_following({path})"),
+            m => f.write_str(m.name()),
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = ControlError;
+    /// Parses what [`Display`](std::fmt::Display) writes: a name, or `path_following(N)`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if let Some(rest) = s.strip_prefix("path_following(").and_then(|r| r.strip_suffix(')')) {
+            let path = rest.trim().parse::<usize>().map_err(|_| {
+                ControlError::invalid(
+                    "mode",
+                    format!("{s:?}"),
+                    "path_following(N) with N a 0-based path index",
+                )
+            })?;
+            return Mode::from_name("path_following", Some(path));
+        }
+        Mode::from_name(s, None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for m in [
+            Mode::GravityCompensation,
+            Mode::PathFollowing { path: 3 },
+            Mode::SnapIn,
+            Mode::OrientationSnap,
+            Mode::PathSwitch,
+        ] {
+            assert_eq!(m.to_string().parse::<Mode>(), Ok(m));
+            assert!(Mode::NAMES.contains(&m.name()));
+        }
+        assert!("snapin".parse::<Mode>().is_err());
+        assert!("path_following".parse::<Mode>().is_err());
+        assert!("path_following(x)".parse::<Mode>().is_err());
+        assert!(Mode::from_name("snap_in", Some(1)).is_err());
+    }
+}
