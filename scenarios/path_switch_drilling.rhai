@@ -14,6 +14,12 @@
 // hole 2 the transition to path 3 clears panel 2's edge.
 
 let push_force = variable("push_force", 50.0);   // N; the belief needs more than f_h,t / 2 = 40 N
+// From 10 cm in front of hole 2 the closest point of path 3 lies 38 deg out of the plane
+// transversal to path 2, the plane the push acts in (along path 2 the robot yields, so that
+// is all of the push it feels). A switching force S = 80 N at angle a from a push F wins
+// (4.38) only when |F - S| < F, i.e. F > S / (2 cos a): 51 N at 38 deg, and 55 N at the 44 deg
+// the angle grows to when the push deflects the TCP by F/K (5 cm with tau_ext feedback).
+let push_force_hole3 = variable("push_force_hole3", 60.0); // N
 let drill_force = variable("drill_force", 35.0); // N along the drill axis
 
 mode("path_switch", "path_switch");
@@ -46,7 +52,7 @@ expect(r.through, "hole 2 drilled through");
 move_tip_to(path_point("hole2", -0.04), 2.0);
 wait_move(4.0);
 run(0.5);
-let ok = switch_to("hole3", #{ force: push_force });
+let ok = switch_to("hole3", #{ force: push_force_hole3 });
 expect(ok, "switched to hole3 by a push");
 
 // Hole 3.

@@ -27,7 +27,7 @@ use pathsnap_models::{compute_all_terms, Data, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, ControlError};
-use crate::feedback::{largest_apparent_mass, passive_cutoff};
+use crate::feedback::{apparent_mass_range, passive_band, FeedbackState};
 use crate::impedance::Tcp;
 use crate::joint_limits::guard_torque;
 pub use crate::mode::Mode;
@@ -514,8 +514,8 @@ fn estimate<const N: usize>(
     }
 }
 
-/// What the laws feed back: nothing without feedback; with it the measured wrench, its
-/// translational part low-passed within the passivity bound ([`crate::feedback`]).
+/// What the laws feed back: nothing without feedback; with it the measured wrench,
+/// low-passed within the passivity bounds ([`crate::feedback`]).
 fn feedback<const N: usize>(
     ctx: &StepContext<'_, N>,
     ws: &Workspace<N>,
@@ -526,7 +526,8 @@ fn feedback<const N: usize>(
 ) -> Forces<N> {
     let p = ctx.params;
     if !p.tau_ext_feedback || ctx.mode == Mode::GravityCompensation {
-        st.feedback.force = None;
+        st.feedback_force = FeedbackState::default();
+        st.feedback_torque = FeedbackState::default();
         return Forces {
             wrench: Vector6::zeros(),
             tau: SVector::zeros(),
@@ -538,36 +539,57 @@ fn feedback<const N: usize>(
             tau: *tau_ext,
         };
     }
-    let j_t = ws.data.jacobian.fixed_rows::<3>(0).into_owned();
-    let m = chol.map_or(f64::INFINITY, |l| largest_apparent_mass(l, &j_t));
+    let j = &ws.data.jacobian;
+    let j_t = j.fixed_rows::<3>(0).into_owned();
+    let j_r = j.fixed_rows::<3>(3).into_owned();
+    let (range_t, range_r) = match chol {
+        Some(l) => (apparent_mass_range(l, &j_t), apparent_mass_range(l, &j_r)),
+        None => ((f64::INFINITY, f64::INFINITY), (f64::INFINITY, f64::INFINITY)),
+    };
     let imp = &p.impedance;
     let traj = &p.switch.trajectory;
     let sp = &p.snap;
     let in_transition = st.switch.transition.is_some();
-    let w_c = passive_cutoff(
-        m,
-        (0..3).flat_map(|i| {
-            let path = (imp.mass[i], imp.damping[i]);
-            let tracking = (traj.mass[i], traj.damping[i]);
-            let free = (sp.free_mass_t, sp.free_mass_t * sp.d_dam_t[i]);
-            match ctx.mode {
-                Mode::PathFollowing { .. } | Mode::PathSwitch if in_transition => [Some(tracking), None],
-                Mode::PathFollowing { .. } | Mode::PathSwitch => [Some(path), Some(tracking)],
-                Mode::SnapIn => [Some(path), Some(free)],
-                _ => [Some(free), None],
-            }
-            .into_iter()
-            .flatten()
-        }),
-    )
-    .min(std::f64::consts::TAU * p.feedback.max_cutoff_hz);
+    // The (M, D, K) triples the mode's law uses: path impedance, trajectory tracking, free
+    // motion (`nu (f / m_free - D_dam v)`: mass m_free, damping m_free D_dam, no spring).
+    let pairs = |r: usize| {
+        let path = (imp.mass[r], imp.damping[r], imp.stiffness[r]);
+        let tracking = (traj.mass[r], traj.damping[r], traj.stiffness[r]);
+        let (m_free, d_dam) = if r < 3 {
+            (sp.free_mass_t, sp.d_dam_t[r])
+        } else {
+            (sp.free_inertia_r, sp.d_dam_r[r - 3])
+        };
+        let free = (m_free, m_free * d_dam, 0.0);
+        match ctx.mode {
+            Mode::PathFollowing { .. } | Mode::PathSwitch if in_transition => [Some(tracking), None],
+            Mode::PathFollowing { .. } | Mode::PathSwitch => [Some(path), Some(tracking)],
+            Mode::SnapIn => [Some(path), Some(free)],
+            Mode::OrientationSnap if r >= 3 => [Some(path), Some(free)],
+            _ => [Some(free), None],
+        }
+        .into_iter()
+        .flatten()
+    };
+    let cap = std::f64::consts::TAU * p.feedback.max_cutoff_hz;
+    let (_, hi_t) = passive_band(range_t.0, range_t.1, (0..3).flat_map(pairs));
+    let (lo_r, _) = passive_band(range_r.0, range_r.1, (3..6).flat_map(pairs));
+    let w_t = hi_t.min(cap);
+    let w_r = lo_r;
     let f_t = Vector3::new(f_ext[0], f_ext[1], f_ext[2]);
-    let f_f = st.feedback.filter(&f_t, w_c, p.sample_time);
-    let mut wrench = *f_ext;
-    wrench.fixed_rows_mut::<3>(0).copy_from(&f_f);
+    let f_r = Vector3::new(f_ext[3], f_ext[4], f_ext[5]);
+    let dt = p.sample_time;
+    let ff_t = st.feedback_force.filter(&f_t, w_t, dt);
+    let ff_r = if w_r > 0.0 {
+        st.feedback_torque.filter(&f_r, w_r, dt)
+    } else {
+        st.feedback_torque = FeedbackState::default();
+        f_r
+    };
+    let wrench = crate::impedance::stack(&ff_t, &ff_r);
     Forces {
         wrench,
-        tau: tau_ext - j_t.transpose() * (f_t - f_f),
+        tau: tau_ext - j_t.transpose() * (f_t - ff_t) - j_r.transpose() * (f_r - ff_r),
     }
 }
 

@@ -12,14 +12,14 @@
 //! step — the bit touching the panel — becomes an `(r - 1)`-fold torque step at once (115 Nm
 //! in the Path Switch experiment), and the drill's thrust ripple is amplified into chatter.
 //!
-//! pathsnap feeds back a low-passed translational force `f_f = L(s) f`, `L = w_c / (s + w_c)`.
-//! The port impedance of one direction is then
+//! pathsnap feeds back a low-passed wrench `f_f = L(s) f`, `L = w_c / (s + w_c)`. The port
+//! impedance of one direction is then
 //!
 //! `Z(s) = (m s + r D + r K / s) (s + w_c) / (s + r w_c)`,
 //!
 //! whose real part on `s = j w` is, up to a positive factor,
-//! `w^2 (r D - (r - 1) w_c m) + r w_c (r D w_c + (r - 1) K)`. For `r > 1` both terms are
-//! non-negative for all `w` exactly when
+//! `w^2 (r D - (r - 1) w_c m) + r w_c (r D w_c + (r - 1) K)`. For translation `r > 1`, and
+//! both terms are non-negative for all `w` exactly when
 //!
 //! `w_c <= D / (m - M^d)`:
 //!
@@ -32,14 +32,24 @@
 //! trajectory and free-motion gains), capped at [`FeedbackParams::max_cutoff_hz`]. Near a
 //! singularity `m` grows and the feedback fades out by itself.
 //!
-//! For rotation `r < 1` (the wrist with the drill is ~20 times lighter than `M^d_r` = 1 kg m^2):
-//! exact feedback is then passive, while a low-pass would not be (the same real part is
-//! negative at low frequencies unless `w_c >= (1/r - 1) K / D`), so the torque and the
-//! nullspace part of `tau_e` are fed back unfiltered. In joint space the fed-back torque is
+//! For rotation `r < 1` (the wrist with the drill is ~20 times lighter than `M^d_r` = 1 kg m^2).
+//! The same real part then has its second term negative at low frequencies unless
 //!
-//! `tau_fb = tau_e - J_t^T (f_t - f_f)`,  `f = (J^+)^T tau_e`,
+//! `w_c >= (M^d - m) K / (m D)`:
 //!
-//! i.e. `tau_e` with its translational task part replaced by the filtered one.
+//! a *slow* filter would not be passive, a fast one is. The torque is low-passed at that
+//! lowest passive cutoff (from the smallest rotational apparent inertia), about 200-400 rad/s
+//! in the drilling cell: enough to turn a one-step jump of the operator's torque into a ramp
+//! over a few steps. The nullspace part of `tau_e` is fed back unfiltered (it only cancels
+//! itself). In joint space the fed-back torque is
+//!
+//! `tau_fb = tau_e - J_t^T (f_t - f_f,t) - J_r^T (f_r - f_f,r)`,  `[f_t; f_r] = (J^+)^T tau_e`,
+//!
+//! i.e. `tau_e` with its task part replaced by the filtered one. Where a mode's impedances ask
+//! for both bounds at once in one subspace (the free rotation of the Snap-In, 0.1 kg m^2, can
+//! be lighter than the wrist), the lower bound wins: the path impedance's passivity comes
+//! first. The analysis is per direction, with the extreme apparent masses; the closed-loop
+//! tests add a stiff wall and the drilling experiments.
 //! [`FeedbackParams::passive`] = false gives the thesis's unfiltered law (ideal sensing; the
 //! closed-loop tests of the impedance use it).
 
@@ -84,52 +94,48 @@ impl FeedbackParams {
     }
 }
 
-/// The filter's state.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// One first-order filter's state.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct FeedbackState {
-    /// `f_f` [N] (None before the first filtered step: the filter starts at the measurement).
+    /// The filtered value (None before the first filtered step: the filter starts at the
+    /// measurement).
     pub force: Option<Vector3<f64>>,
     /// The cutoff of the last step [rad/s].
     pub cutoff: f64,
 }
 
-impl Default for FeedbackState {
-    fn default() -> Self {
-        Self {
-            force: None,
-            cutoff: 0.0,
-        }
-    }
-}
-
-/// The largest translational apparent mass `1 / lambda_min(J_t M^-1 J_t^T)` [kg], from the
-/// Cholesky factor `l` of `M` (infinite at a translational singularity).
-pub fn largest_apparent_mass<const N: usize>(l: &SMatrix<f64, N, N>, j_t: &SMatrix<f64, 3, N>) -> f64 {
-    // M^-1 J_t^T by two triangular solves per column.
-    let mut x = j_t.transpose();
+/// The range `(m_min, m_max)` of the apparent mass (or inertia) `1 / lambda(J_3 M^-1 J_3^T)`
+/// of the three task directions `j3` (rows of the Jacobian), from the Cholesky factor `l` of
+/// `M` (`m_max` infinite at a singularity of those directions).
+pub fn apparent_mass_range<const N: usize>(l: &SMatrix<f64, N, N>, j3: &SMatrix<f64, 3, N>) -> (f64, f64) {
+    // M^-1 J_3^T by two triangular solves per column.
+    let mut x = j3.transpose();
     for c in 0..3 {
         let mut col: SVector<f64, N> = x.column(c).into_owned();
         pathsnap_models::cholesky_solve(l, &mut col);
         x.set_column(c, &col);
     }
-    let a: Matrix3<f64> = j_t * x;
-    let a = 0.5 * (a + a.transpose());
-    let lambda_min = a.symmetric_eigenvalues().min();
-    if lambda_min > 0.0 {
-        1.0 / lambda_min
-    } else {
-        f64::INFINITY
-    }
+    let a: Matrix3<f64> = j3 * x;
+    let ev = (0.5 * (a + a.transpose())).symmetric_eigenvalues();
+    let inv = |l: f64| if l > 0.0 { 1.0 / l } else { f64::INFINITY };
+    (inv(ev.max()), inv(ev.min()))
 }
 
-/// The passivity bound `min_i D_i / (m - M_i)` [rad/s] over `(M_i, D_i)` pairs (infinite when
-/// every `M_i >= m`).
-pub fn passive_cutoff(m: f64, pairs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
-    pairs
-        .into_iter()
-        .filter(|(mi, _)| m > *mi)
-        .map(|(mi, di)| di / (m - mi))
-        .fold(f64::INFINITY, f64::min)
+/// The passive cutoffs `(lowest, highest)` [rad/s] of a first-order low-pass for a law with
+/// the impedances `(M_i, D_i, K_i)` on a robot whose apparent mass there lies in
+/// `[m_min, m_max]`: `w_c <= D_i / (m_max - M_i)` where the robot can be heavier than `M_i`,
+/// `w_c >= (M_i - m_min) K_i / (m_min D_i)` where it can be lighter (module docs).
+pub fn passive_band(m_min: f64, m_max: f64, pairs: impl IntoIterator<Item = (f64, f64, f64)>) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    for (mi, di, ki) in pairs {
+        if m_max > mi {
+            hi = hi.min(di / (m_max - mi));
+        }
+        if m_min < mi && ki > 0.0 {
+            lo = lo.max((mi - m_min) * ki / (m_min * di));
+        }
+    }
+    (lo, hi)
 }
 
 impl FeedbackState {
@@ -158,21 +164,33 @@ mod tests {
     }
 
     #[test]
-    fn the_cutoff_bound_is_exactly_where_the_port_stops_being_passive() {
-        let (m, md, d, k) = (8.0, 1.0, 100.0, 1000.0);
-        let wc = passive_cutoff(m, [(md, d)]);
-        assert!((wc - d / (m - md)).abs() < 1e-12);
-        let ws = (0..400).map(|i| 10f64.powf(-2.0 + 0.02 * i as f64));
-        let worst = |wc: f64| {
+    fn the_cutoff_bounds_are_exactly_where_the_port_stops_being_passive() {
+        let ws = (0..500).map(|i| 10f64.powf(-3.0 + 0.02 * i as f64));
+        let worst = |m: f64, md: f64, d: f64, k: f64, wc: f64| {
             ws.clone()
                 .map(|w| re_z(m, md, d, k, wc, w))
                 .fold(f64::INFINITY, f64::min)
         };
-        assert!(worst(wc) >= -1e-9, "passive at the bound");
-        assert!(worst(0.5 * wc) > 0.0);
-        assert!(worst(1.2 * wc) < 0.0, "not passive above it");
-        // Rotation-like (m < M^d): no bound from this pair.
-        assert_eq!(passive_cutoff(0.05, [(1.0, 100.0)]), f64::INFINITY);
+        // Translation: the robot heavier than M^d, an upper bound.
+        let (m, md, d, k) = (8.0, 1.0, 100.0, 1000.0);
+        let (lo, hi) = passive_band(m, m, [(md, d, k)]);
+        assert!(lo == 0.0 && (hi - d / (m - md)).abs() < 1e-12);
+        assert!(worst(m, md, d, k, hi) >= -1e-9, "passive at the bound");
+        assert!(worst(m, md, d, k, 0.5 * hi) > 0.0);
+        assert!(worst(m, md, d, k, 1.2 * hi) < 0.0, "not passive above it");
+        // Rotation: the wrist lighter than M^d, a lower bound.
+        let (m, md, d, k) = (0.05, 1.0, 100.0, 1000.0);
+        let (lo, hi) = passive_band(m, m, [(md, d, k)]);
+        assert!(
+            hi == f64::INFINITY && (lo - (md - m) * k / (m * d)).abs() < 1e-9,
+            "{lo}"
+        );
+        assert!(worst(m, md, d, k, lo) >= -1e-6, "passive at the bound");
+        assert!(worst(m, md, d, k, 2.0 * lo) > 0.0);
+        assert!(worst(m, md, d, k, 0.8 * lo) < 0.0, "not passive below it");
+        // A range of masses takes the worst end of each.
+        let (lo, hi) = passive_band(0.5, 8.0, [(1.0, 100.0, 1000.0)]);
+        assert!((hi - 100.0 / 7.0).abs() < 1e-12 && (lo - 0.5 * 1000.0 / 50.0).abs() < 1e-12);
     }
 
     #[test]
@@ -180,6 +198,7 @@ mod tests {
         // Three joints moving a 2 kg point mass along x, y, z: J = I, M = 2 I.
         let l = SMatrix::<f64, 3, 3>::identity() * 2f64.sqrt();
         let j = SMatrix::<f64, 3, 3>::identity();
-        assert!((largest_apparent_mass(&l, &j) - 2.0).abs() < 1e-12);
+        let (lo, hi) = apparent_mass_range(&l, &j);
+        assert!((lo - 2.0).abs() < 1e-12 && (hi - 2.0).abs() < 1e-12);
     }
 }

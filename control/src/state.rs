@@ -83,8 +83,10 @@ pub struct ControllerState<const N: usize> {
     pub ik: IkSearch<N>,
     /// The blend that carries the torque over a change of the control law.
     pub handover: Handover<N>,
-    /// The passive feedback's filter.
-    pub feedback: FeedbackState,
+    /// The passive feedback's filter of the force.
+    pub feedback_force: FeedbackState,
+    /// The passive feedback's filter of the torque.
+    pub feedback_torque: FeedbackState,
     /// Controller time [s].
     pub time: f64,
     /// The TCP twist of the previous step (for the acceleration estimate at a transition start).
@@ -110,7 +112,8 @@ impl<const N: usize> ControllerState<N> {
                 iterations: 0,
             },
             handover: Handover::default(),
-            feedback: FeedbackState::default(),
+            feedback_force: FeedbackState::default(),
+            feedback_torque: FeedbackState::default(),
             time: 0.0,
             prev_twist: None,
             signals: Signals::new(n_paths, n_grid, N),
@@ -146,7 +149,8 @@ impl<const N: usize> Clone for ControllerState<N> {
             switch,
             ik,
             handover,
-            feedback,
+            feedback_force,
+            feedback_torque,
             time,
             prev_twist,
             signals,
@@ -161,7 +165,8 @@ impl<const N: usize> Clone for ControllerState<N> {
         self.switch.clone_from(switch);
         self.ik = *ik;
         self.handover = *handover;
-        self.feedback = *feedback;
+        self.feedback_force = *feedback_force;
+        self.feedback_torque = *feedback_torque;
         self.time = *time;
         self.prev_twist = *prev_twist;
         self.signals.clone_from(signals);

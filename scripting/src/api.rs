@@ -13,7 +13,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
-use pathsnap_control::{Mode, Preset, TaskFile};
+use pathsnap_control::{ControllerParams, Mode, Preset, TaskFile};
 use pathsnap_models::{InertiaSet, ToolKind};
 use pathsnap_plant::{reference_cell_panels, Panel, PlywoodParams};
 use pathsnap_sim::recording::phase_name;
@@ -22,7 +22,7 @@ use pathsnap_sim::{euler_zyz_of, Cell, DrillStage, DrillTaskParams, EventLevel, 
 use rhai::{Dynamic, Engine, FnPtr, Map, NativeCallContext, INT};
 
 use crate::convert::*;
-use crate::state::State;
+use crate::state::{HeldChange, State};
 
 type St = Rc<RefCell<State>>;
 
@@ -383,7 +383,9 @@ fn register_control(e: &mut Engine, st: &St) {
     reg!(e, st, "mode", |s, c, name| {
         let name = string("mode", &name)?;
         let m = mode_of("mode", &name, None)?;
-        set_mode(s, m, None)
+        change(s, c.call_position(), &format!("mode({name:?})"), false, |_, params| {
+            Ok((m, params, None))
+        })
     });
     reg!(e, st, "mode", |s, c, name, arg| {
         let name = string("mode", &name)?;
@@ -400,41 +402,39 @@ fn register_control(e: &mut Engine, st: &St) {
                 }
                 i as usize
             };
-            return set_mode(s, Mode::PathFollowing { path: p }, None);
+            let what = format!("mode(\"path_following\", {arg})");
+            return change(s, c.call_position(), &what, false, |_, params| {
+                Ok((Mode::PathFollowing { path: p }, params, None))
+            });
         }
-        // mode(name, preset): both at once.
+        // mode(name, preset): both at once, a complete change checked at once.
         let m = mode_of("mode", &name, None)?;
-        let preset = preset_of("mode preset", &string("mode preset", &arg)?)?;
-        set_mode(s, m, Some(preset))
+        let preset_name = string("mode preset", &arg)?;
+        let preset = preset_of("mode preset", &preset_name)?;
+        let params = s.with_param_overrides(preset.params())?;
+        let what = format!("mode({name:?}, {preset_name:?})");
+        change(s, c.call_position(), &what, true, |_, _| Ok((m, params, Some(preset))))
     });
     reg!(e, st, "preset", |s, c, name| {
-        let p = preset_of("preset", &string("preset", &name)?)?;
+        let name = string("preset", &name)?;
+        let p = preset_of("preset", &name)?;
         let params = s.with_param_overrides(p.params())?;
-        if let Some(cell) = s.cell.as_mut() {
-            sim("preset", cell.set_params(params))?;
-        } else {
-            s.config.params = params;
-        }
-        unit()
+        change(s, c.call_position(), &format!("preset({name:?})"), false, |mode, _| {
+            Ok((mode, params, Some(p)))
+        })
     });
     reg!(e, st, "set_param", |s, c, key, value| {
         let key = string("set_param key", &key)?;
         let value = to_json(&key, &value)?;
-        let params = match s.cell.as_ref() {
-            Some(cell) => *cell.controller().params(),
-            None => s.config.params,
-        };
-        let mut v = serde_json::to_value(params).or_else(|err| fail(err.to_string()))?;
-        let path = key.strip_prefix("params.").unwrap_or(&key);
-        crate::settings::set(&mut v, path, value).or_else(|err| fail(format!("set_param: {err}")))?;
-        let params = serde_json::from_value(v).or_else(|err| fail(format!("set_param {key}: {err}")))?;
-        let params = s.with_param_overrides(params)?;
-        if let Some(cell) = s.cell.as_mut() {
-            sim("set_param", cell.set_params(params))?;
-        } else {
-            s.config.params = params;
-        }
-        unit()
+        let what = format!("set_param({key:?}, {value})");
+        let overrides = s.with_param_overrides_fn();
+        change(s, c.call_position(), &what, false, |mode, params| {
+            let mut v = serde_json::to_value(params).or_else(|err| fail(err.to_string()))?;
+            let path = key.strip_prefix("params.").unwrap_or(&key);
+            crate::settings::set(&mut v, path, value).or_else(|err| fail(format!("set_param: {err}")))?;
+            let params = serde_json::from_value(v).or_else(|err| fail(format!("set_param {key}: {err}")))?;
+            Ok((mode, overrides(params)?, None))
+        })
     });
     reg!(e, st, "param", |s, c, key| {
         let key = string("param key", &key)?;
@@ -443,37 +443,59 @@ fn register_control(e: &mut Engine, st: &St) {
     });
 }
 
-fn set_mode(s: &mut State, m: Mode, preset: Option<Preset>) -> R<Dynamic> {
-    let params = match preset {
-        Some(p) => Some(s.with_param_overrides(p.params())?),
-        None => None,
-    };
-    match s.cell.as_mut() {
-        None => {
-            s.config.mode = m;
-            if let Some(p) = params {
-                s.config.params = p;
-            }
+/// One change of the controller's mode and parameters (`f` maps the current mode and
+/// parameters, or those of a change held at this instant, to the new ones, and names the
+/// preset they come from). Before the simulation starts it only edits the configuration
+/// (validated when the cell is built). At run time the result is validated as a whole and
+/// applied at once when valid; otherwise it is held (and may be completed by the next call at
+/// this instant) unless `complete`, which refuses it at once.
+fn change(
+    s: &mut State,
+    pos: rhai::Position,
+    what: &str,
+    complete: bool,
+    f: impl FnOnce(Mode, ControllerParams) -> R<(Mode, ControllerParams, Option<Preset>)>,
+) -> R<Dynamic> {
+    let Some(cell) = s.cell.as_mut() else {
+        let (mode, params, preset) = f(s.config.mode, s.config.params)?;
+        s.config.mode = mode;
+        s.config.params = params;
+        if preset.is_some() {
+            s.preset = preset;
         }
-        Some(cell) => match params {
-            None => sim("mode", cell.set_mode(m))?,
-            Some(p) => {
-                // Parameters first if they fit the current mode, else the mode first.
-                let old = *cell.controller().params();
-                if cell.set_params(p).is_ok() {
-                    if let Err(err) = cell.set_mode(m) {
-                        // Restore: nothing changed.
-                        let _ = cell.set_params(old);
-                        return fail(format!("mode: {err}"));
-                    }
-                } else {
-                    sim("mode", cell.set_mode(m))?;
-                    sim("mode preset", cell.set_params(p))?;
-                }
+        return unit();
+    };
+    let (mode0, params0, preset0) = match &s.held {
+        Some(h) => (h.mode, h.params, h.preset),
+        None => (cell.controller().mode(), *cell.controller().params(), s.preset),
+    };
+    let (mode, params, preset) = f(mode0, params0)?;
+    let preset = preset.or(preset0);
+    match cell.configure(mode, params) {
+        Ok(()) => {
+            s.held = None;
+            s.preset = preset;
+            unit()
+        }
+        Err(err) => {
+            let with = preset.map_or_else(
+                || "the current parameters".to_string(),
+                |p| format!("the {} preset", p.name()),
+            );
+            let error = format!("{what}: {} with {with}: {err}", mode.label());
+            if complete {
+                return fail(error);
             }
-        },
+            s.held = Some(HeldChange {
+                mode,
+                params,
+                preset,
+                error,
+                pos,
+            });
+            unit()
+        }
     }
-    unit()
 }
 
 fn register_operator(e: &mut Engine, st: &St) {

@@ -480,7 +480,7 @@ impl Scenario {
         st.started = started;
         let state = Rc::new(RefCell::new(st));
         let e = engine(&self.limits, &state);
-        let result = e.run_ast(&self.ast);
+        let result = e.run_ast(&self.ast).and_then(|_| state.borrow().check_held());
         drop(e);
         let mut st = state.borrow_mut();
         let mut error = result.err().map(|err| {
@@ -584,6 +584,8 @@ fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
         stop_reason: None,
         vars_read: BTreeSet::new(),
         mcap: None,
+        held: None,
+        preset: None,
     }
 }
 

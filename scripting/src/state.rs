@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use pathsnap_control::ControllerParams;
+use pathsnap_control::{ControllerParams, Mode, Preset};
 use pathsnap_sim::recording::Precision;
 use pathsnap_sim::summary::Expectations;
 use pathsnap_sim::{Cell, CellConfig, SimError};
@@ -54,6 +54,22 @@ pub(crate) struct State {
     pub stop_reason: Option<String>,
     pub vars_read: BTreeSet<String>,
     pub mcap: Option<PathBuf>,
+    /// A controller change of this instant whose result is not valid (yet): a later call at
+    /// the same instant may complete it; the simulation does not continue with it.
+    pub held: Option<HeldChange>,
+    /// The preset the controller parameters come from (for messages).
+    pub preset: Option<Preset>,
+}
+
+/// A controller change that was not applied because the configuration it leaves is invalid.
+pub(crate) struct HeldChange {
+    pub mode: Mode,
+    pub params: ControllerParams,
+    pub preset: Option<Preset>,
+    /// Why it is invalid.
+    pub error: String,
+    /// Where it was made.
+    pub pos: rhai::Position,
 }
 
 impl State {
@@ -63,6 +79,22 @@ impl State {
             (Some(l), Some(c)) => format!("{}:{l}:{c}", self.script_file),
             (Some(l), None) => format!("{}:{l}", self.script_file),
             _ => self.script_file.clone(),
+        }
+    }
+
+    /// Fails if a controller change of this instant was left invalid (the simulation must not
+    /// continue with a half-made change, nor without it).
+    pub fn check_held(&self) -> R<()> {
+        match &self.held {
+            Some(h) => Err(Box::new(rhai::EvalAltResult::ErrorRuntime(
+                format!(
+                    "{} (controller changes made at one instant are validated together; this one was still invalid when the simulation went on)",
+                    h.error
+                )
+                .into(),
+                h.pos,
+            ))),
+            None => Ok(()),
         }
     }
 
@@ -93,9 +125,19 @@ impl State {
 
     /// The controller parameters with the `--set` settings applied.
     pub fn with_param_overrides(&self, params: ControllerParams) -> R<ControllerParams> {
+        Self::param_overrides(&self.overrides, params)
+    }
+
+    /// [`State::with_param_overrides`] as a function that owns the settings.
+    pub fn with_param_overrides_fn(&self) -> impl Fn(ControllerParams) -> R<ControllerParams> {
+        let overrides = self.overrides.clone();
+        move |params| Self::param_overrides(&overrides, params)
+    }
+
+    fn param_overrides(overrides: &[Override], params: ControllerParams) -> R<ControllerParams> {
         let mut v = serde_json::to_value(params).map_err(|e| e.to_string())?;
         let mut any = false;
-        for o in &self.overrides {
+        for o in overrides {
             if let Some(path) = o.config_path() {
                 if let Some(rest) = path.strip_prefix("params.") {
                     any = true;
@@ -143,6 +185,7 @@ impl State {
 
     /// One control step, with the run-time limit, progress and interruption.
     pub fn step(&mut self) -> R<()> {
+        self.check_held()?;
         let max = self.max_sim_time;
         // Once interrupted or stopped by the host, no further step (a script that catches the
         // error must not run on).

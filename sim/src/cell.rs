@@ -415,18 +415,26 @@ impl Cell {
         Ok(())
     }
 
-    /// Changes the controller mode at run time.
-    pub fn set_mode(&mut self, mode: Mode) -> Result<(), SimError> {
-        self.ctrl.set_mode(mode)?;
-        self.event(EventLevel::Info, "controller", format!("mode {mode:?}"));
+    /// Changes the controller's mode and parameters at run time as one change (validated as
+    /// a whole; on error nothing changes). The sample time is the cell's.
+    pub fn configure(&mut self, mode: Mode, mut params: ControllerParams) -> Result<(), SimError> {
+        params.sample_time = self.config.dt;
+        let old = self.ctrl.mode();
+        self.ctrl.configure(mode, params)?;
+        if mode != old {
+            self.event(EventLevel::Info, "controller", format!("mode {mode}"));
+        }
         Ok(())
     }
 
-    /// Replaces the controller parameters at run time (validated for the current mode).
-    pub fn set_params(&mut self, mut params: ControllerParams) -> Result<(), SimError> {
-        params.sample_time = self.config.dt;
-        self.ctrl.set_params(params)?;
-        Ok(())
+    /// Changes the controller mode at run time (see [`Cell::configure`]).
+    pub fn set_mode(&mut self, mode: Mode) -> Result<(), SimError> {
+        self.configure(mode, *self.ctrl.params())
+    }
+
+    /// Replaces the controller parameters at run time (see [`Cell::configure`]).
+    pub fn set_params(&mut self, params: ControllerParams) -> Result<(), SimError> {
+        self.configure(self.ctrl.mode(), params)
     }
 
     /// The path the operator works on now: Snap-In the path with the largest weight above

@@ -67,6 +67,12 @@ pub struct OperatorParams {
     /// 3 Nms/rad. Allowed 0 ..= 1e4.
     pub brace_rot_stiffness: f64,
     pub brace_rot_damping: f64,
+    /// Time a change of grip takes [s]: grasping the drill elsewhere, letting go, bracing or
+    /// relaxing. The hand's wrench blends from the old grip's to the new one's over it
+    /// (C2 smoothstep) instead of jumping: opening or closing the hand and co-contracting the
+    /// arm take 50-150 ms (muscle activation and deactivation time constants of tens of ms).
+    /// Default 0.1 s. Allowed 0 ..= 2 (0: instant).
+    pub grip_change_time: f64,
 }
 
 impl Default for OperatorParams {
@@ -81,6 +87,7 @@ impl Default for OperatorParams {
             brace_damping: 80.0,
             brace_rot_stiffness: 30.0,
             brace_rot_damping: 3.0,
+            grip_change_time: 0.1,
         }
     }
 }
@@ -102,7 +109,8 @@ impl OperatorParams {
         range("operator.release_reflex_time", self.release_reflex_time, 0.0, 2.0)?;
         range("operator.brace_damping", self.brace_damping, 0.0, 1e5)?;
         range("operator.brace_rot_stiffness", self.brace_rot_stiffness, 0.0, 1e4)?;
-        range("operator.brace_rot_damping", self.brace_rot_damping, 0.0, 1e4)
+        range("operator.brace_rot_damping", self.brace_rot_damping, 0.0, 1e4)?;
+        range("operator.grip_change_time", self.grip_change_time, 0.0, 2.0)
     }
 }
 
@@ -298,6 +306,20 @@ pub struct Operator {
     tremor_state: Vector3<f64>,
     profile_noise_state: Vector3<f64>,
     last: OperatorWrench,
+    /// The grip of the last step (a change starts a blend).
+    grip_key: GripKey,
+    /// A running grip change: its start time and the wrench difference it blends out.
+    grip_blend: Option<(f64, Vector6<f64>)>,
+}
+
+/// What determines the grip's law: holding, bracing, the grip mode and the hand's move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GripKey {
+    holding: bool,
+    braced: bool,
+    grip: GripMode,
+    hold: (bool, bool),
+    move_start: Option<(u64, u64)>,
 }
 
 impl Operator {
@@ -315,7 +337,51 @@ impl Operator {
             tremor_state: Vector3::zeros(),
             profile_noise_state: Vector3::zeros(),
             last: OperatorWrench::default(),
+            grip_key: GripKey {
+                holding: false,
+                braced: false,
+                grip: GripMode::Full,
+                hold: (true, true),
+                move_start: None,
+            },
+            grip_blend: None,
         })
+    }
+
+    fn grip_key(&self) -> GripKey {
+        GripKey {
+            holding: self.hand.is_holding(),
+            braced: self.braced,
+            grip: self.grip,
+            hold: (self.hand.hold_position, self.hand.hold_orientation),
+            move_start: self
+                .hand
+                .motion
+                .as_ref()
+                .map(|m| (m.t0.to_bits(), m.duration.to_bits())),
+        }
+    }
+
+    /// The grip wrench with a change of grip blended in: `new + w(s) (old - new(t_c))`,
+    /// `w(s) = 1 - (10 s^3 - 15 s^4 + 6 s^5)`, `s = (t - t_c) / grip_change_time`.
+    fn blended_grip(&mut self, t: f64, tcp: &TcpState) -> Vector6<f64> {
+        let new = self.grip_wrench(t, tcp);
+        let key = self.grip_key();
+        let tb = self.params.grip_change_time;
+        if key != self.grip_key {
+            self.grip_key = key;
+            let offset = self.last.grip - new;
+            self.grip_blend = (tb > 0.0 && offset.amax() > 0.0).then_some((t, offset));
+        }
+        let Some((t0, offset)) = self.grip_blend else {
+            return new;
+        };
+        let s = ((t - t0) / tb).clamp(0.0, 1.0);
+        if s >= 1.0 {
+            self.grip_blend = None;
+            return new;
+        }
+        new + offset * (1.0 - s * s * s * (10.0 + s * (-15.0 + 6.0 * s)))
     }
 
     /// Grips the TCP where it is (no force at first).
@@ -439,7 +505,7 @@ impl Operator {
     /// The wrench of one step at time t (advances the noise stream by one step of `dt`).
     pub fn wrench(&mut self, t: f64, dt: f64, tcp: &TcpState) -> OperatorWrench {
         let mut out = OperatorWrench {
-            grip: self.grip_wrench(t, tcp),
+            grip: self.blended_grip(t, tcp),
             ..OperatorWrench::default()
         };
         // Noise: always the same number of draws per step.
