@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod fmu_cmd;
 mod model_cmd;
 mod run_cmd;
+mod urdf_cmd;
 
 #[derive(Parser)]
 #[command(
@@ -32,6 +33,8 @@ enum Command {
     Check(run_cmd::CheckArgs),
     /// Draw the figures (PNG) of a recording.
     Plot(run_cmd::PlotArgs),
+    /// Print the URDF of the iiwa 14 (with the drill), generated from the robot model.
+    Urdf(urdf_cmd::UrdfArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(&args),
         Command::Check(args) => run_cmd::check(&args),
         Command::Plot(args) => run_cmd::plot(&args),
+        Command::Urdf(args) => urdf_cmd::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -56,11 +56,11 @@ fn parse_joints(s: &str) -> Result<Joints, String> {
     Ok(v)
 }
 
-fn parse_inertia(s: &str) -> Result<InertiaSet, String> {
+pub(crate) fn parse_inertia(s: &str) -> Result<InertiaSet, String> {
     s.parse().map_err(|e: pathsnap_models::ModelError| e.to_string())
 }
 
-fn parse_tool(s: &str) -> Result<ToolKind, String> {
+pub(crate) fn parse_tool(s: &str) -> Result<ToolKind, String> {
     s.parse().map_err(|e: pathsnap_models::ModelError| e.to_string())
 }
 

@@ -123,3 +123,30 @@ fn table_output_is_the_default() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("mass_matrix") && text.contains("tcp_pos"));
 }
+
+#[test]
+fn urdf_prints_the_model_s_urdf_with_and_without_the_drill() {
+    let out = pathsnap(&["urdf"]);
+    assert!(out.status.success());
+    let drill = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(drill.starts_with("<?xml") && drill.trim_end().ends_with("</robot>"));
+    for name in [
+        "iiwa_link_0",
+        "iiwa_link_7",
+        "iiwa_link_ee",
+        "\"tool\"",
+        "\"tcp\"",
+        "iiwa_joint_7",
+    ] {
+        assert!(drill.contains(name), "{name}");
+    }
+    // The drill tip is 130 mm from the flange (Table A.2).
+    assert!(drill.contains(r#"<origin xyz="0 0 0.13" rpy="0 0 0"/>"#));
+    let out = pathsnap(&["urdf", "--tool", "none"]);
+    assert!(out.status.success());
+    let none = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(!none.contains("\"tool\"") && none.contains("\"tcp\""));
+    let out = pathsnap(&["urdf", "--tool", "hammer"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("\"drill\" or \"none\""));
+}

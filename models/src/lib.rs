@@ -34,6 +34,7 @@ pub mod kinematics;
 pub mod rnea;
 pub mod robot;
 pub mod spatial;
+pub mod urdf;
 
 pub use bundle::compute_all_terms;
 pub use coriolis::coriolis_matrix;
