@@ -223,6 +223,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         interrupt: Some(interrupt_flag()),
         progress: progress_bar(),
         step_hook: None,
+        live: None,
     };
     let report = match scenario.run(opts) {
         Ok(r) => r,

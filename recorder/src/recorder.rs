@@ -277,6 +277,17 @@ impl<W: Write> Recorder<W> {
         })
     }
 
+    /// The topic, schema name and schema text (as written to the file) of `channel`, e.g. to
+    /// forward the same messages to another consumer. `None` for a channel of another recorder.
+    pub fn channel_info<T: ?Sized>(&self, channel: &Channel<T>) -> Option<(&str, &str, &[u8])> {
+        if channel.recorder != self.id {
+            return None;
+        }
+        let slot = self.slots.get(channel.slot as usize)?;
+        let schema = self.schemas.get(slot.schema)?;
+        Some((slot.topic.as_str(), schema.name.as_str(), &schema.data))
+    }
+
     /// Serialises `message` to JSON and writes it on `channel` at simulation time `t` seconds
     /// (log time = publish time = `round(t * 1e9)` ns). Times need not increase, but
     /// Foxglove and most tools expect them to.

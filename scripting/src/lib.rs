@@ -128,6 +128,8 @@ pub struct RunOptions {
     pub progress: Option<ProgressFn>,
     /// Called after every control step (see [`StepHook`]).
     pub step_hook: Option<StepHook>,
+    /// Also hand every recorded message to this sink (a live viewer); needs `record`.
+    pub live: Option<Box<dyn pathsnap_sim::recording::LiveSink>>,
 }
 
 impl Default for RunOptions {
@@ -142,6 +144,7 @@ impl Default for RunOptions {
             interrupt: None,
             progress: None,
             step_hook: None,
+            live: None,
         }
     }
 }
@@ -477,6 +480,7 @@ impl Scenario {
         st.interrupt = opts.interrupt;
         st.progress = opts.progress;
         st.step_hook = opts.step_hook;
+        st.live = opts.live;
         st.started = started;
         let state = Rc::new(RefCell::new(st));
         let e = engine(&self.limits, &state);
@@ -576,6 +580,7 @@ fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
         interrupt: None,
         progress: None,
         step_hook: None,
+        live: None,
         next_progress: 0.0,
         started: Instant::now(),
         expectations: Expectations::default(),

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use pathsnap_control::ControllerParams;
-use pathsnap_sim::recording::Precision;
+use pathsnap_sim::recording::{LiveSink, Precision, RecordOptions};
 use pathsnap_sim::summary::Expectations;
 use pathsnap_sim::{Cell, CellConfig, SimError};
 use serde_json::Value;
@@ -45,6 +45,8 @@ pub(crate) struct State {
     pub interrupt: Option<Arc<AtomicBool>>,
     pub progress: Option<ProgressFn>,
     pub step_hook: Option<StepHook>,
+    /// A live viewer of the recording (taken when the recording starts).
+    pub live: Option<Box<dyn LiveSink>>,
     pub next_progress: f64,
     pub started: Instant,
     pub expectations: Expectations,
@@ -128,7 +130,12 @@ impl State {
             if let (true, Some(dir)) = (self.record, &self.out_dir) {
                 let path = dir.join("run.mcap");
                 let script = (self.script_file.as_str(), self.source.as_str());
-                if let Err(e) = cell.record_to(&path, &self.scenario, Some(script), self.precision, self.record_every) {
+                let options = RecordOptions {
+                    precision: self.precision,
+                    every: self.record_every,
+                    live: self.live.take(),
+                };
+                if let Err(e) = cell.record_to(&path, &self.scenario, Some(script), options) {
                     return fail(format!("recording to {}: {e}", path.display()));
                 }
                 self.mcap = Some(path);

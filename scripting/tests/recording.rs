@@ -93,7 +93,8 @@ fn every_channel_is_recorded_at_every_step() {
         assert_eq!(t[topic].1, 499_000_000, "{topic}");
     }
     assert_eq!(t["/tf"].0, 50);
-    assert_eq!(t["/scene"].0, 1 + 25);
+    assert_eq!(t["/scene"].0, 25);
+    assert_eq!(t["/scene/static"].0, 1);
     assert_eq!(t["/setup"].0, 1);
     assert!(t["/log"].0 >= 1);
 }

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{check_finite, SimError};
 use crate::messages::{PanelMsg, SetupMsg};
 use crate::operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};
-use crate::recording::{Precision, Recording, Scene, StepView};
+use crate::recording::{RecordOptions, Recording, Scene, StepView};
 use crate::reference::{self, quat_from_euler_deg};
 use crate::summary::{PathSummary, SnapSummary, Summary, SwitchSummary, TaughtPath};
 use crate::tasks::{DrillStage, DrillTask, DrillTaskParams, PushParams, PushStage, PushTask};
@@ -245,8 +245,7 @@ impl Cell {
         path: &FsPath,
         scenario: &str,
         script: Option<(&str, &str)>,
-        precision: Precision,
-        every: u64,
+        options: RecordOptions,
     ) -> Result<(), SimError> {
         if self.steps > 0 {
             return Err(SimError::invalid(
@@ -283,7 +282,7 @@ impl Cell {
             panels: setup.panels.clone(),
         };
         let model = self.plant.model().clone();
-        self.recording = Some(Recording::start(path, model, setup, scene, script, precision, every)?);
+        self.recording = Some(Recording::start(path, model, setup, scene, script, options)?);
         for e in self.events.clone() {
             self.send_log(&e)?;
         }

@@ -3,7 +3,7 @@
 //! (the plotter and users' notebooks read them); extend, never rename. Vectors are
 //! `[linear; angular]`, wrenches `[force; torque]`, all in the base frame, SI units;
 //! quaternions `(w, x, y, z)`. Per-path arrays are indexed by the 0-based path index (the
-//! order of the `/scene/paths` message and of `paths` in `summary.json`).
+//! order of the `/scene/static` paths and of `paths` in `summary.json`).
 
 use pathsnap_recorder::schemars::{self, JsonSchema};
 use serde::{Deserialize, Serialize};
@@ -21,8 +21,11 @@ pub mod topics {
     pub const DRILL: &str = "/drill";
     /// foxglove.FrameTransforms of the links and the TCP (every 10th step, 100 Hz).
     pub const TF: &str = "/tf";
-    /// foxglove.SceneUpdate: paths, panels (on change) and force arrows (every 20th step).
+    /// foxglove.SceneUpdate: the force arrows (every 20th step, 50 Hz).
     pub const SCENE: &str = "/scene";
+    /// foxglove.SceneUpdate: the static scene (paths, panels, the robot's geometry locked to its
+    /// link frames), at t = 0 and again every second.
+    pub const SCENE_STATIC: &str = "/scene/static";
     /// Static description of the run (once at t = 0): path names, panel poses, parameters.
     pub const SETUP: &str = "/setup";
 }

@@ -20,11 +20,13 @@ use std::thread::JoinHandle;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector6};
 use pathsnap_control::rotation::quat_from_matrix;
 use pathsnap_control::{Mode, Signals};
+use pathsnap_models::urdf::{frames, iiwa14_urdf, iiwa14_visuals, Geometry};
 use pathsnap_models::{forward_kinematics, Data, RobotModel};
 use pathsnap_plant::{DrillOutput, DrillPhase, PlantOutput};
 use pathsnap_recorder::foxglove::{
-    ArrowPrimitive, Color, CubePrimitive, Duration, FrameTransform, FrameTransforms, LinePrimitive, LogLevel, Point3,
-    Pose, Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3 as FxVector3,
+    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform, FrameTransforms, LinePrimitive,
+    Log, LogLevel, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp,
+    Vector3 as FxVector3,
 };
 use pathsnap_recorder::schemars::{JsonSchema, Schema, SchemaGenerator};
 use pathsnap_recorder::{Channel, Recorder, RecorderOptions};
@@ -117,6 +119,55 @@ enum Slot {
     Drill,
     Tf,
     Scene,
+    Static,
+}
+
+impl Slot {
+    const ALL: [Slot; 12] = [
+        Slot::Joints,
+        Slot::Tcp,
+        Slot::Controller,
+        Slot::Paths,
+        Slot::Switch,
+        Slot::Orientation,
+        Slot::Wrenches,
+        Slot::Operator,
+        Slot::Drill,
+        Slot::Tf,
+        Slot::Scene,
+        Slot::Static,
+    ];
+}
+
+/// A second consumer of everything recorded, e.g. a live viewer: it is told every channel
+/// once (topic, schema name, JSON Schema text exactly as in the MCAP) and then gets every
+/// message as the JSON bytes written to the file, in file order, on the writer thread. It may
+/// block (to pace a live view); the simulation then waits once the queue between the threads
+/// is full (about 3 s of simulation ahead).
+pub trait LiveSink: Send {
+    /// Registers a channel; the returned id identifies it in [`LiveSink::message`].
+    fn channel(&mut self, topic: &str, schema_name: &str, schema: &[u8]) -> usize;
+    /// One message on channel `channel` at simulation time `t` [s].
+    fn message(&mut self, channel: usize, t: f64, json: &[u8]);
+}
+
+/// What to record besides the file: precision, decimation, a live sink.
+#[derive(Default)]
+pub struct RecordOptions {
+    pub precision: Precision,
+    /// Record every n-th step (0 is taken as 1).
+    pub every: u64,
+    pub live: Option<Box<dyn LiveSink>>,
+}
+
+impl std::fmt::Debug for RecordOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RecordOptions")
+            .field("precision", &self.precision)
+            .field("every", &self.every)
+            .field("live", &self.live.is_some())
+            .finish()
+    }
 }
 
 /// One message of a batch: channel, time, JSON (the buffers are recycled between the threads
@@ -156,7 +207,13 @@ pub struct Recording {
     data: Data<7>,
     steps: u64,
     every: u64,
+    /// The static scene, serialised once, and when it is due again [s].
+    static_json: Vec<u8>,
+    next_static: f64,
 }
+
+/// Name of the URDF attachment (the output of `pathsnap urdf` for the run's robot and tool).
+pub const URDF_ATTACHMENT: &str = "robot.urdf";
 
 /// Batches in flight between the threads (the writer drains the queue on close, so nothing
 /// simulated is lost), and messages per batch (about 50 ms of simulation).
@@ -165,6 +222,9 @@ const BATCH: usize = 500;
 /// TF every 10th step (100 Hz at 1 ms), force arrows every 20th (50 Hz).
 const TF_EVERY: u64 = 10;
 const ARROWS_EVERY: u64 = 20;
+/// The static scene (paths, panels, robot geometry) is republished every second of
+/// simulation, so that any window of a recording (and a live viewer that connects late) has it.
+const STATIC_EVERY_S: f64 = 1.0;
 
 fn ser_into<T: Serialize>(buf: &mut Vec<u8>, msg: T, precision: Precision) -> Result<(), SimError> {
     buf.clear();
@@ -179,18 +239,19 @@ fn ser_into<T: Serialize>(buf: &mut Vec<u8>, msg: T, precision: Precision) -> Re
 }
 
 impl Recording {
-    /// Creates the MCAP file and starts the writer thread; writes `/setup` and the static scene.
-    /// `every` records every n-th step (1 = all).
+    /// Creates the MCAP file and starts the writer thread; writes `/setup`, the robot's URDF
+    /// (attachment `robot.urdf` and metadata `robot`) and prepares the static scene.
     pub fn start(
         path: &Path,
         model: RobotModel<7>,
         setup: SetupMsg,
         scene: Scene,
         script: Option<(&str, &str)>,
-        precision: Precision,
-        every: u64,
+        options: RecordOptions,
     ) -> Result<Self, SimError> {
-        if every == 0 || every > 1000 {
+        let RecordOptions { precision, every, live } = options;
+        let every = every.max(1);
+        if every > 1000 {
             return Err(SimError::invalid("record_every", every, "1 ..= 1000 steps"));
         }
         let mut rec =
@@ -205,12 +266,28 @@ impl Recording {
             ],
         )
         .map_err(err)?;
+        let urdf = iiwa14_urdf(&model);
+        rec.metadata(
+            "robot",
+            [
+                ("name", model.name().to_string()),
+                ("tool", model.tool().name.clone()),
+                ("urdf_attachment", URDF_ATTACHMENT.to_string()),
+                ("root_frame", frames::WORLD.to_string()),
+                ("tcp_frame", frames::TCP.to_string()),
+            ],
+        )
+        .map_err(err)?;
         if let Some((name, text)) = script {
             rec.attach(0.0, name, "text/plain", text.as_bytes()).map_err(err)?;
         }
+        rec.attach(0.0, URDF_ATTACHMENT, "application/xml", urdf.as_bytes())
+            .map_err(err)?;
         let data = Data::new(&model);
-        let mut writer = Writer::new(rec).map_err(err)?;
-        writer.setup(&setup, &scene).map_err(err)?;
+        let mut static_json = Vec::new();
+        ser_into(&mut static_json, static_scene(&model, &scene), precision)?;
+        let mut writer = Writer::new(rec, live).map_err(err)?;
+        writer.setup(&setup).map_err(err)?;
         let (tx, rx) = sync_channel(QUEUE);
         let (back_tx, back_rx) = sync_channel(QUEUE + 2);
         let thread = std::thread::Builder::new()
@@ -229,6 +306,8 @@ impl Recording {
             data,
             steps: 0,
             every,
+            static_json,
+            next_static: 0.0,
         })
     }
 
@@ -245,6 +324,17 @@ impl Recording {
         ser_into(&mut e.2, msg, self.precision)?;
         self.used += 1;
         Ok(())
+    }
+
+    fn push_raw(&mut self, slot: Slot, t: f64, raw: &[u8]) {
+        if self.used == self.batch.len() {
+            self.batch.push((slot, t, Vec::with_capacity(raw.len())));
+        }
+        let e = &mut self.batch[self.used];
+        (e.0, e.1) = (slot, t);
+        e.2.clear();
+        e.2.extend_from_slice(raw);
+        self.used += 1;
     }
 
     fn send_batch(&mut self) -> Result<(), SimError> {
@@ -266,6 +356,12 @@ impl Recording {
         self.steps += 1;
         if k % self.every != 0 {
             return Ok(());
+        }
+        if v.t >= self.next_static - 1e-9 {
+            let raw = std::mem::take(&mut self.static_json);
+            self.push_raw(Slot::Static, v.t, &raw);
+            self.static_json = raw;
+            self.next_static += STATIC_EVERY_S;
         }
         self.step_messages(v)?;
         if k % TF_EVERY == 0 {
@@ -350,14 +446,25 @@ struct Channels {
     operator: Channel<Pre<OperatorMsg>>,
     drill: Channel<Pre<DrillMsg>>,
     tf: Channel<Pre<FrameTransforms>>,
-    scene: Channel<SceneUpdate>,
-    scene_pre: Channel<Pre<SceneUpdate>>,
+    scene: Channel<Pre<SceneUpdate>>,
+    scene_static: Channel<Pre<SceneUpdate>>,
     setup: Channel<SetupMsg>,
+    log: Channel<Log>,
+}
+
+/// The live sink and its ids of the channels (in [`Slot::ALL`] order, then `/setup`, `/log`).
+struct Live {
+    sink: Box<dyn LiveSink>,
+    ids: [usize; Slot::ALL.len()],
+    setup: usize,
+    log: usize,
 }
 
 struct Writer {
     rec: Recorder,
     ch: Channels,
+    live: Option<Live>,
+    buf: Vec<u8>,
 }
 
 fn fx_quat(q: &UnitQuaternion<f64>) -> Quaternion {
@@ -397,10 +504,6 @@ fn arr3(v: &Vector3<f64>) -> [f64; 3] {
 fn arr6(v: &Vector6<f64>) -> [f64; 6] {
     [v[0], v[1], v[2], v[3], v[4], v[5]]
 }
-
-const FRAMES: [&str; 9] = [
-    "link1", "link2", "link3", "link4", "link5", "link6", "link7", "flange", "tcp",
-];
 
 impl Recording {
     fn step_messages(&mut self, v: &StepView) -> Result<(), SimError> {
@@ -556,23 +659,149 @@ impl Recording {
         )
     }
 
+    /// The frames of the URDF as a tree: `world` -> `iiwa_link_0` -> ... -> `iiwa_link_7` ->
+    /// `iiwa_link_ee` (-> `tool`) -> `tcp`, each relative to its parent (the joint transforms
+    /// at the measured q), so a URDF loaded beside the recording attaches to the same frames.
     fn tf(&mut self, v: &StepView) -> FrameTransforms {
         forward_kinematics(&self.model, &mut self.data, &v.out.q);
         let ts = Timestamp::from_secs(v.t);
         let d = &self.data;
-        let frame = |name: &str, pos: &Vector3<f64>, rot: &Matrix3<f64>| FrameTransform {
+        let frame = |parent: &str, child: &str, pos: &Vector3<f64>, rot: &Matrix3<f64>| FrameTransform {
             timestamp: ts,
-            parent_frame_id: "base".into(),
-            child_frame_id: name.into(),
+            parent_frame_id: parent.into(),
+            child_frame_id: child.into(),
             translation: fx_vec(pos),
             rotation: fx_quat(&quat_from_matrix(rot)),
         };
-        let mut transforms: Vec<FrameTransform> = (0..7)
-            .map(|i| frame(FRAMES[i], &d.link_pos[i], &d.link_rot[i]))
-            .collect();
-        transforms.push(frame(FRAMES[7], &d.flange_pos, &d.flange_rot));
-        transforms.push(frame(FRAMES[8], &d.tcp_pos, &d.tcp_rot));
+        let mut transforms = Vec::with_capacity(12);
+        transforms.push(frame(
+            frames::WORLD,
+            frames::LINKS[0],
+            &Vector3::zeros(),
+            &Matrix3::identity(),
+        ));
+        let (mut r_prev, mut p_prev) = (Matrix3::identity(), Vector3::zeros());
+        for i in 0..7 {
+            let (r, p) = (d.link_rot[i], d.link_pos[i]);
+            let rel_r = r_prev.transpose() * r;
+            let rel_p = r_prev.transpose() * (p - p_prev);
+            transforms.push(frame(frames::LINKS[i], frames::LINKS[i + 1], &rel_p, &rel_r));
+            (r_prev, p_prev) = (r, p);
+        }
+        let id = Matrix3::identity();
+        transforms.push(frame(
+            frames::LINKS[7],
+            frames::FLANGE,
+            &self.model.flange_in_last_link(),
+            &id,
+        ));
+        let tool = self.model.tool();
+        let tcp_parent = if has_tool_link(&self.model) {
+            transforms.push(frame(frames::FLANGE, frames::TOOL, &Vector3::zeros(), &id));
+            frames::TOOL
+        } else {
+            frames::FLANGE
+        };
+        transforms.push(frame(
+            tcp_parent,
+            frames::TCP,
+            &tool.flange_tcp_pos,
+            &tool.flange_tcp_rot,
+        ));
         FrameTransforms { transforms }
+    }
+}
+
+/// Whether the URDF has a `tool` link (as [`iiwa14_urdf`] decides).
+fn has_tool_link(model: &RobotModel<7>) -> bool {
+    let t = model.tool();
+    !(t.name == "none" && t.inertia.is_none())
+}
+
+fn fx_color(c: [f64; 4]) -> Color {
+    Color::rgba(c[0], c[1], c[2], c[3])
+}
+
+/// The static scene: the paths (line strips) and panels (boxes) in `world`, and the robot's
+/// visual primitives of [`iiwa14_visuals`], each entity locked to its link's frame.
+fn static_scene(model: &RobotModel<7>, scene: &Scene) -> SceneUpdate {
+    let ts = Timestamp::from_secs(0.0);
+    let palette = [
+        Color::rgb(0.85, 0.2, 0.2),
+        Color::rgb(0.2, 0.6, 0.2),
+        Color::rgb(0.2, 0.35, 0.85),
+        Color::rgb(0.8, 0.6, 0.1),
+        Color::rgb(0.6, 0.2, 0.7),
+    ];
+    let mut entities = Vec::new();
+    for (i, (name, pts)) in scene.path_names.iter().zip(&scene.path_points).enumerate() {
+        let points = pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
+        entities.push(SceneEntity {
+            timestamp: ts,
+            frame_id: frames::WORLD.into(),
+            id: format!("path/{name}"),
+            lines: vec![LinePrimitive::strip(points, 0.003, palette[i % palette.len()])],
+            ..SceneEntity::default()
+        });
+    }
+    for (i, p) in scene.panels.iter().enumerate() {
+        let n = Vector3::from(p.normal);
+        let u = Vector3::from(p.u_axis);
+        let v = n.cross(&u);
+        let rot = quat_from_matrix(&Matrix3::from_columns(&[u, v, n]));
+        // The box's centre is half a thickness behind the front surface.
+        let c = Vector3::from(p.center) - 0.5 * p.thickness * n;
+        entities.push(SceneEntity {
+            timestamp: ts,
+            frame_id: frames::WORLD.into(),
+            id: format!("panel/{}", i + 1),
+            cubes: vec![CubePrimitive {
+                pose: Pose::new(fx_vec(&c), fx_quat(&rot)),
+                size: FxVector3::new(p.size[0], p.size[1], p.thickness),
+                color: Color::rgba(0.82, 0.68, 0.45, 0.8),
+            }],
+            ..SceneEntity::default()
+        });
+    }
+    for link in iiwa14_visuals(model) {
+        let mut e = SceneEntity {
+            timestamp: ts,
+            frame_id: link.frame.into(),
+            id: format!("robot/{}", link.frame),
+            frame_locked: true,
+            ..SceneEntity::default()
+        };
+        for sh in &link.shapes {
+            let pose = Pose::new(
+                fx_vec(&sh.position),
+                fx_quat(&UnitQuaternion::from_rotation_matrix(&sh.rotation)),
+            );
+            let color = fx_color(sh.color);
+            match sh.geometry {
+                Geometry::Box { size } => e.cubes.push(CubePrimitive {
+                    pose,
+                    size: FxVector3::new(size[0], size[1], size[2]),
+                    color,
+                }),
+                Geometry::Cylinder { radius, length } => e.cylinders.push(CylinderPrimitive {
+                    pose,
+                    size: FxVector3::new(2.0 * radius, 2.0 * radius, length),
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color,
+                }),
+                Geometry::Sphere { radius } => e.spheres.push(SpherePrimitive {
+                    pose,
+                    size: FxVector3::new(2.0 * radius, 2.0 * radius, 2.0 * radius),
+                    color,
+                }),
+            }
+        }
+        entities.push(e);
+    }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
     }
 }
 
@@ -612,7 +841,7 @@ fn arrows(v: &StepView) -> SceneUpdate {
     .into_iter()
     .map(|(id, f, color)| SceneEntity {
         timestamp: ts,
-        frame_id: "base".into(),
+        frame_id: frames::WORLD.into(),
         id: id.into(),
         lifetime: Duration::from_secs(0.0),
         arrows: arrow(f, color).into_iter().collect(),
@@ -626,8 +855,7 @@ fn arrows(v: &StepView) -> SceneUpdate {
 }
 
 impl Writer {
-    fn new(mut rec: Recorder) -> pathsnap_recorder::Result<Self> {
-        let scene = rec.channel(topics::SCENE)?;
+    fn new(mut rec: Recorder, sink: Option<Box<dyn LiveSink>>) -> pathsnap_recorder::Result<Self> {
         let ch = Channels {
             setup: rec.channel(topics::SETUP)?,
             joints: rec.channel(topics::JOINTS)?,
@@ -640,61 +868,48 @@ impl Writer {
             operator: rec.channel(topics::OPERATOR)?,
             drill: rec.channel(topics::DRILL)?,
             tf: rec.channel(topics::TF)?,
-            // Same topic and schema: the recorder returns the same channel.
-            scene_pre: rec.channel(topics::SCENE)?,
-            scene,
+            scene: rec.channel(topics::SCENE)?,
+            scene_static: rec.channel(topics::SCENE_STATIC)?,
+            log: rec.channel(pathsnap_recorder::LOG_TOPIC)?,
         };
-        Ok(Self { rec, ch })
+        let live = sink.map(|mut sink| {
+            let mut reg = |info: Option<(&str, &str, &[u8])>| match info {
+                Some((topic, name, schema)) => sink.channel(topic, name, schema),
+                None => usize::MAX,
+            };
+            let ids = Slot::ALL.map(|slot| match slot {
+                Slot::Joints => reg(rec.channel_info(&ch.joints)),
+                Slot::Tcp => reg(rec.channel_info(&ch.tcp)),
+                Slot::Controller => reg(rec.channel_info(&ch.controller)),
+                Slot::Paths => reg(rec.channel_info(&ch.paths)),
+                Slot::Switch => reg(rec.channel_info(&ch.switch)),
+                Slot::Orientation => reg(rec.channel_info(&ch.orientation)),
+                Slot::Wrenches => reg(rec.channel_info(&ch.wrenches)),
+                Slot::Operator => reg(rec.channel_info(&ch.operator)),
+                Slot::Drill => reg(rec.channel_info(&ch.drill)),
+                Slot::Tf => reg(rec.channel_info(&ch.tf)),
+                Slot::Scene => reg(rec.channel_info(&ch.scene)),
+                Slot::Static => reg(rec.channel_info(&ch.scene_static)),
+            });
+            let setup = reg(rec.channel_info(&ch.setup));
+            let log = reg(rec.channel_info(&ch.log));
+            Live { sink, ids, setup, log }
+        });
+        Ok(Self {
+            rec,
+            ch,
+            live,
+            buf: Vec::new(),
+        })
     }
 
-    fn setup(&mut self, setup: &SetupMsg, scene: &Scene) -> pathsnap_recorder::Result<()> {
+    fn setup(&mut self, setup: &SetupMsg) -> pathsnap_recorder::Result<()> {
         self.rec.write(&self.ch.setup, 0.0, setup)?;
-        let ts = Timestamp::from_secs(0.0);
-        let palette = [
-            Color::rgb(0.85, 0.2, 0.2),
-            Color::rgb(0.2, 0.6, 0.2),
-            Color::rgb(0.2, 0.35, 0.85),
-            Color::rgb(0.8, 0.6, 0.1),
-            Color::rgb(0.6, 0.2, 0.7),
-        ];
-        let mut entities = Vec::new();
-        for (i, (name, pts)) in scene.path_names.iter().zip(&scene.path_points).enumerate() {
-            let points = pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
-            entities.push(SceneEntity {
-                timestamp: ts,
-                frame_id: "base".into(),
-                id: format!("path/{name}"),
-                lines: vec![LinePrimitive::strip(points, 0.003, palette[i % palette.len()])],
-                ..SceneEntity::default()
-            });
+        if let Some(live) = &mut self.live {
+            if let Ok(json) = serde_json::to_vec(setup) {
+                live.sink.message(live.setup, 0.0, &json);
+            }
         }
-        for (i, p) in scene.panels.iter().enumerate() {
-            let n = Vector3::from(p.normal);
-            let u = Vector3::from(p.u_axis);
-            let v = n.cross(&u);
-            let rot = quat_from_matrix(&Matrix3::from_columns(&[u, v, n]));
-            // The box's centre is half a thickness behind the front surface.
-            let c = Vector3::from(p.center) - 0.5 * p.thickness * n;
-            entities.push(SceneEntity {
-                timestamp: ts,
-                frame_id: "base".into(),
-                id: format!("panel/{}", i + 1),
-                cubes: vec![CubePrimitive {
-                    pose: Pose::new(fx_vec(&c), fx_quat(&rot)),
-                    size: FxVector3::new(p.size[0], p.size[1], p.thickness),
-                    color: Color::rgba(0.82, 0.68, 0.45, 0.8),
-                }],
-                ..SceneEntity::default()
-            });
-        }
-        self.rec.write(
-            &self.ch.scene,
-            0.0,
-            &SceneUpdate {
-                deletions: Vec::new(),
-                entities,
-            },
-        )?;
         self.rec.flush()
     }
 
@@ -715,7 +930,25 @@ impl Writer {
                         level,
                         name,
                         message,
-                    } => self.rec.log(t, level, name, &message)?,
+                    } => {
+                        self.rec.log(t, level, name, &message)?;
+                        if let Some(live) = &mut self.live {
+                            let log = Log {
+                                timestamp: Timestamp::from_nanos(
+                                    pathsnap_recorder::seconds_to_nanos(t).unwrap_or_default(),
+                                ),
+                                level,
+                                message,
+                                name: name.into(),
+                                file: String::new(),
+                                line: 0,
+                            };
+                            self.buf.clear();
+                            if serde_json::to_writer(&mut self.buf, &log).is_ok() {
+                                live.sink.message(live.log, t, &self.buf);
+                            }
+                        }
+                    }
                 }
             }
             Ok(())
@@ -727,16 +960,16 @@ impl Writer {
         Ok(self.rec.message_count())
     }
 
-    /// Writes one message; returns its buffer for reuse.
+    /// Writes one message (and hands it to the live sink); returns its buffer for reuse.
     fn write(&mut self, slot: Slot, t: f64, raw: Vec<u8>) -> pathsnap_recorder::Result<Vec<u8>> {
         macro_rules! put {
             ($ch:ident) => {{
                 let pre = Pre { raw, _t: PhantomData };
                 self.rec.write(&self.ch.$ch, t, &pre)?;
-                Ok(pre.raw)
+                pre.raw
             }};
         }
-        match slot {
+        let raw = match slot {
             Slot::Joints => put!(joints),
             Slot::Tcp => put!(tcp),
             Slot::Controller => put!(controller),
@@ -747,8 +980,13 @@ impl Writer {
             Slot::Operator => put!(operator),
             Slot::Drill => put!(drill),
             Slot::Tf => put!(tf),
-            Slot::Scene => put!(scene_pre),
+            Slot::Scene => put!(scene),
+            Slot::Static => put!(scene_static),
+        };
+        if let Some(live) = &mut self.live {
+            live.sink.message(live.ids[slot as usize], t, &raw);
         }
+        Ok(raw)
     }
 }
 
