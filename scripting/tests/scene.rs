@@ -232,3 +232,68 @@ fn the_urdf_is_attached_and_tf_is_its_frame_tree_ending_at_the_recorded_tcp() {
     }
     println!("{} TF messages; composed TCP vs /robot/tcp: {worst:e} m", tf.len());
 }
+
+/// Resolves a Foxglove message path's field part (`.a.b[0][1]`) in a JSON message.
+fn resolve<'a>(msg: &'a Value, fields: &str) -> Option<&'a Value> {
+    let mut v = msg;
+    for part in fields.split('.').filter(|p| !p.is_empty()) {
+        let (name, rest) = part.split_once('[').map_or((part, ""), |(n, r)| (n, r));
+        v = v.get(name)?;
+        for idx in rest.split('[').filter(|s| !s.is_empty()) {
+            let i: usize = idx.trim_end_matches(']').parse().ok()?;
+            v = v.get(i)?;
+        }
+    }
+    Some(v)
+}
+
+#[test]
+fn the_shipped_foxglove_layout_shows_what_the_recording_has() {
+    let text = std::fs::read_to_string(repo().join("viewer/pathsnap.foxglove-layout.json")).expect("layout file");
+    let layout: Value = serde_json::from_str(&text).expect("layout JSON");
+    let config = layout["configById"].as_object().expect("configById");
+    // Every panel of the mosaic has a configuration, and every configuration is placed.
+    fn leaves(v: &Value, out: &mut Vec<String>) {
+        match v {
+            Value::String(s) => out.push(s.clone()),
+            Value::Object(o) => {
+                assert!(matches!(o["direction"].as_str(), Some("row" | "column")));
+                leaves(&o["first"], out);
+                leaves(&o["second"], out);
+            }
+            other => panic!("bad layout node {other}"),
+        }
+    }
+    let mut placed = Vec::new();
+    leaves(&layout["layout"], &mut placed);
+    placed.sort();
+    let mut configured: Vec<String> = config.keys().cloned().collect();
+    configured.sort();
+    assert_eq!(placed, configured);
+    let kinds: BTreeSet<&str> = placed.iter().filter_map(|p| p.split('!').next()).collect();
+    assert_eq!(kinds, BTreeSet::from(["3D", "Log", "Plot"]));
+    // The 3D panel shows the scene topics and /log is the Log panel's topic.
+    for topic in ["/scene/static", "/scene", "/tf"] {
+        assert_eq!(config["3D!robot"]["topics"][topic]["visible"], true, "{topic}");
+        assert!(!messages(topic).is_empty(), "{topic} is recorded");
+    }
+    assert_eq!(config["Log!log"]["topicToRender"], "/log");
+    assert!(!messages("/log").is_empty());
+    // Every plotted message path resolves to a number in the recorded messages.
+    let mut cache: BTreeMap<String, Value> = BTreeMap::new();
+    let mut n = 0;
+    for (id, panel) in config.iter().filter(|(id, _)| id.starts_with("Plot!")) {
+        for p in panel["paths"].as_array().expect("paths") {
+            let path = p["value"].as_str().expect("value");
+            let split = path[1..].find('.').map(|i| i + 1).expect("topic.field");
+            let (topic, fields) = path.split_at(split);
+            let msg = cache
+                .entry(topic.to_string())
+                .or_insert_with(|| messages(topic).last().map(|(_, m)| m.clone()).unwrap_or(Value::Null));
+            let v = resolve(msg, fields).unwrap_or_else(|| panic!("{id}: {path} does not resolve"));
+            assert!(v.is_number(), "{id}: {path} is {v}");
+            n += 1;
+        }
+    }
+    assert!(n >= 20, "{n} plotted signals");
+}
