@@ -17,6 +17,9 @@ pub(crate) type Skip = String;
 const SELECTED: f64 = 0.5;
 /// The thesis's subplots 4 and 5 of Figure 5.8 show errors only where `μ_i > 0.95`.
 const LOCKED: f64 = 0.95;
+/// Width of the low-pass drawn over forces with the spindle-frequency ripple [s]: a 100 ms
+/// triangular window leaves 2 % of a 23 Hz (1400 rpm) ripple and keeps steps where they are.
+const RIPPLE_WINDOW_S: f64 = 0.1;
 
 fn missing(topic: &str) -> Skip {
     format!("the recording has no {topic} messages")
@@ -316,13 +319,17 @@ pub(crate) fn drilling(
         let d = &rec.drill;
         panels.push(
             Panel::new("thrust [N]")
-                .line(Line::new(
-                    "drill thrust",
-                    style::DRILL_COLOR,
-                    sz.line,
-                    d.t.clone(),
-                    d.thrust.clone(),
-                ))
+                .line(
+                    Line::new(
+                        "drill thrust (100 ms low-pass)",
+                        style::DRILL_COLOR,
+                        sz.line,
+                        d.t.clone(),
+                        d.thrust.clone(),
+                    )
+                    .smoothed(RIPPLE_WINDOW_S),
+                )
+                .note("light: raw, with the spindle ripple")
                 .bands(phase_bands(rec, false)),
         );
         panels.push(
@@ -497,6 +504,12 @@ fn path_switch_errors(rec: &Recording, t_range: (f64, f64), sz: Sizes) -> Result
                 continue;
             };
             let w = [tcp.twist[j][3], tcp.twist[j][4], tcp.twist[j][5]];
+            // The trajectory point is valid once it is a rotation (unit quaternion): recordings
+            // whose first transition step still carried kappa = 0 are not drawn there.
+            let kappa_valid = |i: usize| (crate::series::norm4(c.kappa_quat[i]) - 1.0).abs() < 1e-3;
+            if c.in_transition[i] && !kappa_valid(i) {
+                continue;
+            }
             if !c.in_transition[i] {
                 if c.active[i].is_some() {
                     w_pfc[i] = crate::record::norm3(w);
@@ -508,7 +521,7 @@ fn path_switch_errors(rec: &Recording, t_range: (f64, f64), sz: Sizes) -> Result
             e_pos[i] = crate::record::norm3([0, 1, 2].map(|k| y[k] - kp[k])) * 1000.0;
             e_rot[i] = crate::record::norm3(quat_conj_mul_vec(c.kappa_quat[i], tcp.quat[j]));
             let (lo, hi) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            let in_tr = c.in_transition[lo] && c.in_transition[hi];
+            let in_tr = c.in_transition[lo] && c.in_transition[hi] && kappa_valid(lo) && kappa_valid(hi);
             let dt = c.t[hi] - c.t[lo];
             if hi > lo && in_tr && dt > 0.0 {
                 let kv = [0, 1, 2].map(|k| (c.kappa_pos[hi][k] - c.kappa_pos[lo][k]) / dt);
@@ -614,20 +627,26 @@ pub(crate) fn force_estimate(
     for (k, name) in ["x", "y", "z"].iter().enumerate() {
         panels.push(
             Panel::new(format!("f_{name} [N]"))
-                .line(Line::new(
-                    "true: operator + drill",
-                    style::TRUE_COLOR,
-                    sz.line,
-                    w.t.clone(),
-                    comp(&w.total, k),
-                ))
-                .line(Line::new(
-                    "estimate (observer)",
-                    style::ESTIMATE_COLOR,
-                    sz.line,
-                    w.t.clone(),
-                    comp(&w.estimated, k),
-                ))
+                .line(
+                    Line::new(
+                        "true: operator + drill",
+                        style::TRUE_COLOR,
+                        sz.line,
+                        w.t.clone(),
+                        comp(&w.total, k),
+                    )
+                    .smoothed(RIPPLE_WINDOW_S),
+                )
+                .line(
+                    Line::new(
+                        "estimate (observer)",
+                        style::ESTIMATE_COLOR,
+                        sz.line,
+                        w.t.clone(),
+                        comp(&w.estimated, k),
+                    )
+                    .smoothed(RIPPLE_WINDOW_S),
+                )
                 .line(
                     Line::new(
                         "τ_ext projection",
@@ -649,27 +668,32 @@ pub(crate) fn force_estimate(
                 w.t.clone(),
                 norms(&w.operator, 0..3),
             ))
-            .line(Line::new(
-                "drill",
-                style::DRILL_COLOR,
-                sz.line,
-                w.t.clone(),
-                norms(&w.drill, 0..3),
-            ))
-            .line(Line::new(
-                "true total",
-                style::TRUE_COLOR,
-                sz.line,
-                w.t.clone(),
-                norms(&w.total, 0..3),
-            ))
-            .line(Line::new(
-                "estimate",
-                style::ESTIMATE_COLOR,
-                sz.line,
-                w.t.clone(),
-                norms(&w.estimated, 0..3),
-            )),
+            .line(
+                Line::new("drill", style::DRILL_COLOR, sz.line, w.t.clone(), norms(&w.drill, 0..3))
+                    .smoothed(RIPPLE_WINDOW_S),
+            )
+            .line(
+                Line::new(
+                    "true total",
+                    style::TRUE_COLOR,
+                    sz.line,
+                    w.t.clone(),
+                    norms(&w.total, 0..3),
+                )
+                .smoothed(RIPPLE_WINDOW_S),
+            )
+            .line(
+                Line::new(
+                    "estimate",
+                    style::ESTIMATE_COLOR,
+                    sz.line,
+                    w.t.clone(),
+                    norms(&w.estimated, 0..3),
+                )
+                .smoothed(RIPPLE_WINDOW_S),
+            )
+            .note("100 ms low-pass over the raw")
+            .note("trace (light): spindle ripple"),
     );
     Ok(TimeFigure {
         title: title(rec, "External force at the TCP: estimate vs. truth", "5.4/5.10"),
@@ -686,6 +710,90 @@ pub(crate) fn force_estimate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A Path Switch recording in memory: the TCP moves along x at 0.1 m/s, 0.8 m from the
+    /// base; a transition runs from step 100 to 150 with the trajectory point `kappa` 1 mm
+    /// behind the TCP, except that the first transition step carries `kappa = 0` (how the
+    /// controller reported it before the fix: `in_transition` already true, `kappa` not yet set).
+    fn transition_recording(first_step_kappa_zero: bool) -> Recording {
+        let mut rec = Recording::default();
+        let q = [1.0, 0.0, 0.0, 0.0];
+        for k in 0..200 {
+            let t = k as f64 * 1e-3;
+            let pos = [0.5 + 0.1 * t, 0.3, 0.55];
+            rec.tcp.t.push(t);
+            rec.tcp.pos.push(pos);
+            rec.tcp.quat.push(q);
+            rec.tcp.twist.push([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]);
+            let c = &mut rec.controller;
+            let in_tr = (100..150).contains(&k);
+            c.t.push(t);
+            c.mode.push(Mode::PathSwitch);
+            c.active.push((!in_tr).then_some(0));
+            c.mu.push(1.0);
+            c.mu_r.push(1.0);
+            c.nu_r.push(0.0);
+            c.in_transition.push(in_tr);
+            if in_tr && !(first_step_kappa_zero && k == 100) {
+                c.kappa_pos.push([pos[0] - 1e-3, pos[1], pos[2]]);
+                c.kappa_quat.push(q);
+            } else {
+                c.kappa_pos.push([0.0; 3]);
+                c.kappa_quat.push([0.0; 4]);
+            }
+        }
+        rec
+    }
+
+    fn ttc_position_error(rec: &Recording) -> Vec<f64> {
+        let fig = errors(rec, Some(Mode::PathSwitch), (0.0, 0.2), Sizes::for_size(1600, 1200)).expect("figure");
+        let panel = fig
+            .panels
+            .iter()
+            .find(|p| p.name == "position error [mm]")
+            .expect("position panel");
+        let line = panel
+            .lines
+            .iter()
+            .find(|l| l.label.as_deref() == Some("TTC: ‖y_t − κ_t‖"))
+            .expect("TTC line");
+        line.y.iter().copied().filter(|v| v.is_finite()).collect()
+    }
+
+    #[test]
+    fn errors_figure_has_no_spike_at_the_transition_start() {
+        // What errors.png draws: the TTC position error is the 1 mm lag, not |y| = 0.97 m at
+        // the first transition step of an old recording.
+        for zero in [true, false] {
+            let e = ttc_position_error(&transition_recording(zero));
+            let max = e.iter().copied().fold(0.0, f64::max);
+            assert_eq!(e.len(), if zero { 49 } else { 50 });
+            assert!(
+                (max - 1.0).abs() < 1e-9,
+                "largest TTC error {max} mm (kappa = 0 first: {zero})"
+            );
+        }
+        // And the velocity error (central differences of kappa) has no spike either.
+        let fig = errors(
+            &transition_recording(true),
+            Some(Mode::PathSwitch),
+            (0.0, 0.2),
+            Sizes::for_size(1600, 1200),
+        )
+        .expect("figure");
+        let vel = fig
+            .panels
+            .iter()
+            .find(|p| p.name == "velocity error [mm/s]")
+            .and_then(|p| {
+                p.lines
+                    .iter()
+                    .find(|l| l.label.as_deref() == Some("TTC: ‖dy_t/dt − dκ_t/dt‖"))
+            })
+            .expect("velocity line");
+        let max = vel.y.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        assert!(max < 1e-6, "velocity error {max} mm/s");
+    }
 
     #[test]
     fn rotation_error_is_sin_of_half_angle() {

@@ -132,6 +132,86 @@ pub(crate) fn decimate(t: &[f64], y: &[f64], t_range: (f64, f64), buckets: usize
     runs
 }
 
+/// Clips the segment `a`-`b` to the rectangle `x_range` x `y_range` (Liang-Barsky); `None`
+/// when no part of it lies inside.
+pub(crate) fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for (p, q) in [(-dx, a.0 - x0), (dx, x1 - a.0), (-dy, a.1 - y0), (dy, y1 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                lo = lo.max(r);
+            } else {
+                hi = hi.min(r);
+            }
+        }
+    }
+    (lo <= hi).then(|| ((a.0 + lo * dx, a.1 + lo * dy), (a.0 + hi * dx, a.1 + hi * dy)))
+}
+
+/// The segments of a decimated run, clipped to the axes. Each is drawn on its own: a thick
+/// polyline's miter joins at the sharp reversals of a dense signal (a few samples per pixel)
+/// reach far beyond the data, and out of the axes.
+pub(crate) fn clipped_segments(
+    run: &[(f64, f64)],
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+) -> Vec<((f64, f64), (f64, f64))> {
+    run.windows(2)
+        .filter_map(|w| clip_segment(w[0], w[1], x_range, y_range))
+        .collect()
+}
+
+/// `y` low-passed with a zero-phase triangular window of total width `width` seconds (two
+/// centred moving averages of `width / 2`), over each run of finite samples; NaN stays NaN.
+/// A 100 ms window takes a 23 Hz ripple (the spindle at 1400 rpm) down to 2 % of its amplitude
+/// and keeps the timing of steps.
+pub(crate) fn smooth(t: &[f64], y: &[f64], width: f64) -> Vec<f64> {
+    let once = |y: &[f64]| -> Vec<f64> {
+        let half = width / 4.0;
+        let n = y.len();
+        let mut out = vec![f64::NAN; n];
+        let mut i = 0;
+        while i < n {
+            if !y[i].is_finite() {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i < n && y[i].is_finite() && t[i].is_finite() {
+                i += 1;
+            }
+            // Prefix sums over the run [start, i).
+            let mut sum = vec![0.0; i - start + 1];
+            for k in start..i {
+                sum[k - start + 1] = sum[k - start] + y[k];
+            }
+            let (mut lo, mut hi) = (start, start);
+            for k in start..i {
+                while t[lo] < t[k] - half {
+                    lo += 1;
+                }
+                while hi < i && t[hi] <= t[k] + half {
+                    hi += 1;
+                }
+                out[k] = (sum[hi - start] - sum[lo - start]) / (hi - lo) as f64;
+            }
+        }
+        out
+    };
+    once(&once(y))
+}
+
 /// Finite minimum and maximum of `values`.
 pub(crate) fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
     let mut lo = f64::INFINITY;
@@ -143,6 +223,11 @@ pub(crate) fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64
         }
     }
     (lo <= hi).then_some((lo, hi))
+}
+
+/// The norm of a quaternion (w, x, y, z).
+pub(crate) fn norm4(q: [f64; 4]) -> f64 {
+    q.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// The Euclidean norm of components `range` of each row.
@@ -167,6 +252,66 @@ mod tests {
         assert_eq!(h.at(0.0), Some(0));
         assert_eq!(h.at(0.0025), Some(2));
         assert_eq!(h.at(0.001), Some(1));
+    }
+
+    #[test]
+    fn clipped_segments_stay_inside_the_axes() {
+        let rect = ((0.0, 1.0), (-1.0, 1.0));
+        // Inside: unchanged; crossing: cut at the edge; outside: dropped.
+        assert_eq!(
+            clip_segment((0.1, 0.0), (0.2, 0.5), rect.0, rect.1),
+            Some(((0.1, 0.0), (0.2, 0.5)))
+        );
+        let ((_, _), (bx, by)) = clip_segment((0.5, 0.0), (0.5, 3.0), rect.0, rect.1).expect("crosses");
+        assert_eq!((bx, by), (0.5, 1.0));
+        assert_eq!(clip_segment((2.0, 0.0), (3.0, 0.0), rect.0, rect.1), None);
+        // A ripple that overshoots a fixed axis range on both sides.
+        let t: Vec<f64> = (0..2000).map(|i| i as f64 * 5e-4).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| 1.5 * (2.0 * std::f64::consts::PI * 23.0 * t).sin())
+            .collect();
+        let mut n = 0;
+        for run in decimate(&t, &y, rect.0, 300) {
+            for (a, b) in clipped_segments(&run, rect.0, rect.1) {
+                for p in [a, b] {
+                    assert!((0.0..=1.0).contains(&p.0) && (-1.0..=1.0).contains(&p.1), "{p:?}");
+                }
+                n += 1;
+            }
+        }
+        assert!(n > 300, "{n}");
+    }
+
+    #[test]
+    fn smoothing_removes_the_spindle_ripple_and_keeps_the_mean_and_steps() {
+        let t: Vec<f64> = (0..4000).map(|i| i as f64 * 1e-3).collect();
+        let hz = 1400.0 / 60.0;
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                let base = if t < 2.0 { 10.0 } else { 30.0 };
+                base * (1.0 + 0.15 * (2.0 * std::f64::consts::PI * hz * t).sin())
+            })
+            .collect();
+        let s = smooth(&t, &y, 0.1);
+        // Away from the step and the ends: the ripple (1.5 N at 10 N, 4.5 N at 30 N) is below
+        // 2.5 % of its amplitude (the window's attenuation at 23.3 Hz is 1.9 %).
+        for (i, &v) in s.iter().enumerate() {
+            let ti = t[i];
+            if (0.1..1.9).contains(&ti) {
+                assert!((v - 10.0).abs() < 0.025 * 1.5, "{ti}: {v}");
+            } else if (2.1..3.9).contains(&ti) {
+                assert!((v - 30.0).abs() < 0.025 * 4.5, "{ti}: {v}");
+            }
+        }
+        // The step stays centred at 2 s (zero phase): half way at t = 2.0.
+        let k = t.iter().position(|&x| x >= 2.0).expect("step");
+        assert!((s[k] - 20.0).abs() < 2.0, "{}", s[k]);
+        // NaN gaps stay gaps.
+        let mut yn = y.clone();
+        yn[1000] = f64::NAN;
+        assert!(smooth(&t, &yn, 0.1)[1000].is_nan());
     }
 
     #[test]

@@ -11,7 +11,7 @@ use plotters::{
 use crate::{
     canvas::{fill, text, Area, DrawResult, OrText},
     layout::PanelLayout,
-    series::{decimate, finite_range},
+    series::{clipped_segments, decimate, finite_range, smooth},
     style::Sizes,
 };
 
@@ -21,6 +21,9 @@ pub(crate) struct Line {
     pub color: RGBColor,
     pub width: u32,
     pub dashed: bool,
+    /// Draw `y` low-passed with a triangular window of this width [s] (see
+    /// [`crate::series::smooth`]) over the raw trace in a light tint.
+    pub smooth: Option<f64>,
     pub t: Vec<f64>,
     pub y: Vec<f64>,
 }
@@ -32,9 +35,16 @@ impl Line {
             color,
             width,
             dashed: false,
+            smooth: None,
             t,
             y,
         }
+    }
+
+    /// Low-passed over the raw trace (for signals with the spindle-frequency ripple).
+    pub(crate) fn smoothed(mut self, width_s: f64) -> Self {
+        self.smooth = Some(width_s);
+        self
     }
 
     pub(crate) fn unlabelled(mut self) -> Self {
@@ -118,11 +128,16 @@ impl Panel {
         let r = finite_range(self.lines.iter().flat_map(|l| l.y.iter().copied()));
         match r {
             None => (0.0, 1.0),
-            Some((lo, hi)) if hi - lo <= 1e-12 * hi.abs().max(lo.abs()).max(1e-300) => {
-                let pad = if lo.abs() > 0.0 { lo.abs() * 0.1 } else { 1.0 };
-                (lo - pad, hi + pad)
-            }
             Some((lo, hi)) => {
+                // At least 1e-4 of the values' magnitude (and 1e-6), so that 5 ticks need no
+                // more than 7 decimals or significant digits (and their labels differ).
+                let min_span = (1e-4 * hi.abs().max(lo.abs())).max(1e-6);
+                let (lo, hi) = if hi - lo < min_span {
+                    let mid = 0.5 * (lo + hi);
+                    (mid - 0.5 * min_span, mid + 0.5 * min_span)
+                } else {
+                    (lo, hi)
+                };
                 let pad = 0.06 * (hi - lo);
                 (lo - pad, hi + pad)
             }
@@ -140,11 +155,30 @@ pub(crate) struct TimeFigure {
     pub shade: Option<Band>,
 }
 
+/// Connected runs of clipped segments (a segment that starts where the previous ended
+/// continues its piece).
+fn join_segments(segments: &[((f64, f64), (f64, f64))]) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    for &(a, b) in segments {
+        match out.last_mut() {
+            Some(piece) if piece.last() == Some(&a) => piece.push(b),
+            _ => out.push(vec![a, b]),
+        }
+    }
+    out
+}
+
+/// A light tint of `c` for the raw trace under a smoothed one.
+fn lighten(c: RGBColor) -> RGBColor {
+    let f = |v: u8| (f64::from(v) + 0.7 * (255.0 - f64::from(v))).round() as u8;
+    RGBColor(f(c.0), f(c.1), f(c.2))
+}
+
 /// Tick label with as many decimals as the tick step needs.
 pub(crate) fn tick_label(v: f64, span: f64, ticks: f64) -> String {
     let step = (span / ticks).abs();
     let prec = if step > 0.0 && step.is_finite() {
-        (-step.log10().floor()).clamp(0.0, 6.0) as usize
+        (-step.log10().floor()).clamp(0.0, 12.0) as usize
     } else {
         2
     };
@@ -227,19 +261,45 @@ pub(crate) fn draw(area: &Area<'_>, fig: &TimeFigure, sizes: Sizes) -> DrawResul
         }
         let plot_w = chart.plotting_area().dim_in_pixel().0 as usize;
         for line in &panel.lines {
-            let style: ShapeStyle = line.color.stroke_width(line.width);
-            for run in decimate(&line.t, &line.y, (t0, t1), plot_w) {
-                if line.dashed {
-                    let (dash, gap) = ((4 * line.width + 4) as i32, (3 * line.width + 3) as i32);
-                    chart
-                        .draw_series(DashedLineSeries::new(run, dash, gap, style))
-                        .or_text()?;
-                } else if run.len() == 1 {
-                    chart
-                        .draw_series(std::iter::once(Circle::new(run[0], line.width, style.filled())))
-                        .or_text()?;
-                } else {
-                    chart.draw_series(LineSeries::new(run, style)).or_text()?;
+            let (x_r, y_r) = ((t0, t1), (y0, y1));
+            let smoothed = line.smooth.map(|w| smooth(&line.t, &line.y, w));
+            let layers: Vec<(&[f64], RGBColor, u32)> = match &smoothed {
+                Some(sm) => vec![
+                    (&line.y, lighten(line.color), 1),
+                    (sm.as_slice(), line.color, line.width),
+                ],
+                None => vec![(&line.y, line.color, line.width)],
+            };
+            for (y, color, width) in layers {
+                let style: ShapeStyle = color.stroke_width(width);
+                for run in decimate(&line.t, y, x_r, plot_w) {
+                    if run.len() == 1 {
+                        let p = run[0];
+                        if (t0..=t1).contains(&p.0) && (y0..=y1).contains(&p.1) {
+                            chart
+                                .draw_series(std::iter::once(Circle::new(p, width, style.filled())))
+                                .or_text()?;
+                        }
+                        continue;
+                    }
+                    let segments = clipped_segments(&run, x_r, y_r);
+                    if line.dashed || width <= 1 {
+                        // One-pixel lines have no joins to overshoot: draw connected pieces.
+                        for piece in join_segments(&segments) {
+                            if line.dashed {
+                                let (dash, gap) = ((4 * width + 4) as i32, (3 * width + 3) as i32);
+                                chart
+                                    .draw_series(DashedLineSeries::new(piece, dash, gap, style))
+                                    .or_text()?;
+                            } else {
+                                chart.draw_series(LineSeries::new(piece, style)).or_text()?;
+                            }
+                        }
+                    } else {
+                        chart
+                            .draw_series(segments.iter().map(|&(a, b)| PathElement::new(vec![a, b], style)))
+                            .or_text()?;
+                    }
                 }
             }
         }
@@ -416,7 +476,37 @@ pub(crate) fn draw_legend(area: &Area<'_>, entries: &[LegendEntry], sizes: Sizes
 
 #[cfg(test)]
 mod tests {
-    use super::tick_label;
+    use super::{tick_label, Panel};
+    use plotters::style::RGBColor;
+
+    #[test]
+    fn tick_labels_never_repeat() {
+        use plotters::coord::{ranged1d::Ranged, types::RangedCoordf64};
+        // Ranges from the degenerate (a signal constant to 1e-10) to the wide, near 0 and far
+        // from it: the panel range and plotters' tick values give distinct labels.
+        for centre in [0.0, 0.019963, -3.5, 1234.5] {
+            for span in [0.0, 1e-12, 1e-10, 1e-8, 1e-6, 1e-3, 0.5, 100.0] {
+                let panel = Panel::new("x").line(super::Line::new(
+                    "l",
+                    RGBColor(0, 0, 0),
+                    1,
+                    vec![0.0, 1.0, 2.0],
+                    vec![centre, centre + span, centre + span / 2.0],
+                ));
+                let (y0, y1) = panel.range();
+                let ticks = RangedCoordf64::from(y0..y1).key_points(super::Y_TICKS);
+                let labels: Vec<String> = ticks
+                    .iter()
+                    .map(|v| tick_label(*v, y1 - y0, super::Y_TICKS as f64))
+                    .collect();
+                let mut unique = labels.clone();
+                unique.dedup();
+                assert!(ticks.len() >= 2, "{centre} {span}: {ticks:?}");
+                assert_eq!(unique, labels, "repeated labels for {centre} + [0, {span}]: {labels:?}");
+                assert!(labels.iter().all(|l| l.len() <= 10), "{labels:?}");
+            }
+        }
+    }
 
     #[test]
     fn tick_labels_have_enough_decimals() {
