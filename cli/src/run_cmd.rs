@@ -51,7 +51,8 @@ pub struct RunArgs {
 
 #[derive(Args, Debug)]
 pub struct PlotArgs {
-    /// A recording (run.mcap); unfinished recordings are plotted up to where they end.
+    /// A recording (run.mcap). A damaged or unfinished one is plotted from what is valid, with
+    /// where and why it ends on stderr, and exit code 1.
     recording: PathBuf,
     /// Output directory (default: plots/ next to the recording).
     #[arg(long)]
@@ -66,12 +67,31 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<ExitCode> {
             .map(|p| p.join("plots"))
             .unwrap_or_else(|| PathBuf::from("plots"))
     });
-    match pathsnap_plot::plot_run(&args.recording, &out) {
-        Ok(files) => {
-            for f in &files {
+    match pathsnap_plot::plot_run_report(&args.recording, &out, &pathsnap_plot::PlotOptions::default()) {
+        Ok(report) => {
+            for f in report.written() {
                 println!("{}", f.display());
             }
-            Ok(ExitCode::SUCCESS)
+            for d in &report.decode_errors {
+                eprintln!(
+                    "warning: {}: {} messages on {} could not be decoded (left out): {}",
+                    args.recording.display(),
+                    d.count,
+                    d.topic,
+                    d.first
+                );
+            }
+            match &report.truncated {
+                Some(why) => {
+                    eprintln!(
+                        "error: {}: {why}; drew the {} figures from what is valid",
+                        args.recording.display(),
+                        report.figures.len()
+                    );
+                    Ok(ExitCode::from(1))
+                }
+                None => Ok(ExitCode::SUCCESS),
+            }
         }
         Err(e) => {
             eprintln!("error: {e}");

@@ -441,9 +441,11 @@ impl Recording {
         })
     }
 
-    /// Reads the messages in file order with a streaming reader (no index needed), stopping
-    /// at the first error: a recording that was cut short (a killed run) yields everything
-    /// up to its last complete chunk.
+    /// Reads every message that is valid. A finished file (with its summary) is read chunk by
+    /// chunk through the chunk index, skipping chunks that are damaged (CRC mismatch,
+    /// undecodable compression) and reporting them; a file without a summary (a killed run,
+    /// or a copy cut short) is read in file order with a streaming reader up to its first
+    /// broken record. Either way [`Recording::truncated`] says where and why the data ends.
     pub(crate) fn from_bytes(bytes: &[u8]) -> Result<Self, FromBytesError> {
         if !bytes.starts_with(MCAP_MAGIC) {
             return Err(FromBytesError::NotMcap);
@@ -451,15 +453,8 @@ impl Recording {
         let mut rec = Recording::default();
         let mut errors: HashMap<Topic, (String, usize, String)> = HashMap::new();
         let mut topic_of: HashMap<u16, Topic> = HashMap::new();
-        let stream = mcap::MessageStream::new(bytes).map_err(|e| FromBytesError::NoMessages(e.to_string()))?;
-        for item in stream {
-            let msg = match item {
-                Ok(msg) => msg,
-                Err(e) => {
-                    rec.truncated = Some(e.to_string());
-                    break;
-                }
-            };
+        let mut last_t: Option<f64> = None;
+        let mut ingest = |rec: &mut Recording, msg: mcap::Message<'_>| {
             rec.messages += 1;
             let channel = &msg.channel;
             let topic = *topic_of.entry(channel.id).or_insert_with(|| {
@@ -469,15 +464,81 @@ impl Recording {
                     Topic::Ignored
                 }
             });
-            if topic == Topic::Ignored {
-                continue;
-            }
             let t = msg.log_time as f64 * 1e-9;
+            last_t = Some(last_t.map_or(t, |l: f64| l.max(t)));
+            if topic == Topic::Ignored {
+                return;
+            }
             if let Err(e) = rec.push(topic, t, &msg.data) {
                 let entry = errors
                     .entry(topic)
                     .or_insert_with(|| (channel.topic.clone(), 0, e.to_string()));
                 entry.1 += 1;
+            }
+        };
+        let summary = mcap::Summary::read(bytes)
+            .ok()
+            .flatten()
+            .filter(|s| !s.chunk_indexes.is_empty());
+        if let Some(summary) = summary {
+            let mut chunks: Vec<&mcap::records::ChunkIndex> = summary.chunk_indexes.iter().collect();
+            chunks.sort_by_key(|c| c.chunk_start_offset);
+            let mut bad: Vec<(&mcap::records::ChunkIndex, String)> = Vec::new();
+            for ci in &chunks {
+                if let Err(why) = check_chunk(bytes, ci) {
+                    bad.push((ci, why));
+                    continue;
+                }
+                match summary.stream_chunk(bytes, ci) {
+                    Ok(messages) => {
+                        for m in messages {
+                            match m {
+                                Ok(m) => ingest(&mut rec, m),
+                                Err(e) => {
+                                    bad.push((ci, e.to_string()));
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                    Err(e) => bad.push((ci, e.to_string())),
+                }
+            }
+            if let Some((first, why)) = bad.first() {
+                let total = summary.stats.as_ref().map(|s| s.message_count);
+                let end = summary.stats.as_ref().map(|s| s.message_end_time as f64 * 1e-9);
+                let missing = total.map_or(String::new(), |n| {
+                    format!(
+                        ", {} of {} messages lost",
+                        group(n.saturating_sub(rec.messages as u64)),
+                        group(n)
+                    )
+                });
+                rec.truncated = Some(format!(
+                    "damaged: {} of {} chunks unreadable, the first at byte {} (t = {:.1}-{:.1} s): {why}; read the rest up to t = {:.1} s{}{missing}",
+                    bad.len(),
+                    chunks.len(),
+                    group(first.chunk_start_offset),
+                    first.message_start_time as f64 * 1e-9,
+                    first.message_end_time as f64 * 1e-9,
+                    last_t.unwrap_or(0.0),
+                    end.map_or(String::new(), |e| format!(" of {e:.1} s")),
+                ));
+            }
+        } else {
+            let stream = mcap::MessageStream::new(bytes).map_err(|e| FromBytesError::NoMessages(e.to_string()))?;
+            for item in stream {
+                match item {
+                    Ok(msg) => ingest(&mut rec, msg),
+                    Err(e) => {
+                        rec.truncated = Some(format!(
+                            "truncated at {} bytes, t = {:.1} s (no summary: the end of the run is missing); the reader stopped at: {e}",
+                            group(bytes.len() as u64),
+                            last_t.unwrap_or(0.0),
+                        ));
+                        break;
+                    }
+                }
             }
         }
         if rec.messages == 0 {
@@ -655,6 +716,85 @@ impl Recording {
         }
         (lo <= hi).then_some((lo, hi))
     }
+}
+
+/// Checks the chunk that `ci` (from the file's intact summary) points at before it is parsed:
+/// its header must match the index, and its records, decompressed to the size the index
+/// gives, must have the header's CRC. (Parsing a damaged chunk could ask for any amount of
+/// memory: a flipped length field.)
+fn check_chunk(bytes: &[u8], ci: &mcap::records::ChunkIndex) -> Result<(), String> {
+    let start = usize::try_from(ci.chunk_start_offset).map_err(|e| e.to_string())?;
+    let len = usize::try_from(ci.chunk_length).map_err(|e| e.to_string())?;
+    let rec = start
+        .checked_add(len)
+        .and_then(|end| bytes.get(start..end))
+        .ok_or_else(|| "the chunk lies beyond the end of the file".to_string())?;
+    let u64_at = |o: usize| {
+        rec.get(o..o + 8)
+            .and_then(|b| b.try_into().ok())
+            .map(u64::from_le_bytes)
+    };
+    let u32_at = |o: usize| {
+        rec.get(o..o + 4)
+            .and_then(|b| b.try_into().ok())
+            .map(u32::from_le_bytes)
+    };
+    let header_ok = rec.first() == Some(&0x06)
+        && u64_at(1) == Some(ci.chunk_length - 9)
+        && u64_at(9) == Some(ci.message_start_time)
+        && u64_at(17) == Some(ci.message_end_time)
+        && u64_at(25) == Some(ci.uncompressed_size);
+    if !header_ok {
+        return Err("chunk header does not match the chunk index".into());
+    }
+    let crc = u32_at(33).ok_or("short chunk")?;
+    let clen = u32_at(37).ok_or("short chunk")? as usize;
+    let compression = rec
+        .get(41..41 + clen)
+        .and_then(|b| std::str::from_utf8(b).ok())
+        .ok_or("bad compression name")?;
+    let rlen = u64_at(41 + clen).ok_or("short chunk")?;
+    let data = usize::try_from(rlen)
+        .ok()
+        .and_then(|n| rec.get(49 + clen..49 + clen + n))
+        .ok_or("chunk records beyond the chunk")?;
+    let size = usize::try_from(ci.uncompressed_size).map_err(|e| e.to_string())?;
+    let plain: std::borrow::Cow<'_, [u8]> = match compression {
+        "" => std::borrow::Cow::Borrowed(data),
+        "zstd" => std::borrow::Cow::Owned(zstd::bulk::decompress(data, size).map_err(|e| format!("zstd: {e}"))?),
+        "lz4" => {
+            let mut out = Vec::with_capacity(size);
+            let dec = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
+            std::io::Read::read_to_end(&mut std::io::Read::take(dec, size as u64 + 1), &mut out)
+                .map_err(|e| format!("lz4: {e}"))?;
+            std::borrow::Cow::Owned(out)
+        }
+        other => return Err(format!("unknown chunk compression {other:?}")),
+    };
+    if plain.len() != size {
+        return Err(format!(
+            "chunk decompresses to {} bytes, the index says {size}",
+            plain.len()
+        ));
+    }
+    let got = crc32fast::hash(&plain);
+    if crc != 0 && got != crc {
+        return Err(format!("chunk CRC mismatch (expected {crc:08X}, got {got:08X})"));
+    }
+    Ok(())
+}
+
+/// `5000000` as `5,000,000`.
+fn group(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// Why [`Recording::from_bytes`] found nothing to plot.
