@@ -171,7 +171,7 @@ fn visual_cylinders_join_the_joints_and_the_drill_bit_ends_at_the_tcp() {
         assert!((0.045..0.08).contains(&r), "{radii:?}");
     }
     let visuals = iiwa14_visuals(&model);
-    for i in 0..7 {
+    for (i, &r) in radii.iter().enumerate() {
         let v = visuals
             .iter()
             .find(|v| v.frame == frames::LINKS[i + 1])
@@ -189,7 +189,7 @@ fn visual_cylinders_join_the_joints_and_the_drill_bit_ends_at_the_tcp() {
         let Geometry::Cylinder { radius, length } = cyl.geometry else {
             unreachable!()
         };
-        assert_eq!(radius, radii[i]);
+        assert_eq!(radius, r);
         // The cylinder's two end faces are at the joint and at the next joint.
         let axis = cyl.rotation * Vector3::z();
         let a = cyl.position - axis * length / 2.0;

@@ -132,6 +132,9 @@ pub(crate) fn decimate(t: &[f64], y: &[f64], t_range: (f64, f64), buckets: usize
     runs
 }
 
+/// A line segment between two data points.
+pub(crate) type Segment = ((f64, f64), (f64, f64));
+
 /// Clips the segment `a`-`b` to the rectangle `x_range` x `y_range` (Liang-Barsky); `None`
 /// when no part of it lies inside.
 pub(crate) fn clip_segment(
@@ -139,7 +142,7 @@ pub(crate) fn clip_segment(
     b: (f64, f64),
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
-) -> Option<((f64, f64), (f64, f64))> {
+) -> Option<Segment> {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     for (p, q) in [(-dx, a.0 - x0), (dx, x1 - a.0), (-dy, a.1 - y0), (dy, y1 - a.1)] {
@@ -156,17 +159,13 @@ pub(crate) fn clip_segment(
             }
         }
     }
-    (lo <= hi).then(|| ((a.0 + lo * dx, a.1 + lo * dy), (a.0 + hi * dx, a.1 + hi * dy)))
+    (lo <= hi).then_some(((a.0 + lo * dx, a.1 + lo * dy), (a.0 + hi * dx, a.1 + hi * dy)))
 }
 
 /// The segments of a decimated run, clipped to the axes. Each is drawn on its own: a thick
 /// polyline's miter joins at the sharp reversals of a dense signal (a few samples per pixel)
 /// reach far beyond the data, and out of the axes.
-pub(crate) fn clipped_segments(
-    run: &[(f64, f64)],
-    x_range: (f64, f64),
-    y_range: (f64, f64),
-) -> Vec<((f64, f64), (f64, f64))> {
+pub(crate) fn clipped_segments(run: &[(f64, f64)], x_range: (f64, f64), y_range: (f64, f64)) -> Vec<Segment> {
     run.windows(2)
         .filter_map(|w| clip_segment(w[0], w[1], x_range, y_range))
         .collect()

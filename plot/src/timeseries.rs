@@ -11,7 +11,7 @@ use plotters::{
 use crate::{
     canvas::{fill, text, Area, DrawResult, OrText},
     layout::PanelLayout,
-    series::{clipped_segments, decimate, finite_range, smooth},
+    series::{clipped_segments, decimate, finite_range, smooth, Segment},
     style::Sizes,
 };
 
@@ -157,7 +157,7 @@ pub(crate) struct TimeFigure {
 
 /// Connected runs of clipped segments (a segment that starts where the previous ended
 /// continues its piece).
-fn join_segments(segments: &[((f64, f64), (f64, f64))]) -> Vec<Vec<(f64, f64)>> {
+fn join_segments(segments: &[Segment]) -> Vec<Vec<(f64, f64)>> {
     let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
     for &(a, b) in segments {
         match out.last_mut() {
