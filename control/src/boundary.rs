@@ -147,20 +147,30 @@ pub fn tracking_input(
 }
 
 /// The start of a transition that enters a path from whatever controlled the robot before (a
-/// mode change): at the TCP's pose and twist, with the acceleration `acc` (`[y_ddot;
-/// omega_dot]`) that the previous torque gives. With zero tracking errors at t0 the trajectory
-/// controller's virtual input (4.44) is then that acceleration (plus the fed-back force's
-/// share), so its torque equals the previous one in the task space; the nullspace part is
-/// carried over by the hand-over blend ([`crate::handover`]).
+/// mode change): only the task acceleration `acc` (`[y_ddot; omega_dot]`) that the previous
+/// torque commands is known, not how a spring, a damper and a feed-forward made it up. The
+/// start puts all of it into the trajectory controller's spring, as (4.47) does for the path
+/// controller's spring: the reference moves with the TCP (`kappa_dot = y_dot`,
+/// `kappa_ddot = 0`) and is offset so that (4.44) gives `acc` at t0,
+///
+/// `kappa = y + K^-1 (M acc - f)`,  `eps_K = K_r^-1 (f_r - M_r omega_dot)`,
+///
+/// with the fed-back wrench `f` (zero without feedback). So the torque matches the previous one
+/// in the task space (the nullspace part is carried over by the hand-over blend,
+/// [`crate::handover`]) and a force the previous law held, an operator's pull say, stays held
+/// by the spring's preload instead of accelerating the TCP until the spring catches up; the
+/// preload relaxes as the reference moves on to the path.
 pub fn matched_start(tcp: &crate::impedance::Tcp, acc: &Vector6<f64>, p: &ControllerParams) -> Boundary {
-    let mk = &p.switch.trajectory.mass;
+    let (mk, kk) = (&p.switch.trajectory.mass, &p.switch.trajectory.stiffness);
+    let pos = tcp.pos + Vector3::from_fn(|i, _| (mk[i] * acc[i] - tcp.f_t[i]) / kk[i]);
+    let eps = Vector3::from_fn(|i, _| (tcp.f_r[i] - mk[3 + i] * acc[3 + i]) / kk[3 + i]);
     Boundary {
-        pos: tcp.pos,
+        pos,
         vel: tcp.vel,
-        acc: Vector3::from_fn(|i, _| acc[i] - tcp.f_t[i] / mk[i]),
-        rot: tcp.rot,
+        acc: Vector3::zeros(),
+        rot: rotation_with_error(&tcp.rot, &eps),
         omega: tcp.omega,
-        omega_dot: Vector3::from_fn(|i, _| acc[3 + i] - tcp.f_r[i] / mk[3 + i]),
+        omega_dot: Vector3::zeros(),
         jerk: Vector3::zeros(),
         omega_ddot: Vector3::zeros(),
     }

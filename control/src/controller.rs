@@ -410,7 +410,7 @@ fn run<const N: usize>(
                 Mode::SnapIn => crate::snap_in::step(ctx, ws, st, &tcp),
                 Mode::OrientationSnap => crate::orientation_snap::step(ctx, ws, st, &tcp),
                 _ => {
-                    let acc_prev = if st.switch.start == Some(Start::Enter) && chol_ok {
+                    let acc_prev = if st.switch.start.is_some() && chol_ok {
                         commanded_acceleration(&ws.data, &chol, &qd, st.last_tau.as_ref(), &forces.tau)
                     } else {
                         Vector6::zeros()
@@ -428,7 +428,7 @@ fn run<const N: usize>(
             d.coriolis * qd + d.gravity + d.mass_matrix * qdd + tau_n - forces.tau
         }
     };
-    // 6. The joint-limit guard.
+    // 6. The joint guard.
     let d = &ws.data;
     let tau_lim = guard_torque(
         &d.mass_matrix,
@@ -436,6 +436,8 @@ fn run<const N: usize>(
         &qd,
         ctx.model.q_min(),
         ctx.model.q_max(),
+        ctx.model.qd_max(),
+        ctx.model.tau_max(),
         &p.joint_limits,
     );
     st.signals.tau_limit.copy_from_slice(tau_lim.as_slice());

@@ -10,7 +10,8 @@
 //! Orientation Snap, another path) starts the same way the Path Switch reaches a path: a
 //! transition from the TCP's current pose and twist to the closest point of the target path,
 //! its start matched to the torque commanded before ([`crate::boundary::matched_start`]). A
-//! controller constructed in one of these modes starts its path controller directly.
+//! controller constructed in one of these modes starts its path controller directly when the
+//! TCP is on the path ([`DIRECT_START_DISTANCE`]), else with the same entry from rest.
 //!
 //! The reachability check of a switch's target runs a few inverse-kinematics iterations per
 //! step ([`crate::reachability`]); the active path controller runs meanwhile.
@@ -29,6 +30,13 @@ use crate::reachability::{IkSearch, Reach, IK_ITERATIONS_PER_STEP};
 pub use crate::signals::SwitchEvent;
 use crate::state::{update_path, ControllerState, StepContext, Workspace};
 use crate::transition::{duration, Transition};
+
+/// Farthest distance [m] and rotation error (`||eps||`) from the path at which a controller
+/// constructed in a path-holding mode starts its path controller directly (1 cm: 10 N of
+/// spring at the Path Switch's 1000 N/m; 0.05: 3 deg).
+pub const DIRECT_START_DISTANCE: f64 = 0.01;
+/// See [`DIRECT_START_DISTANCE`].
+pub const DIRECT_START_ROTATION: f64 = 0.05;
 
 /// How a path-holding mode begins at its next step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -328,10 +336,13 @@ fn begin<const N: usize>(
     sw.transition = None;
     sw.entering = false;
     st.xi_par_d[target] = None;
-    if start == Start::Direct {
+    let Some(ps) = ws.states[target] else { return };
+    // A controller that starts in the mode starts its path controller at once, when the TCP
+    // is on the path (the path controller's spring then pulls by little); from farther away
+    // it enters like after a mode change, from rest.
+    if start == Start::Direct && ps.d_t <= DIRECT_START_DISTANCE && ps.d_r <= DIRECT_START_ROTATION {
         return;
     }
-    let Some(ps) = ws.states[target] else { return };
     let p = ctx.params;
     let t = st.time;
     let start = matched_start(tcp, acc_prev, p);

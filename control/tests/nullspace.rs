@@ -156,9 +156,10 @@ fn the_barrier_keeps_a_joint_inside_its_limits_and_pd_alone_does_not() {
     assert!(barrier < limit, "the barrier let joint 3 pass its limit");
     assert!(pd > limit, "the push is too weak to show the barrier matters");
     // The guard stops the joint more than a degree short of its limit, where the energy
-    // balance of `closest_approach` says it must (its speed entering the zone is below
-    // 1 rad/s here, and the push's share of the joint's acceleration far below 300 rad/s^2).
-    let bound = JointLimitParams::default().closest_approach(1.0, 300.0);
+    // balance of `closest_approach` says it must: the joint enters the zone below 1 rad/s,
+    // joint 3's inertia about its axis is below 0.5 kg m^2 here and the 30 N push at the
+    // elbow loads it with less than 15 Nm.
+    let bound = JointLimitParams::default().closest_approach(1.0, 0.5, 176.0, 15.0);
     assert!(
         limit - guarded > bound.max(1f64.to_radians()),
         "the guard let joint 3 within {:.2} deg of its limit",

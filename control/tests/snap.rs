@@ -147,14 +147,17 @@ fn with_feedback_a_push_at_the_tip_does_not_unlock_a_snapped_orientation() {
     for _ in 0..2000 {
         l.step(Vector6::zeros());
     }
+    // 6 N: with feedback the free TCP has the free mass of the parameters (5 kg, 10 1/s), so
+    // 10 N would drive it at 0.2 m/s and joint 4 to 90 % of its velocity limit, where the
+    // joint guard's speed brake starts acting in joint space.
     let (moved, mu_r, d_r) = push_freely(
         &mut l,
-        Vector3::new(10.0, 0.0, 0.0),
+        Vector3::new(6.0, 0.0, 0.0),
         |l| l.ctrl.signals().paths[0].mu_r,
         |l| l.ctrl.signals().paths[0].d_r,
     );
     println!(
-        "feedback on: a 10 N push moved the TCP {moved:.3} m in 1 s; mu_r {mu_r:.3}, worst rotation error {d_r:.2e}"
+        "feedback on: a 6 N push moved the TCP {moved:.3} m in 1 s; mu_r {mu_r:.3}, worst rotation error {d_r:.2e}"
     );
     assert!(moved > 0.05 && mu_r > 0.99 && d_r < 5e-3);
 }

@@ -837,15 +837,9 @@ fn register_queries(e: &mut Engine, st: &St) {
         let q = s.cell()?.plant().output().q;
         Ok(arr(q.map(f64::to_degrees).as_slice()))
     });
-    reg!(e, st, "joint_margin_deg", |s, c| {
-        let cell = s.cell()?;
-        let q = cell.plant().output().q;
-        let m = cell.plant().model();
-        let margin = (0..7)
-            .map(|i| (q[i] - m.q_min()[i]).min(m.q_max()[i] - q[i]))
-            .fold(f64::INFINITY, f64::min);
-        Ok(Dynamic::from_float(margin.to_degrees()))
-    });
+    reg!(e, st, "joint_margin_deg", |s, c| Ok(Dynamic::from_float(
+        s.cell()?.joint_margin().to_degrees()
+    )));
     reg!(e, st, "manipulability", |s, c| Ok(Dynamic::from_float(
         s.cell()?.controller().signals().manipulability
     )));
@@ -1044,6 +1038,16 @@ fn register_queries(e: &mut Engine, st: &St) {
     )));
     reg!(e, st, "max_torque_step", |s, c| Ok(Dynamic::from_float(
         s.cell()?.summary().max_torque_step_nm
+    )));
+    reg!(e, st, "torque_step_window", |s, c| Ok(Dynamic::from_float(
+        s.cell()?.torque_step_window()
+    )));
+    reg!(e, st, "reset_torque_step_window", |s, c| {
+        s.cell()?.reset_torque_step_window();
+        unit()
+    });
+    reg!(e, st, "min_joint_margin_deg", |s, c| Ok(Dynamic::from_float(
+        s.cell()?.summary().min_joint_margin_deg
     )));
     reg!(e, st, "max_operator_force", |s, c| Ok(Dynamic::from_float(
         s.cell()?.summary().max_operator_force_n

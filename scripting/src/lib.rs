@@ -484,7 +484,7 @@ impl Scenario {
         st.started = started;
         let state = Rc::new(RefCell::new(st));
         let e = engine(&self.limits, &state);
-        let result = e.run_ast(&self.ast).and_then(|_| state.borrow().check_held());
+        let result = e.run_ast(&self.ast).and_then(|_| state.borrow_mut().check_held());
         drop(e);
         let mut st = state.borrow_mut();
         let mut error = result.err().map(|err| {

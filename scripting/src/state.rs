@@ -85,12 +85,13 @@ impl State {
     }
 
     /// Fails if a controller change of this instant was left invalid (the simulation must not
-    /// continue with a half-made change, nor without it).
-    pub fn check_held(&self) -> R<()> {
-        match &self.held {
+    /// continue with a half-made change, nor silently without it). The change is dropped: a
+    /// script that catches the error goes on with the controller as it was before it.
+    pub fn check_held(&mut self) -> R<()> {
+        match self.held.take() {
             Some(h) => Err(Box::new(rhai::EvalAltResult::ErrorRuntime(
                 format!(
-                    "{} (controller changes made at one instant are validated together; this one was still invalid when the simulation went on)",
+                    "{} (controller changes made at one instant are validated together; this one was still invalid when the simulation went on, and was not applied)",
                     h.error
                 )
                 .into(),
@@ -252,6 +253,7 @@ impl State {
             Some(c) => {
                 let mut cfg = c.config().clone();
                 cfg.params = *c.controller().params();
+                cfg.mode = c.controller().mode();
                 cfg
             }
             None => self.config.clone(),

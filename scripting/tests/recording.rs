@@ -151,6 +151,7 @@ fn summary_json_has_the_keys_of_the_design() {
         "switches",
         "snaps",
         "max_torque_step_nm",
+        "min_joint_margin_deg",
         "max_operator_force_n",
         "taught_paths",
     ] {

@@ -6,8 +6,12 @@ mod common;
 use common::*;
 
 fn check(rel: &str) {
+    check_with(rel, &[]);
+}
+
+fn check_with(rel: &str, overrides: &[&str]) {
     let out = tempfile::tempdir().expect("tempdir");
-    let report = run_file(&scenario(rel), out.path());
+    let report = run_file_with(&scenario(rel), out.path(), overrides);
     if let Some(e) = &report.error {
         panic!("{rel}: {e}");
     }
@@ -42,6 +46,20 @@ scenarios! {
     regression_joint_limit_approach => "scenarios/regression/joint_limit_approach.rhai",
     regression_near_singular => "scenarios/regression/near_singular.rhai",
     regression_model_mismatch => "scenarios/regression/model_mismatch.rhai",
+    regression_mode_changes => "scenarios/regression/mode_changes.rhai",
+}
+
+/// The drilling experiments with the measured external torque fed back (passive feedback,
+/// `control::feedback`): every expectation of the thesis's figures holds as without it,
+/// drill contact and breakthrough included (the torque-step expectation is 2 Nm).
+#[test]
+fn path_switch_drilling_with_tau_ext_feedback() {
+    check_with("scenarios/path_switch_drilling.rhai", &["tau_ext_feedback=true"]);
+}
+
+#[test]
+fn snap_in_drilling_with_tau_ext_feedback() {
+    check_with("scenarios/snap_in_drilling.rhai", &["tau_ext_feedback=true"]);
 }
 
 #[test]

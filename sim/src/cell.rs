@@ -144,6 +144,10 @@ pub struct Cell {
     switch_events_seen: u64,
     switch_started_now: bool,
     max_torque_step: f64,
+    /// The largest per-step torque change since the last [`Cell::reset_torque_step_window`].
+    window_torque_step: f64,
+    /// The smallest distance of any joint to its limit over the run [rad].
+    min_joint_margin: f64,
     max_operator_force: f64,
     max_drill_force: f64,
     holes_drilled: u64,
@@ -230,6 +234,8 @@ impl Cell {
             switch_events_seen: 0,
             switch_started_now: false,
             max_torque_step: 0.0,
+            window_torque_step: 0.0,
+            min_joint_margin: f64::INFINITY,
             max_operator_force: 0.0,
             max_drill_force: 0.0,
             holes_drilled: 0,
@@ -414,6 +420,26 @@ impl Cell {
         Ok(())
     }
 
+    /// The smallest distance of any joint to its limit now (measured joints, the plant's
+    /// limits) [rad].
+    pub fn joint_margin(&self) -> f64 {
+        let q = self.plant.output().q;
+        let m = self.plant.model();
+        (0..7)
+            .map(|i| (q[i] - m.q_min()[i]).min(m.q_max()[i] - q[i]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest per-step torque change since the last reset (or the start) [Nm].
+    pub fn torque_step_window(&self) -> f64 {
+        self.window_torque_step
+    }
+
+    /// Starts a new window for [`Cell::torque_step_window`].
+    pub fn reset_torque_step_window(&mut self) {
+        self.window_torque_step = 0.0;
+    }
+
     /// Changes the controller's mode and parameters at run time as one change (validated as
     /// a whole; on error nothing changes). The sample time is the cell's.
     pub fn configure(&mut self, mode: Mode, mut params: ControllerParams) -> Result<(), SimError> {
@@ -527,9 +553,12 @@ impl Cell {
     fn bookkeeping(&mut self, t: f64, tau: &SVector<f64, 7>) -> Result<(), SimError> {
         let dt = self.config.dt;
         if let Some(last) = self.last_tau {
-            self.max_torque_step = self.max_torque_step.max((tau - last).abs().max());
+            let step = (tau - last).abs().max();
+            self.max_torque_step = self.max_torque_step.max(step);
+            self.window_torque_step = self.window_torque_step.max(step);
         }
         self.last_tau = Some(*tau);
+        self.min_joint_margin = self.min_joint_margin.min(self.joint_margin());
         let drilling_on = self.drill_task.and_then(|d| match d.stage {
             DrillStage::Done { .. } => None,
             _ => d.path,
@@ -1023,6 +1052,11 @@ impl Cell {
             switches: self.switches.clone(),
             snaps: self.snaps.clone(),
             max_torque_step_nm: self.max_torque_step,
+            min_joint_margin_deg: if self.min_joint_margin.is_finite() {
+                self.min_joint_margin.to_degrees()
+            } else {
+                self.joint_margin().to_degrees()
+            },
             max_operator_force_n: self.max_operator_force,
             max_drill_force_n: self.max_drill_force,
             taught_paths: self.taught().cloned().collect(),

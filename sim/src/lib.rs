@@ -13,6 +13,7 @@ pub mod messages;
 pub mod operator;
 pub mod recording;
 pub mod reference;
+pub mod soak;
 pub mod summary;
 pub mod tasks;
 

@@ -22,6 +22,7 @@
 //!   controller took over (the planned end while it runs).
 //! * `max_torque_step_nm`: the largest `|tau_k - tau_{k-1}|` of any joint of the controller's
 //!   command over the run (the first step, from rest, excluded).
+//! * `min_joint_margin_deg`: the smallest distance of any joint to its limit over the run.
 //! * `max_operator_force_n`: the largest norm of the operator's force (grip, pushes, tremor).
 
 use serde::{Deserialize, Serialize};
@@ -96,6 +97,9 @@ pub struct Summary {
     pub switches: Vec<SwitchSummary>,
     pub snaps: Vec<SnapSummary>,
     pub max_torque_step_nm: f64,
+    /// The smallest distance of any joint to its limit over the run [deg].
+    #[serde(default)]
+    pub min_joint_margin_deg: f64,
     pub max_operator_force_n: f64,
     pub max_drill_force_n: f64,
     pub taught_paths: Vec<TaughtPath>,

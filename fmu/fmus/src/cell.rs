@@ -122,6 +122,7 @@ pub const BUNDLED_FILES: &[(&str, &str)] = bundled![
     "scenarios/snap_in_drilling.rhai",
     "scenarios/teach_in.rhai",
     "scenarios/regression/joint_limit_approach.rhai",
+    "scenarios/regression/mode_changes.rhai",
     "scenarios/regression/model_mismatch.rhai",
     "scenarios/regression/near_singular.rhai",
     "scenarios/regression/no_switch_drill_vibration.rhai",

@@ -15,11 +15,21 @@ pub fn scenario(rel: &str) -> PathBuf {
 
 /// Runs a scenario file without recording; prints the summary line.
 pub fn run_file(path: &Path, out: &Path) -> RunReport {
+    run_file_with(path, out, &[])
+}
+
+/// [`run_file`] with `--set` overrides (`NAME=VALUE`).
+pub fn run_file_with(path: &Path, out: &Path, overrides: &[&str]) -> RunReport {
     let sc = Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
+    let overrides = overrides
+        .iter()
+        .map(|o| pathsnap_scripting::Override::parse(o).unwrap_or_else(|e| panic!("{o}: {e}")))
+        .collect();
     let report = sc
         .run(RunOptions {
             out_dir: Some(out.to_path_buf()),
             record: false,
+            overrides,
             ..RunOptions::default()
         })
         .unwrap_or_else(|e| panic!("{e}"));
