@@ -68,7 +68,7 @@ DT = 1e-3
 SCHEDULE_TOL = 1e-9
 """A wrench row applies from ``t_row - SCHEDULE_TOL`` on (as in the native runner)."""
 
-# Joints 4 cm before hole 2 of the reference drilling cell [deg] (shared/reference/drilling_cell.md).
+# Joints 4 cm before hole 2 of the reference drilling cell [deg] (docs/cell.md).
 HOLE2_JOINTS_DEG = [5.7, 10.8, 0.5, -71.3, -5.5, 53.2, 7.6]
 DEFAULT_Q0 = [math.radians(x) for x in HOLE2_JOINTS_DEG]
 

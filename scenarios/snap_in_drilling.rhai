@@ -13,7 +13,7 @@ let aim_offset = variable("aim_offset", 0.01);   // m beside the path
 let aim_tilt = variable("aim_tilt", 2.0);        // deg off the path orientation
 
 mode("snap_in", "snap_in");
-// The joints 4 cm before hole 1 (drilling_cell.md) with joint 7 turned by 35 deg.
+// The joints 4 cm before hole 1 (docs/cell.md) with joint 7 turned by 35 deg.
 start_joints_deg([-27.4, 38.7, -1.9, -75.8, 1.3, 65.5, 5.5]);
 run(0.5);
 expect(active_path() == -1, "starts away from every path");

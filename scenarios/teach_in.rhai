@@ -18,7 +18,7 @@ let aim_error = variable("aim_error", 3.0); // deg: how far from the grid orient
 mode("orientation_snap", "teach_in");
 orientation_grid(4, 5, 4);
 clear_paths();
-// Above panel 1 (the joints 4 cm before hole 1 of drilling_cell.md, with joint 5 turned by
+// Above panel 1 (the joints 4 cm before hole 1 of the reference cell (docs/cell.md), with joint 5 turned by
 // 25 deg): the drill is tilted off the grid, so no orientation is snapped.
 start_joints_deg([-27.4, 38.7, -1.9, -75.8, 26.3, 65.5, -29.5]);
 run(1.0);

@@ -7,6 +7,9 @@ cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
+step "docs refer only to the repository"
+bash scripts/check_docs.sh
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 

@@ -8,7 +8,7 @@
 //! # Geometry
 //!
 //! The TCP is the drill tip and its z axis `a` is the drill axis, pointing into the panel
-//! (`drilling_cell.md`). A [`Panel`] is an oriented box: the center of its front surface, the
+//! (`docs/cell.md`). A [`Panel`] is an oriented box: the center of its front surface, the
 //! outward normal `n` of that surface (the side the drill comes from), an in-plane axis `u`
 //! (`v = n x u`), width, height and thickness `T`. A point is inside the panel's slab when its
 //! depth below the front surface `s = (c - p) . n` is in `(0, T)` and it lies within the outline.
@@ -386,7 +386,7 @@ impl Panel {
     }
 }
 
-/// The three panels of the reference drilling cell (`drilling_cell.md`): 18 mm plywood,
+/// The three panels of the reference drilling cell (`docs/cell.md`): 18 mm plywood,
 /// 0.25 m x 0.25 m, front surfaces centred on the holes, normals against the drill axes
 /// (0, 0, -1), (0.707, 0, -0.707) and (0, 1, 0). The panels do not intersect each other or
 /// the other panels' drilling strokes.

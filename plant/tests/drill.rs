@@ -767,7 +767,7 @@ proptest! {
 fn iiwa_plant_pushing_the_drill_into_panel_1_is_stable_and_drills_through() {
     use nalgebra::{SVector, UnitQuaternion};
     use pathsnap_models::{iiwa14, tcp_jacobian, Data, InertiaSet, ToolKind};
-    // The reference cell's joints 4 cm before hole 1 (drilling_cell.md), the drill on the
+    // The reference cell's joints 4 cm before hole 1 (docs/cell.md), the drill on the
     // flange, RK4 at 1 ms with the robot's own gravity compensation. A minimal stand-in for
     // the path controller: lateral spring-damper to the drilling line, orientation hold,
     // axial damping, plus the operator's push along the axis.

@@ -1,5 +1,5 @@
 // Path Switch: a steady 35 N push toward another path (below f_h,t / 2 = 40 N) changes no
-// belief (ERRATA worked prediction): no switch.
+// belief (the worked prediction of docs/thesis.md): no switch.
 mode("path_switch", "path_switch");
 start_before_hole(1);
 run(1.0);

@@ -1,6 +1,6 @@
 // Path Switch (Section 4.2): a push ramped at 20 N/s to 50 N transversal to the active path
 // toward another one starts a transition shortly after the estimated push's component along
-// the switching force S (|S| = f_h,t = 80 N) passes |S| / 2 = 40 N (ERRATA), plus ~0.14 s for
+// the switching force S (|S| = f_h,t = 80 N) passes |S| / 2 = 40 N (docs/thesis.md), plus ~0.14 s for
 // the belief to reach b_th. Here S points 18 deg off the horizontal push (toward the cone's
 // target point, (4.30)) and the bracing hand adds ~9 N downward, so the component reaches 40 N
 // about 2.3 s into the push (at ~46 N); measured: the transition starts 2.47 s after the push

@@ -1,6 +1,6 @@
 //! The recording: deterministic bytes, complete up to the last step of a run that fails
 //! halfway, every channel of `sim/src/messages.rs`, and `summary.json` with the keys of
-//! `design.md`.
+//! `docs/interfaces.md`.
 
 mod common;
 

@@ -1,5 +1,5 @@
 //! The cell: plant + controller + synthetic operator + drill model (+ an optional recording),
-//! stepped at a fixed period, the coupling of `design.md`:
+//! stepped at a fixed period, the coupling documented in the README:
 //!
 //! ```text
 //! plant output (q, qdot, tau_ext) at t  ->  Controller::step  ->  tau (held over [t, t + dt])

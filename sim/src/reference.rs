@@ -1,4 +1,4 @@
-//! The reference drilling cell of `shared/reference/drilling_cell.md`: three plywood panels in
+//! The reference drilling cell of `docs/cell.md`: three plywood panels in
 //! different orientations, their holes, the drill orientations on the Orientation Snap grid
 //! (4, 5, 4) and the joint angles 4 cm before each hole.
 
@@ -37,7 +37,7 @@ pub const HOLES: [ReferenceHole; 3] = [
 ];
 
 /// A drilling path starts this far before the taught point (the drill tip on the panel's
-/// front surface) along the drill axis [m] (Section 5.1; `drilling_cell.md`).
+/// front surface) along the drill axis [m] (Section 5.1; `docs/cell.md`).
 pub const PATH_BEFORE: f64 = 0.06;
 /// ... and ends this far past it [m].
 pub const PATH_AFTER: f64 = 0.04;

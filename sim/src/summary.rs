@@ -1,4 +1,4 @@
-//! `summary.json`: what a run did, in the keys of `design.md` (plus extras).
+//! `summary.json`: what a run did, in the keys of `docs/interfaces.md` (schema: `docs/summary.schema.json`).
 //!
 //! Definitions (per control step `[t, t + dt]`, from the controller's signals at `t`):
 //!

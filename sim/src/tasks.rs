@@ -129,7 +129,7 @@ pub struct DrillTask {
 /// How the operator pushes toward another path to switch to it (Figure 5.10).
 ///
 /// Defaults: a push transversal to the active path toward the target path, ramped at 20 N/s
-/// (the ERRATA's example) up to 50 N; the operator braces the drill along the active path and
+/// (the example of docs/thesis.md) up to 50 N; the operator braces the drill along the active path and
 /// in rotation while pushing (the grip of `OperatorParams::brace_stiffness`); when the robot
 /// starts the transition the operator relaxes the brace after the reaction time but keeps
 /// pushing for 2 s ("keeps pushing the robot for another 2-3 s", Section 5.3), then ramps the

@@ -4,7 +4,7 @@
 //! The variable table (built by `table()`) is the single source of the value references, the
 //! `modelDescription.xml`, the GUID and the start values (taken from `Params::default()`, so
 //! [`default_controller`] builds exactly what an FMU with default parameters builds).
-//! Variables (design.md "Interfaces"; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
+//! Variables (docs/interfaces.md; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
 //! slots, entries beyond the task's paths are 0:
 //!
 //! | name | causality | type, unit | meaning |

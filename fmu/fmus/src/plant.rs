@@ -3,7 +3,7 @@
 //!
 //! The variable table ([`PlantFmu::model_info`], built by `table()`) is the single source of
 //! the value references, the `modelDescription.xml`, the GUID and the start values (the
-//! layer applies them through the setters). Variables (design.md "Interfaces"; extend,
+//! layer applies them through the setters). Variables (docs/interfaces.md; extend,
 //! never rename):
 //!
 //! | name | causality | type, unit | meaning |

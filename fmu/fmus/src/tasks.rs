@@ -1,4 +1,4 @@
-//! The reference drilling cell (`shared/reference/drilling_cell.md`) as the controller FMU's
+//! The reference drilling cell (`docs/cell.md`) as the controller FMU's
 //! bundled tasks file, and the presets shipped in its resources.
 //!
 //! `resources/tasks_drilling.json` is generated from [`CELL`] by
