@@ -9,6 +9,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use crate::out::outln;
 use anyhow::{bail, Context};
 use clap::Args;
 
@@ -34,8 +35,8 @@ pub fn run(args: &FmuArgs) -> anyhow::Result<ExitCode> {
     };
     let written = pathsnap_fmus::write_fmus(&lib, &args.out)?;
     for w in &written {
-        println!("{}  (GUID {})", w.path.display(), w.guid);
+        outln!("{}  (GUID {})", w.path.display(), w.guid);
     }
-    println!("binary: {}", lib.display());
+    outln!("binary: {}", lib.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -4,8 +4,11 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use crate::out::errln;
+
 mod fmu_cmd;
 mod model_cmd;
+mod out;
 mod run_cmd;
 
 #[derive(Parser)]
@@ -23,10 +26,14 @@ struct Cli {
 enum Command {
     /// Print the robot model at one state (FK, Jacobian, M, C, g, inverse dynamics).
     Model(model_cmd::ModelArgs),
-    /// Build the FMI 2.0 Co-Simulation FMUs (pathsnap_plant.fmu, pathsnap_controller.fmu) into a directory.
+    /// Build the FMI 2.0 Co-Simulation FMUs into a directory: pathsnap_plant.fmu (the robot),
+    /// pathsnap_controller.fmu (the controller) and pathsnap_cell.fmu (plant, controller,
+    /// operator and drill driven by a scenario).
     Fmu(fmu_cmd::FmuArgs),
-    /// Run a scenario: writes DIR/run.mcap and DIR/summary.json; exit 0 when every
-    /// expectation held, 1 when one failed, 2 for an invalid script or parameter.
+    /// Run a scenario: writes DIR/run.mcap, DIR/summary.json and DIR/plots/; exit 0 when every
+    /// expectation held, 1 when one failed, 2 for an invalid script or parameter, an error or a
+    /// limit, 130 when interrupted (Ctrl-C, SIGTERM).
+    #[command(after_help = run_cmd::RUN_EXIT_CODES)]
     Run(run_cmd::RunArgs),
     /// Compile and validate a scenario (and --set overrides) without running it.
     Check(run_cmd::CheckArgs),
@@ -46,7 +53,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            errln!("error: {e:#}");
             ExitCode::from(2)
         }
     }

@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
+use crate::out::{errln, outln};
 use clap::Args;
 use pathsnap_scripting::{Override, Progress, RunOptions, RunReport, Scenario};
 use pathsnap_sim::recording::Precision;
@@ -47,6 +48,42 @@ pub struct RunArgs {
     /// Do not draw DIR/plots/*.png.
     #[arg(long)]
     no_plots: bool,
+    /// Stop the run (exit 2) when the simulated time reaches S seconds; 0: no limit.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_MAX_SIM_TIME, value_parser = parse_limit)]
+    max_sim_time: f64,
+    /// Stop the run (exit 2) after S seconds of wall-clock time; 0: no limit.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_MAX_WALL_TIME, value_parser = parse_limit)]
+    max_wall_time: f64,
+    /// Stop the run (exit 2) when run.mcap reaches MB megabytes (10^6 bytes); 0: no limit.
+    #[arg(long, value_name = "MB", default_value_t = DEFAULT_MAX_RECORDING_MB, value_parser = parse_limit)]
+    max_recording_mb: f64,
+}
+
+/// Default `--max-sim-time` [s]: an hour of robot time (the thesis experiments take about a minute).
+pub const DEFAULT_MAX_SIM_TIME: f64 = 3600.0;
+/// Default `--max-wall-time` [s]: ten minutes (the longest bundled scenario takes seconds).
+pub const DEFAULT_MAX_WALL_TIME: f64 = 600.0;
+/// Default `--max-recording-mb`: 2 GB (an hour at every step is about 2.6 GB; use
+/// `--record-every`).
+pub const DEFAULT_MAX_RECORDING_MB: f64 = 2000.0;
+
+/// The exit codes of `pathsnap run` (its `--help`).
+pub const RUN_EXIT_CODES: &str = "\
+Exit codes:
+  0    every expectation held
+  1    an expectation failed (listed in summary.json and on stdout)
+  2    invalid script, argument or parameter (file:line:column: reason), a failed run
+       (simulation or I/O error, naming the file and what was lost), or a limit reached
+       (--max-sim-time, --max-wall-time, --max-recording-mb)
+  130  interrupted by Ctrl-C (SIGINT) or SIGTERM
+In every case but an unreadable script or invalid --set, DIR/summary.json and DIR/run.mcap
+are written and complete up to the last simulated step.";
+
+fn parse_limit(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("{s:?}: expected a number >= 0")),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -69,12 +106,12 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<ExitCode> {
     match pathsnap_plot::plot_run(&args.recording, &out) {
         Ok(files) => {
             for f in &files {
-                println!("{}", f.display());
+                outln!("{}", f.display());
             }
             Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            errln!("error: {e}");
             Ok(ExitCode::from(2))
         }
     }
@@ -93,14 +130,15 @@ fn parse_override(s: &str) -> Result<Override, String> {
     Override::parse(s)
 }
 
-/// The flag Ctrl-C sets (the handler can be installed only once per process).
+/// The flag Ctrl-C (SIGINT) and SIGTERM set (the handler can be installed only once per
+/// process): the run stops after the current step and writes its summary and recording.
 fn interrupt_flag() -> Arc<AtomicBool> {
     static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
     FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));
         let f = flag.clone();
         if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed)) {
-            eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+            errln!("warning: cannot install the Ctrl-C/SIGTERM handler: {e}");
         }
         flag
     })
@@ -143,13 +181,17 @@ fn default_out(scenario: &Path) -> PathBuf {
 
 fn print_summary(r: &RunReport) {
     let s = &r.summary;
-    println!(
+    outln!(
         "{}: {:.2} s simulated in {:.2} s ({:.0}x real time), {} steps",
-        s.scenario, s.sim_time_s, s.wall_time_s, s.real_time_factor, s.steps
+        s.scenario,
+        s.sim_time_s,
+        s.wall_time_s,
+        s.real_time_factor,
+        s.steps
     );
     for p in &s.paths {
         if p.active_time_s > 0.0 {
-            println!(
+            outln!(
                 "  {:<12} active {:6.2} s (drilling {:5.2} s)  transversal error {:6.2} mm  rotation error {:.4}",
                 p.name,
                 p.active_time_s,
@@ -161,14 +203,14 @@ fn print_summary(r: &RunReport) {
     }
     let ins = s.snaps.iter().filter(|x| x.event == "in").count();
     let outs = s.snaps.len() - ins;
-    println!(
+    outln!(
         "  snaps in/out {ins}/{outs}, switches {}, holes drilled {}, taught paths {}",
         s.switches.len(),
         s.holes_drilled,
         s.taught_paths.len()
     );
     for t in &s.taught_paths {
-        println!(
+        outln!(
             "  taught {:<10} {:5.2} mm, {:.3} deg from hole {}",
             t.name,
             t.position_error_m * 1e3,
@@ -176,27 +218,28 @@ fn print_summary(r: &RunReport) {
             t.reference_hole
         );
     }
-    println!(
+    outln!(
         "  max torque step {:.3} Nm, max operator force {:.1} N",
-        s.max_torque_step_nm, s.max_operator_force_n
+        s.max_torque_step_nm,
+        s.max_operator_force_n
     );
-    println!(
+    outln!(
         "  expectations: {} passed, {} failed",
-        s.expectations.passed, s.expectations.failed
+        s.expectations.passed,
+        s.expectations.failed
     );
     for m in &s.expectations.messages {
-        println!("  FAILED {m}");
+        outln!("  FAILED {m}");
     }
     if let Some(p) = &r.mcap {
-        println!(
-            "  recording {} ({:.1} MB, {} messages)",
-            p.display(),
-            s.mcap_bytes.unwrap_or(0) as f64 / 1e6,
-            s.mcap_messages.unwrap_or(0)
-        );
+        let size = s.mcap_bytes.unwrap_or(0) as f64 / 1e6;
+        match s.mcap_messages {
+            Some(n) => outln!("  recording {} ({size:.1} MB, {n} messages)", p.display()),
+            None => outln!("  recording {} ({size:.1} MB, incomplete: see the error)", p.display()),
+        }
     }
     if let Some(p) = &r.summary_path {
-        println!("  summary {}", p.display());
+        outln!("  summary {}", p.display());
     }
 }
 
@@ -204,7 +247,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = match Scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("error: {e}");
+            errln!("error: {e}");
             return Ok(ExitCode::from(e.exit_code()));
         }
     };
@@ -223,11 +266,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         interrupt: Some(interrupt_flag()),
         progress: progress_bar(),
         step_hook: None,
+        max_sim_time: Some(if args.max_sim_time > 0.0 {
+            args.max_sim_time
+        } else {
+            f64::INFINITY
+        }),
+        max_wall_time: (args.max_wall_time > 0.0).then_some(args.max_wall_time),
+        max_recording_bytes: (args.max_recording_mb > 0.0).then_some((args.max_recording_mb * 1e6) as u64),
     };
     let report = match scenario.run(opts) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("error: {e}");
+            errln!("error: {e}");
             return Ok(ExitCode::from(e.exit_code()));
         }
     };
@@ -236,20 +286,26 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if let (Some(mcap), false) = (&report.mcap, args.no_plots) {
         match pathsnap_plot::plot_run(mcap, &out.join("plots")) {
             Ok(files) => figures = files,
-            Err(e) => eprintln!("warning: no plots: {e}"),
+            Err(e) => errln!("warning: no plots: {e}"),
         }
     }
     if args.events {
         for e in report.event_lines() {
-            println!("{e}");
+            outln!("{e}");
         }
     }
     print_summary(&report);
     if !figures.is_empty() {
-        println!("  plots {} ({} figures)", out.join("plots").display(), figures.len());
+        outln!("  plots {} ({} figures)", out.join("plots").display(), figures.len());
     }
     if let Some(e) = &report.error {
-        eprintln!("error: {e}");
+        errln!("error: {e}");
+    }
+    if let Some(e) = &report.summary_error {
+        // Nothing is lost: the summary goes to stdout instead.
+        errln!("error: {e}; the summary follows on stdout");
+        outln!("{}", serde_json::to_string_pretty(&report.summary).unwrap_or_default());
+        return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::from(report.exit_code()))
 }
@@ -259,7 +315,7 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
     match result {
         Ok(s) => {
             let vars = s.variables();
-            println!(
+            outln!(
                 "{}: ok{}",
                 args.scenario.display(),
                 if vars.is_empty() {
@@ -271,7 +327,7 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            errln!("error: {e}");
             Ok(ExitCode::from(e.exit_code()))
         }
     }

@@ -31,6 +31,7 @@ pub mod gravity;
 pub mod iiwa14;
 pub mod inertia;
 pub mod kinematics;
+pub mod report;
 pub mod rnea;
 pub mod robot;
 pub mod spatial;
@@ -47,6 +48,7 @@ pub use gravity::{gravity, kinetic_energy, potential_energy};
 pub use iiwa14::{iiwa14, iiwa14_spec, Iiwa14, InertiaSet, ToolKind, IIWA_DOF};
 pub use inertia::{RigidBodyInertia, SpatialInertia};
 pub use kinematics::{add_point_wrench_torques, forward_kinematics, jdot_qdot, tcp_jacobian, tcp_wrench_torques};
+pub use report::{iiwa14_report, ModelReport};
 pub use rnea::rnea;
 pub use robot::{JointGeometry, JointLimits, RobotModel, RobotSpec, Tool};
 

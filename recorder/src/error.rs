@@ -2,6 +2,15 @@
 
 use std::path::PathBuf;
 
+/// The MCAP error with the operating system's reason when there is one (mcap's own message
+/// for an I/O error leaves it out: "No space left on device" is what the user needs).
+fn mcap_cause(e: &mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(io) => format!("{e}: {io}"),
+        other => other.to_string(),
+    }
+}
+
 /// Everything that can go wrong while recording.
 ///
 /// Every variant names the recording (`path`: the file path, or the label given to
@@ -22,7 +31,7 @@ pub enum Error {
     },
 
     /// The MCAP writer failed (usually an I/O error underneath).
-    #[error("recording {}: MCAP error while {action}: {source}", path.display())]
+    #[error("recording {}: MCAP error while {action}: {}", path.display(), mcap_cause(source))]
     Mcap {
         /// The recording.
         path: PathBuf,

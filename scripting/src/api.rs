@@ -87,7 +87,7 @@ fn hole(what: &str, d: &Dynamic) -> R<&'static reference::ReferenceHole> {
     Ok(&HOLES[n as usize - 1])
 }
 
-fn mode_of(what: &str, name: &str, path: Option<usize>) -> R<Mode> {
+pub(crate) fn mode_of(what: &str, name: &str, path: Option<usize>) -> R<Mode> {
     Ok(match (name, path) {
         ("gravity_compensation", None) => Mode::GravityCompensation,
         ("snap_in", None) => Mode::SnapIn,
@@ -103,7 +103,7 @@ fn mode_of(what: &str, name: &str, path: Option<usize>) -> R<Mode> {
     })
 }
 
-fn preset_of(what: &str, name: &str) -> R<Preset> {
+pub(crate) fn preset_of(what: &str, name: &str) -> R<Preset> {
     name.parse::<Preset>().or_else(|e| fail(format!("{what}: {e}")))
 }
 
@@ -335,32 +335,7 @@ fn register_setup(e: &mut Engine, st: &St) {
         let Some(o) = s.overrides.iter().find(|o| o.name == name && o.config_path().is_none()) else {
             return Ok(default);
         };
-        let bad = |want: &str| {
-            fail(format!(
-                "--set {name}={}: expected {want} (the type of the default)",
-                o.text
-            ))
-        };
-        if default.is_int() {
-            match o.value.as_i64() {
-                Some(i) => Ok(Dynamic::from_int(i)),
-                None => bad("an integer"),
-            }
-        } else if default.is_float() {
-            match o.value.as_f64() {
-                Some(x) if x.is_finite() => Ok(Dynamic::from_float(x)),
-                _ => bad("a number"),
-            }
-        } else if default.is_bool() {
-            match o.value.as_bool() {
-                Some(b) => Ok(Dynamic::from_bool(b)),
-                None => bad("true or false"),
-            }
-        } else if default.is_string() {
-            Ok(Dynamic::from(o.text.trim_matches('"').to_string()))
-        } else {
-            Ok(from_json(&o.value))
-        }
+        crate::settings::variable_value(&name, &default, o).or_else(fail)
     });
     reg!(e, st, "write_tasks", |s, c, file| {
         let file = string("write_tasks file", &file)?;

@@ -15,6 +15,7 @@
 
 pub mod api;
 pub mod convert;
+mod lint;
 pub mod settings;
 pub mod state;
 
@@ -81,8 +82,11 @@ pub enum ErrorKind {
     /// An error while running (bad argument, out-of-range value, runaway loop, a failing
     /// simulation step).
     Runtime,
-    /// Ctrl-C.
+    /// Ctrl-C or SIGTERM.
     Interrupted,
+    /// A run-time limit was reached: simulated time, wall time or recording size
+    /// ([`RunOptions`]).
+    Limit,
 }
 
 /// A scenario error with its place in the script.
@@ -128,6 +132,12 @@ pub struct RunOptions {
     pub progress: Option<ProgressFn>,
     /// Called after every control step (see [`StepHook`]).
     pub step_hook: Option<StepHook>,
+    /// Simulated time a run may reach [s] (default: the scenario's [`Limits::max_sim_time`]).
+    pub max_sim_time: Option<f64>,
+    /// Wall-clock time a run may take [s] (default: no limit).
+    pub max_wall_time: Option<f64>,
+    /// Size the MCAP recording may reach [bytes] (default: no limit).
+    pub max_recording_bytes: Option<u64>,
 }
 
 impl Default for RunOptions {
@@ -142,6 +152,9 @@ impl Default for RunOptions {
             interrupt: None,
             progress: None,
             step_hook: None,
+            max_sim_time: None,
+            max_wall_time: None,
+            max_recording_bytes: None,
         }
     }
 }
@@ -154,6 +167,8 @@ pub struct RunReport {
     pub error: Option<ScenarioError>,
     pub mcap: Option<PathBuf>,
     pub summary_path: Option<PathBuf>,
+    /// Why `summary.json` could not be written (the summary is still in [`RunReport::summary`]).
+    pub summary_error: Option<String>,
     /// Files the script wrote (`write_tasks`).
     pub files: Vec<String>,
     /// Events of the run (also in `/log`), with their level and source; [`RunReport::event_lines`]
@@ -414,7 +429,32 @@ impl Scenario {
                 format!("unknown function '{name}' (see scenarios/README.md for the scenario API)"),
             ));
         }
+        if let Some((pos, msg)) = lint::check_calls(&self.ast, &lint::engine_arities(e), &KEYWORD_FUNCTIONS) {
+            return Err(ScenarioError::new(ErrorKind::Check, position_of(&self.file, pos), msg));
+        }
         Ok(())
+    }
+
+    /// The literal defaults of the script's `variable("name", default)` calls, by name (the
+    /// first literal default of each name).
+    fn variable_defaults(&self) -> std::collections::BTreeMap<String, (rhai::Dynamic, Position)> {
+        let mut out = std::collections::BTreeMap::new();
+        self.ast.walk(&mut |nodes| {
+            if let Some(
+                rhai::ASTNode::Expr(rhai::Expr::FnCall(f, pos)) | rhai::ASTNode::Stmt(rhai::Stmt::FnCall(f, pos)),
+            ) = nodes.last()
+            {
+                if let (true, [rhai::Expr::StringConstant(name, _), default]) =
+                    (f.name == "variable", f.args.as_slice())
+                {
+                    if let Some(v) = default.get_literal_value(None) {
+                        out.entry(name.to_string()).or_insert((v, *pos));
+                    }
+                }
+            }
+            true
+        });
+        out
     }
 
     /// Validates `--set` names and values without running: every name must be a setting
@@ -438,6 +478,14 @@ impl Scenario {
                         }
                     ),
                 ));
+            }
+        }
+        let defaults = self.variable_defaults();
+        for o in overrides.iter().filter(|o| o.config_path().is_none()) {
+            if let Some((default, pos)) = defaults.get(&o.name) {
+                settings::variable_value(&o.name, default, o)
+                    .map(drop)
+                    .map_err(|e| ScenarioError::new(ErrorKind::Check, position_of(&self.file, *pos), e))?;
             }
         }
         let mut cfg = CellConfig::default();
@@ -477,6 +525,11 @@ impl Scenario {
         st.interrupt = opts.interrupt;
         st.progress = opts.progress;
         st.step_hook = opts.step_hook;
+        if let Some(t) = opts.max_sim_time {
+            st.max_sim_time = t;
+        }
+        st.max_wall_time = opts.max_wall_time;
+        st.max_recording_bytes = opts.max_recording_bytes;
         st.started = started;
         let state = Rc::new(RefCell::new(st));
         let e = engine(&self.limits, &state);
@@ -487,6 +540,8 @@ impl Scenario {
             let (loc, msg) = describe(&self.file, &err);
             let kind = if st.stop_reason.is_some() {
                 ErrorKind::Interrupted
+            } else if st.limit_reached.is_some() {
+                ErrorKind::Limit
             } else {
                 ErrorKind::Runtime
             };
@@ -495,6 +550,9 @@ impl Scenario {
         if let (None, Some(msg)) = (&error, &st.stop_reason) {
             // The script caught the stop and ended by itself: still an interrupted run.
             error = Some(ScenarioError::new(ErrorKind::Interrupted, &self.file, msg.clone()));
+        }
+        if let (None, Some(msg)) = (&error, &st.limit_reached) {
+            error = Some(ScenarioError::new(ErrorKind::Limit, &self.file, msg.clone()));
         }
         if st.cell.is_none() && error.is_none() {
             // A scenario that never simulated still gets its (empty) recording and summary.
@@ -509,13 +567,19 @@ impl Scenario {
         if let Some(cell) = st.cell.as_mut() {
             match cell.finish_recording() {
                 Ok(Some(n)) => {
-                    summary.mcap_messages = Some(n);
+                    summary.mcap_messages = (!st.recording_failed).then_some(n);
                     mcap = st.mcap.clone();
                 }
                 Ok(None) => {}
                 Err(err) => {
+                    let t = cell.t();
+                    let msg = format!(
+                        "{err}: the recording could not be completed; it is readable up to its last complete chunk \
+                         (at most up to t = {t:.3} s), summary.json covers the whole run"
+                    );
+                    mcap = st.mcap.clone();
                     if error.is_none() {
-                        error = Some(ScenarioError::new(ErrorKind::Io, &self.file, err.to_string()));
+                        error = Some(ScenarioError::new(ErrorKind::Io, &self.file, msg));
                     }
                 }
             }
@@ -542,22 +606,33 @@ impl Scenario {
         .into();
         summary.error = error.as_ref().map(|e| e.to_string());
         let mut summary_path = None;
+        let mut summary_error = None;
         if let Some(dir) = &opts.out_dir {
             let path = dir.join("summary.json");
             let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
-            std::fs::write(&path, text + "\n")
-                .map_err(|e| ScenarioError::new(ErrorKind::Io, path.display().to_string(), e.to_string()))?;
-            summary_path = Some(path);
+            match write_file(&path, (text + "\n").as_bytes()) {
+                Ok(()) => summary_path = Some(path),
+                Err(e) => summary_error = Some(format!("cannot write {}: {e}", path.display())),
+            }
         }
         Ok(RunReport {
             summary,
             error,
             mcap,
             summary_path,
+            summary_error,
             files: std::mem::take(&mut st.files_written),
             events,
         })
     }
+}
+
+/// Writes a whole file and syncs it, so that a full disk shows up here and not later.
+fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut f = std::fs::File::create(path)?;
+    f.write_all(bytes)?;
+    f.sync_all()
 }
 
 fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
@@ -581,6 +656,10 @@ fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
         expectations: Expectations::default(),
         files_written: Vec::new(),
         max_sim_time: limits.max_sim_time,
+        max_wall_time: None,
+        max_recording_bytes: None,
+        limit_reached: None,
+        recording_failed: false,
         stop_reason: None,
         vars_read: BTreeSet::new(),
         mcap: None,

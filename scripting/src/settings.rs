@@ -79,6 +79,76 @@ impl Override {
     }
 }
 
+/// The value of script variable `name` given as `--set name=...` (`o`), converted to the type
+/// of the script's default: an integer, a finite number, `true`/`false`, a string, or anything
+/// JSON for other defaults. The error names the variable, the value and the expected type.
+pub fn variable_value(name: &str, default: &rhai::Dynamic, o: &Override) -> Result<rhai::Dynamic, String> {
+    use rhai::Dynamic;
+    let bad = |want: &str| format!("--set {name}={}: expected {want} (the type of the default)", o.text);
+    if default.is_int() {
+        o.value.as_i64().map(Dynamic::from_int).ok_or_else(|| bad("an integer"))
+    } else if default.is_float() {
+        match o.value.as_f64() {
+            Some(x) if x.is_finite() => Ok(Dynamic::from_float(x)),
+            _ => Err(bad("a number")),
+        }
+    } else if default.is_bool() {
+        o.value
+            .as_bool()
+            .map(Dynamic::from_bool)
+            .ok_or_else(|| bad("true or false"))
+    } else if default.is_string() {
+        Ok(Dynamic::from(o.text.trim_matches('"').to_string()))
+    } else {
+        Ok(crate::convert::from_json(&o.value))
+    }
+}
+
+/// serde's message for a value that does not fit, in the words of the `--set` documentation:
+/// the allowed names of an enumeration, "a non-negative integer" for an unsigned field, without
+/// serde's JSON line and column (the JSON is the program's, not the user's).
+pub fn serde_message(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let text = match text.find(" at line ") {
+        Some(i) => text[..i].to_string(),
+        None => text,
+    };
+    let strip = |s: &str| s.replace('`', "");
+    if let Some(rest) = text.strip_prefix("unknown variant ") {
+        if let Some((got, allowed)) = rest.split_once(", expected ") {
+            let allowed = allowed.trim_start_matches("one of ");
+            let allowed = strip(allowed).replace(" or ", ", ");
+            return format!("unknown value \"{}\" (allowed: {allowed})", strip(got));
+        }
+    }
+    for prefix in ["invalid value: ", "invalid type: "] {
+        if let Some(rest) = text.strip_prefix(prefix) {
+            if let Some((got, want)) = rest.split_once(", expected ") {
+                let got = strip(got);
+                let got = got.split_once(' ').map_or(got.as_str(), |(_, v)| v).to_string();
+                let want = match want {
+                    "u8" | "u16" | "u32" | "u64" | "usize" => format!("an integer in 0 ..= {}", max_of(want)),
+                    "i8" | "i16" | "i32" | "i64" | "isize" => "an integer".to_string(),
+                    "f32" | "f64" => "a number".to_string(),
+                    "a boolean" => "true or false".to_string(),
+                    other => strip(other),
+                };
+                return format!("{got} is not allowed (expected {want})");
+            }
+        }
+    }
+    text
+}
+
+fn max_of(t: &str) -> String {
+    match t {
+        "u8" => u8::MAX.to_string(),
+        "u16" => u16::MAX.to_string(),
+        "u32" => u32::MAX.to_string(),
+        _ => u64::MAX.to_string(),
+    }
+}
+
 /// `switch.b_th` -> `params.switch.b_th`; cell keys unchanged; anything else is not a setting.
 pub fn config_path(name: &str) -> Option<String> {
     let first = name.split(['.', '[']).next().unwrap_or("");

@@ -50,6 +50,13 @@ pub(crate) struct State {
     pub expectations: Expectations,
     pub files_written: Vec<String>,
     pub max_sim_time: f64,
+    /// Wall-clock limit [s] and recording-size limit [bytes], if any.
+    pub max_wall_time: Option<f64>,
+    pub max_recording_bytes: Option<u64>,
+    /// The recording failed while running (its message count is unknown).
+    pub recording_failed: bool,
+    /// Which limit ended the run, once one did: no step after.
+    pub limit_reached: Option<String>,
     /// Why the run was stopped (Ctrl-C or the host's step hook), once it was: no step after.
     pub stop_reason: Option<String>,
     pub vars_read: BTreeSet<String>,
@@ -76,7 +83,8 @@ impl State {
         Ok(&mut self.config)
     }
 
-    /// Applies the `--set` settings to a configuration.
+    /// Applies the `--set` settings to a configuration. Each setting is checked on its own, so
+    /// an error names the `--set` that caused it and the values it allows.
     pub fn apply_overrides(overrides: &[Override], config: &mut CellConfig) -> Result<(), String> {
         if !overrides.iter().any(|o| o.config_path().is_some()) {
             return Ok(());
@@ -85,9 +93,12 @@ impl State {
         for o in overrides {
             if let Some(path) = o.config_path() {
                 settings::set(&mut v, &path, o.value.clone()).map_err(|e| format!("--set {}: {e}", o.name))?;
+                if let Err(e) = serde_json::from_value::<CellConfig>(v.clone()) {
+                    return Err(format!("--set {}={}: {}", o.name, o.text, settings::serde_message(&e)));
+                }
             }
         }
-        *config = serde_json::from_value(v).map_err(|e| format!("--set: {e}"))?;
+        *config = serde_json::from_value(v).map_err(|e| format!("--set: {}", settings::serde_message(&e)))?;
         Ok(())
     }
 
@@ -102,13 +113,16 @@ impl State {
                     if let Err(e) = settings::set(&mut v, rest, o.value.clone()) {
                         return fail(format!("--set {}: {e}", o.name));
                     }
+                    if let Err(e) = serde_json::from_value::<ControllerParams>(v.clone()) {
+                        return fail(format!("--set {}={}: {}", o.name, o.text, settings::serde_message(&e)));
+                    }
                 }
             }
         }
         if !any {
             return Ok(params);
         }
-        serde_json::from_value(v).or_else(|e| fail(format!("--set: {e}")))
+        serde_json::from_value(v).or_else(|e| fail(format!("--set: {}", settings::serde_message(&e))))
     }
 
     /// The cell, built on first use (with the overrides, and the recording if configured).
@@ -141,27 +155,36 @@ impl State {
         }
     }
 
-    /// One control step, with the run-time limit, progress and interruption.
+    /// One control step, with the run-time limits, progress and interruption.
     pub fn step(&mut self) -> R<()> {
-        let max = self.max_sim_time;
-        // Once interrupted or stopped by the host, no further step (a script that catches the
-        // error must not run on).
+        // Once interrupted, stopped by the host or at a limit, no further step (a script that
+        // catches the error must not run on).
+        if let Some(msg) = &self.limit_reached {
+            return fail(msg.clone());
+        }
         if self.stop_reason.is_some() {
             let t = self.cell.as_ref().map_or(0.0, |c| c.t());
             return fail(format!("the run was stopped at t = {t:.3} s"));
         }
-        let cell = self.cell()?;
-        if cell.t() >= max {
-            return fail(format!(
-                "the scenario exceeds the simulated-time limit of {max} s (a runaway wait or loop?)"
-            ));
+        if let Some(msg) = self.check_limits()? {
+            self.limit_reached = Some(msg.clone());
+            return fail(msg);
         }
+        let cell = self.cell()?;
         match cell.step() {
             Ok(()) => {}
             Err(SimError::Interrupted { t }) => {
                 let msg = format!("interrupted at t = {t:.3} s");
                 self.stop_reason = Some(msg.clone());
                 return fail(msg);
+            }
+            Err(SimError::Record(e)) => {
+                let t = cell.t();
+                self.recording_failed = true;
+                return fail(format!(
+                    "{e}: the recording failed at t = {t:.3} s and the run stopped there; the recording is \
+                     readable up to its last complete chunk, summary.json covers 0 ..= {t:.3} s"
+                ));
             }
             Err(e) => return fail(format!("simulation failed at t = {:.3} s: {e}", cell.t())),
         }
@@ -184,6 +207,45 @@ impl State {
             }
         }
         Ok(())
+    }
+
+    /// The message of the first limit the run has reached, if any. Wall time and recording size
+    /// are looked at every 64 steps (a few microseconds).
+    fn check_limits(&mut self) -> R<Option<String>> {
+        let max = self.max_sim_time;
+        let cell = self.cell()?;
+        let t = cell.t();
+        if t >= max - 0.5 * cell.dt() {
+            return Ok(Some(format!(
+                "the run reached the simulated-time limit of {max} s (--max-sim-time): a runaway loop of \
+                 run() or wait_until()? The recording and summary.json cover 0 ..= {t:.3} s"
+            )));
+        }
+        if cell.steps() % 64 != 0 {
+            return Ok(None);
+        }
+        if let Some(limit) = self.max_wall_time {
+            let wall = self.started.elapsed().as_secs_f64();
+            if wall >= limit {
+                return Ok(Some(format!(
+                    "the run reached the wall-time limit of {limit} s (--max-wall-time) at t = {t:.3} s \
+                     simulated: a runaway loop? The recording and summary.json cover 0 ..= {t:.3} s"
+                )));
+            }
+        }
+        if let (Some(limit), Some(path)) = (self.max_recording_bytes, &self.mcap) {
+            let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+            if bytes >= limit {
+                return Ok(Some(format!(
+                    "the recording {} reached the size limit of {:.1} MB (--max-recording-mb) at t = {t:.3} s; \
+                     record fewer steps (--record-every N) or raise the limit. The recording and summary.json \
+                     cover 0 ..= {t:.3} s",
+                    path.display(),
+                    limit as f64 / 1e6
+                )));
+            }
+        }
+        Ok(None)
     }
 
     /// Runs for `secs` seconds of simulated time.

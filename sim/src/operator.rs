@@ -85,9 +85,22 @@ impl Default for OperatorParams {
     }
 }
 
+/// An error of the operator's hand model (from `pathsnap-plant`), named as the operator's
+/// setting (`operator.hand.stiffness`), not as a plant error.
+fn hand_error(e: pathsnap_plant::PlantError) -> SimError {
+    match e {
+        pathsnap_plant::PlantError::Invalid { field, value, allowed } => SimError::Invalid {
+            field: format!("operator.{field}"),
+            value,
+            allowed,
+        },
+        other => SimError::invalid("operator.hand", other, "a valid hand configuration"),
+    }
+}
+
 impl OperatorParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        self.hand.validate()?;
+        self.hand.validate().map_err(hand_error)?;
         let range = |name: &str, v: f64, lo: f64, hi: f64| -> Result<(), SimError> {
             check_finite(name, &[v])?;
             if v < lo || v > hi {
@@ -304,7 +317,7 @@ impl Operator {
     pub fn new(params: OperatorParams, seed: u64) -> Result<Self, SimError> {
         params.validate()?;
         Ok(Self {
-            hand: Hand::new(params.hand)?,
+            hand: Hand::new(params.hand).map_err(hand_error)?,
             params,
             grip: GripMode::Full,
             braced: false,
@@ -323,7 +336,9 @@ impl Operator {
         self.hand.hold_position = true;
         self.hand.hold_orientation = true;
         self.hand.motion = None;
-        self.hand.move_to(t, 0.0, &tcp.pos, &tcp.rot, tcp.pos, tcp.rot)?;
+        self.hand
+            .move_to(t, 0.0, &tcp.pos, &tcp.rot, tcp.pos, tcp.rot)
+            .map_err(hand_error)?;
         self.grip = GripMode::Full;
         if self.activity == Activity::Idle {
             self.activity = Activity::Holding;
@@ -349,7 +364,9 @@ impl Operator {
         if !self.hand.is_holding() {
             self.grab(t, tcp)?;
         }
-        self.hand.move_to(t, secs, &tcp.pos, &tcp.rot, pos, rot)?;
+        self.hand
+            .move_to(t, secs, &tcp.pos, &tcp.rot, pos, rot)
+            .map_err(hand_error)?;
         self.grip = GripMode::Full;
         self.activity = Activity::Guiding;
         Ok(())
