@@ -3,7 +3,7 @@
 //! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
 //! steps it and exposes its signals.
 //!
-//! Variables (design.md "Interfaces"; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
+//! Variables (docs/interfaces.md; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
 //! slots as in the controller FMU, entries beyond the cell's paths are 0:
 //!
 //! | name | causality | type, unit | meaning |
@@ -89,10 +89,15 @@ use crate::slots::{SlotTable, WXYZ, XYZ};
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
-/// The default experiment's stop time [s]: past the end of [`DEFAULT_SCENARIO`] (61.1 s), so
-/// a plain `simulate_fmu` runs the whole experiment; the FMU discards the step after the
-/// scenario's end and fmpy stops there.
-pub const DEFAULT_STOP_TIME: f64 = 65.0;
+/// The default experiment's stop time [s]: just inside [`DEFAULT_SCENARIO`], which ends at
+/// 61.115 s (after the third hole's retract), so that a default run ends with `fmi2OK`: a step
+/// past the scenario's end is `fmi2Discard`, which FMU checkers count as an error, and a stop
+/// time on the last step itself would depend on how a master accumulates its time. Run to
+/// 61.115 s (or past it, ending in `fmi2Discard`) to see `scenario_done`.
+pub const DEFAULT_STOP_TIME: f64 = 61.1;
+
+/// The parameters every output's initial value depends on (`ModelStructure/InitialUnknowns`).
+pub const INITIAL_DEPENDENCIES: [&str; 3] = ["scenario", "set", "seed"];
 
 /// Log category of the scenario's events.
 pub const LOG_SCENARIO: &str = "logScenario";
@@ -549,25 +554,28 @@ fn table() -> (VariableTable, Vec<Slot>) {
         Slot::OutDir,
     );
 
-    let none = Vec::<String>::new();
+    // No output depends on an input (the cell has none). The initial outputs (after
+    // fmi2ExitInitializationMode: the scenario's first step) depend on the scenario and how it
+    // is run; `out_dir` only says where files go.
+    let initial = || INITIAL_DEPENDENCIES.map(str::to_string);
     let out = |name: &str| {
         Variable::real(name)
             .output()
             .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
+            .initial_depends_on(initial())
     };
     let int_out = |name: &str| {
         Variable::integer(name)
             .output()
             .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
+            .initial_depends_on(initial())
     };
     let bool_out = |name: &str| {
         Variable::boolean(name)
             .output()
             .discrete()
             .depends_on_none()
-            .initial_depends_on(none.clone())
+            .initial_depends_on(initial())
     };
     b.array(out("tcp_pos").unit("m"), 3, Slot::TcpPos, |i, v| {
         v.description(format!("Plant TCP position {} in the base frame", XYZ[i]))
@@ -923,6 +931,65 @@ fn not_settable(vr: ValueRef) -> FmuError {
     FmuError::new(format!("pathsnap_cell: value reference {vr} is not settable"))
 }
 
+/// Where the scenario `rel` comes from, and how it was found (for the log):
+///
+/// 1. an absolute path: that file;
+/// 2. a relative path: the master's working directory `cwd` if the file exists there, else
+///    the FMU's resources directory `resources` (which holds the repository's `scenarios/`),
+///    else the copy of a bundled file compiled into the library (a master that gives no
+///    resource location).
+///
+/// The error names every place looked at.
+fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), String> {
+    let p = Path::new(rel);
+    if p.is_absolute() {
+        return Ok((Source::File(p.to_path_buf()), format!("absolute path {}", p.display())));
+    }
+    let mut looked = Vec::new();
+    if let Some(cwd) = cwd {
+        let f = cwd.join(p);
+        if f.is_file() {
+            return Ok((
+                Source::File(f.clone()),
+                format!("found in the working directory: {}", f.display()),
+            ));
+        }
+        looked.push(format!("the working directory {}", cwd.display()));
+    }
+    if let Some(dir) = resources {
+        let f = dir.join(p);
+        if f.is_file() {
+            let mut how = format!("found in the FMU's resources: {}", f.display());
+            if !looked.is_empty() {
+                how.push_str(&format!(" (not in {})", looked.join(", ")));
+            }
+            return Ok((Source::File(f), how));
+        }
+        looked.push(format!("the FMU's resources {}", dir.display()));
+    }
+    if let Some(text) = bundled(rel) {
+        return Ok((
+            Source::Embedded(PathBuf::from(rel), text),
+            format!(
+                "running the copy compiled into the FMU (fmuResourceLocation not given; not in {})",
+                if looked.is_empty() {
+                    "the working directory".to_string()
+                } else {
+                    looked.join(", ")
+                }
+            ),
+        ));
+    }
+    if looked.is_empty() {
+        looked.push("no working directory and no resources directory".to_string());
+    }
+    Err(format!(
+        "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
+         (looked in {}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)",
+        looked.join(" and ")
+    ))
+}
+
 impl CellFmu {
     fn slot(vr: ValueRef) -> Result<Slot, FmuError> {
         usize::try_from(vr)
@@ -941,21 +1008,9 @@ impl CellFmu {
     fn job(&self) -> Result<Job, FmuError> {
         let value = self.params.scenario.trim();
         let rel = if value.is_empty() { DEFAULT_SCENARIO } else { value };
-        let source = if Path::new(rel).is_absolute() {
-            Source::File(PathBuf::from(rel))
-        } else if let Some(dir) = &self.resources {
-            Source::File(dir.join(rel))
-        } else if let Some(text) = bundled(rel) {
-            self.logger.warning(&format!(
-                "no resources directory (fmuResourceLocation not given): running the embedded copy of {rel}"
-            ));
-            Source::Embedded(PathBuf::from(rel), text)
-        } else {
-            return Err(FmuError::new(format!(
-                "parameter 'scenario' = '{value}' is a relative path, but the FMU has no resources directory \
-                 (fmuResourceLocation was not given) and bundles no such file; use an absolute path"
-            )));
-        };
+        let (source, how) = resolve_scenario(rel, std::env::current_dir().ok().as_deref(), self.resources.as_deref())
+            .map_err(|e| FmuError::new(format!("parameter 'scenario' = '{value}': {e}")))?;
+        self.logger.info(LOG_SCENARIO, &format!("scenario '{rel}': {how}"));
         let overrides = parse_set(&self.params.set).map_err(FmuError::new)?;
         let seed = u64::try_from(self.params.seed)
             .map_err(|_| FmuError::new(format!("parameter 'seed' = {} (allowed: >= 0)", self.params.seed)))?;

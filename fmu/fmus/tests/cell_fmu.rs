@@ -339,7 +339,11 @@ fn bad_parameters_and_scripts_fail_initialization_naming_the_cause() {
 fn a_script_failing_while_running_fails_that_step() {
     let lib = Library::load();
     let o = Outputs::new();
-    let failing = script("late.rhai", "run(0.003);\nmode(\"warp\");\nrun(1.0);\n");
+    // A computed mode name (a literal one is caught before the run starts).
+    let failing = script(
+        "late.rhai",
+        "run(0.003);\nmode(variable(\"m\", \"warp\"));\nrun(1.0);\n",
+    );
     let f = started(
         &lib,
         &o,
@@ -496,4 +500,77 @@ fn two_instances_in_turn_equal_each_alone() {
     assert_eq!(fb.enter_init(), OK);
     assert_eq!(fb.exit_init(), OK, "{}", fb.log.dump());
     assert_eq!(compare(&fb, &o, &rb, Some(500)), 500);
+}
+
+#[test]
+fn initial_outputs_depend_on_the_declared_parameters_and_the_default_run_ends_ok() {
+    let lib = Library::load();
+    let o = Outputs::new();
+    // Declared: every output's InitialUnknowns entry lists scenario, set and seed.
+    let vars = o.spec.info().variables.as_slice();
+    let declared: Vec<&str> = pathsnap_fmus::cell::INITIAL_DEPENDENCIES.to_vec();
+    let mut n_outputs = 0;
+    for (i, v) in vars.iter().enumerate() {
+        if v.causality != Causality::Output {
+            continue;
+        }
+        n_outputs += 1;
+        let deps = o
+            .spec
+            .initial_dependencies(i)
+            .unwrap_or_else(|| panic!("{} has no initial dependencies", v.name));
+        let mut names: Vec<&str> = deps.iter().map(|&d| vars[d].name.as_str()).collect();
+        names.sort_unstable();
+        let mut want = declared.clone();
+        want.sort_unstable();
+        assert_eq!(names, want, "{}", v.name);
+    }
+    assert!(n_outputs > 40);
+    let initial = |scenario: &str, set: &str, seed: i32| {
+        let f = started(&lib, &o, &CellSetup { scenario, set, seed });
+        o.read(&f)
+    };
+    let q7 = o
+        .order
+        .iter()
+        .zip(vars.iter().filter(|v| v.causality == Causality::Output))
+        .position(|(_, v)| v.name == "q[7]")
+        .expect("q[7]");
+    let base = initial("scenarios/path_switch_drilling.rhai", "", 0);
+    // Perturbing `scenario`: snap_in_drilling.rhai starts with joint 7 turned by 35 deg.
+    let other = initial("scenarios/snap_in_drilling.rhai", "", 0);
+    let dq7 = (other[q7] - base[q7]).to_degrees();
+    assert!((dq7 - 35.0).abs() < 0.05, "q7 differs by {dq7} deg");
+    // Perturbing `set`: a start pose given as a setting.
+    let moved = initial(
+        "scenarios/path_switch_drilling.rhai",
+        "q0=[-0.478, 0.675, -0.033, -1.323, 0.023, 1.143, 0.0]",
+        0,
+    );
+    assert!((moved[q7] - 0.0).abs() < 1e-3 && (base[q7] - moved[q7]).abs() > 0.4);
+    // The same parameters give the same initial outputs.
+    assert_eq!(initial("scenarios/path_switch_drilling.rhai", "", 0), base);
+
+    // The default experiment ends inside the default scenario: a default run ends with fmi2OK.
+    let rows = native(
+        &CellSetup {
+            scenario: "",
+            set: "",
+            seed: 0,
+        },
+        None,
+    );
+    let end = rows.last().expect("rows").t;
+    let stop = pathsnap_fmus::cell::DEFAULT_STOP_TIME;
+    assert!(
+        stop <= end - DT / 2.0,
+        "stop time {stop} s is past the scenario's end {end} s"
+    );
+    assert!(
+        end - stop < 0.05,
+        "stop time {stop} s leaves {} s of the scenario out",
+        end - stop
+    );
+    let exp = <CellFmu as pathsnap_fmu::FmuModel>::model_info().default_experiment;
+    assert_eq!(exp.stop_time, Some(stop));
 }
