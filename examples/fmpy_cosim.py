@@ -20,14 +20,19 @@ The operator wrench is an optional CSV file with rows ``t,fx,fy,fz,tx,ty,tz`` (s
 frame, at the TCP; a header line is allowed), each row held from its time on (zero before the
 first row).
 
-Usage::
+Usage (``examples/push_hole2_to_hole3.csv`` is a 60 N push from the start pose on path 2
+sideways toward path 3, from 0.5 s to 2 s: it starts a Path Switch)::
 
     pathsnap fmu --out out/fmu
     python3 examples/fmpy_cosim.py --fmu-dir out/fmu --duration 3 --mode 3 \\
-        --wrench push.csv --out cosim.csv
+        --wrench examples/push_hole2_to_hole3.csv --out cosim.csv
 
-Replaying a scenario: ``cargo run -p pathsnap-fmus --example record_scenario -- --out DIR
-[SCENARIO.rhai]`` runs a scenario natively (default: the Path Switch drilling experiment) and
+With the Python package installed (``pip install dist/pathsnap-*.whl``, see the README),
+``--fmu-dir`` defaults to the package's bundled FMUs, so no Rust toolchain is needed.
+
+Replaying a scenario: ``python3 examples/fmpy_cosim.py --record DIR [--scenario NAME]`` (with the
+Python package; without it: ``cargo run -p pathsnap-fmus --example record_scenario -- --out DIR
+[SCENARIO.rhai]``) runs a scenario natively (default: the Path Switch drilling experiment) and
 writes ``DIR/setup.json`` (how to configure the two FMUs like the scenario's cell: start
 joints, inertia sets, tool, its paths as inline ``tasks`` JSON, its controller parameters as
 inline ``preset`` JSON), ``DIR/wrench.csv`` (the operator + drill wrench at the TCP, the
@@ -36,6 +41,7 @@ pose at every communication point). ``--replay DIR`` runs this loop over the rec
 and compares the TCP with the native run at every step::
 
     python3 examples/fmpy_cosim.py --fmu-dir out/fmu --replay DIR
+    python3 examples/fmpy_cosim.py --record DIR --replay DIR     # both, with the package
 
 ``--mode``: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch,
 4 path following on ``--follow-path``. ``--preset auto`` (default) picks the thesis's preset
@@ -46,7 +52,8 @@ output CSV has one row per step (t = 0 included): ``time``, the plant's ``tcp_po
 ``in_transition``, ``mu[1..n]`` and ``belief[1..n]`` (``n`` = number of task paths); numbers
 in Python's shortest round-trip form.
 
-Requires ``fmpy`` (and nothing else); importable (``run``, ``replay``, ``CoSimulation``).
+Requires ``fmpy``; the ``pathsnap`` package is optional (bundled FMUs, ``--record``);
+importable (``run``, ``replay``, ``CoSimulation``).
 """
 
 import argparse
@@ -331,10 +338,21 @@ def write_csv(out, names, rows):
         out.write(",".join(repr(float(x)) for x in r) + "\n")
 
 
+def _default_fmu_dir():
+    """The installed pathsnap package's FMUs, if there is one, else ``out/fmu``."""
+    try:
+        import pathsnap
+        return str(Path(pathsnap.fmu_path("plant")).parent)
+    except (ModuleNotFoundError, FileNotFoundError):
+        return "out/fmu"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--fmu-dir", default="out/fmu", help="directory with pathsnap_controller.fmu and pathsnap_plant.fmu")
+    p.add_argument("--fmu-dir", default=_default_fmu_dir(),
+                   help="directory with pathsnap_controller.fmu and pathsnap_plant.fmu (default: the installed "
+                        "pathsnap package's, else out/fmu)")
     p.add_argument("--duration", type=float, default=3.0, help="simulated time [s] (default 3)")
     p.add_argument("--mode", type=int, default=3, help="controller mode 0..4 (default 3, Path Switch)")
     p.add_argument("--follow-path", type=int, default=1, help="path of mode 4 (1-based)")
@@ -345,7 +363,21 @@ def main(argv=None):
     p.add_argument("--out", default="-", help="output CSV (default: stdout)")
     p.add_argument("--replay", default=None, metavar="DIR",
                    help="replay a recording of the record_scenario example and compare the TCP with it")
+    p.add_argument("--record", default=None, metavar="DIR",
+                   help="first record a scenario for --replay into DIR (needs the pathsnap package)")
+    p.add_argument("--scenario", default="path_switch_drilling",
+                   help="the scenario --record runs (a bundled name or a .rhai file; default path_switch_drilling)")
     a = p.parse_args(argv)
+    if a.record is not None:
+        try:
+            import pathsnap
+        except ModuleNotFoundError:
+            p.error("--record needs the pathsnap package (pip install dist/pathsnap-*.whl; see the README), "
+                    "or run: cargo run -p pathsnap-fmus --example record_scenario -- --out DIR")
+        steps = pathsnap.record_replay(a.record, a.scenario)
+        print(f"recorded {steps} steps of {a.scenario} into {a.record}")
+        if a.replay is None:
+            return 0
     if a.replay is not None:
         r = replay(a.fmu_dir, a.replay)
         print(f"{r['steps']} steps replayed in {r['wall_s']:.1f} s of wall time "

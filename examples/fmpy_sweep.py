@@ -27,6 +27,7 @@ Usage::
 
     pathsnap fmu --out out/fmu
     python3 examples/fmpy_sweep.py --fmu out/fmu/pathsnap_cell.fmu --csv sweep.csv
+    python3 examples/fmpy_sweep.py --csv sweep.csv      # with the pathsnap package: its cell FMU
     python3 examples/fmpy_sweep.py --fmu out/fmu/pathsnap_cell.fmu --workers 4 \\
         --c-t 2.5,5 --d0-t 0.03,0.04,0.06,0.1 --offset 0.04,0.08,0.12
     # on a running cluster (`dask scheduler` + `dask worker ADDRESS` with fmpy and numpy):
@@ -35,7 +36,8 @@ Usage::
 By default a ``LocalCluster`` (``--workers`` processes, one thread each) is started on this
 machine; ``--scheduler ADDRESS`` uses a running cluster instead. The FMU's bytes are scattered
 to every worker, and unpacked once per machine (shared by its worker processes), so the workers need no shared file
-system. Requires ``fmpy``, ``numpy`` and ``dask[distributed]``; importable (``grid``,
+system. Requires ``fmpy``, ``numpy`` and ``dask[distributed]`` (pinned in
+``tests/python/requirements.txt``: ``pip install -r tests/python/requirements.txt``); importable (``grid``,
 ``run_sweep``, ``simulate``, ``Task``).
 """
 
@@ -178,7 +180,13 @@ def run_sweep(tasks, fmu_path, scheduler=None, workers=2, scenario=SCENARIO, sto
     the running one at ``scheduler``); returns the result rows in task order. ``unpack_root``:
     where the workers unpack the FMU (a directory on the workers' machines; default their
     temporary directory)."""
-    from dask.distributed import Client, LocalCluster
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ModuleNotFoundError as e:
+        raise ModuleNotFoundError(
+            f"fmpy_sweep.py needs dask[distributed] ({e}); install the pinned versions with "
+            "`pip install -r tests/python/requirements.txt` (in this repository) or "
+            "`pip install 'dask[distributed]'`") from e
 
     cluster = None
     if scheduler:
@@ -231,9 +239,20 @@ def _floats(text: str):
     return [float(x) for x in text.split(",") if x.strip()]
 
 
+def _default_fmu():
+    """The installed pathsnap package's cell FMU, if there is one."""
+    try:
+        import pathsnap
+        return pathsnap.fmu_path("cell")
+    except (ModuleNotFoundError, FileNotFoundError):
+        return None
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--fmu", required=True, help="pathsnap_cell.fmu (from `pathsnap fmu --out DIR`)")
+    p.add_argument("--fmu", default=_default_fmu(),
+                   help="pathsnap_cell.fmu (from `pathsnap fmu --out DIR`; default: the installed pathsnap "
+                        "package's)")
     p.add_argument("--scheduler", help="address of a running dask scheduler (default: a new LocalCluster)")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
     p.add_argument("--c-t", type=_floats, default=[2.5, 5.0], help="snap.c_t values (default 2.5,5)")
@@ -248,10 +267,17 @@ def main(argv=None) -> int:
     p.add_argument("--stop-time", type=float, help="stop time [s] (default: the FMU's, 60 s, or the scenario's end)")
     p.add_argument("--csv", help="write the result table to this CSV file")
     a = p.parse_args(argv)
+    if a.fmu is None:
+        p.error("--fmu is required (pathsnap_cell.fmu from `pathsnap fmu --out DIR`, or install the pathsnap "
+                "package, which bundles it)")
     tasks = grid(a.c_t, a.d0_t, a.offset, a.seed)
     started = time.perf_counter()
-    rows = run_sweep(tasks, a.fmu, scheduler=a.scheduler, workers=a.workers, scenario=a.scenario,
-                     stop_time=a.stop_time)
+    try:
+        rows = run_sweep(tasks, a.fmu, scheduler=a.scheduler, workers=a.workers, scenario=a.scenario,
+                         stop_time=a.stop_time)
+    except ModuleNotFoundError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     print(format_table(rows))
     print(f"{len(rows)} simulations in {time.perf_counter() - started:.1f} s of wall time")
     if a.csv:

@@ -14,12 +14,20 @@ step "cargo fmt --check"
 cargo fmt --all -- --check
 
 step "cargo clippy (all targets, warnings are errors)"
-cargo clippy --workspace --all-targets --locked -- -D warnings
+cargo clippy --workspace --all-targets --locked --features pathsnap-python/python -- -D warnings
 
 step "cargo test (workspace)"
 cargo test --workspace --locked
 
 step "Python tests of the FMUs (fmpy, venv)"
 bash scripts/python_tests.sh
+
+step "FMUs as shipped (size, glibc baseline) and the Python package in a fresh venv"
+# scripts/wheel.sh builds the FMU library for glibc 2.17 (scripts/build_fmus.sh checks each
+# .fmu's size and the library's highest GLIBC symbol version) and the wheel; the tests then
+# install it into a new venv. The FMUs are packed with the test build's pathsnap.
+PATHSNAP_BIN="$(cargo metadata --locked --format-version 1 --no-deps |
+    python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/debug/pathsnap" \
+    bash scripts/python_pkg_tests.sh
 
 step "all tests passed"

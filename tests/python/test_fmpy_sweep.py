@@ -32,3 +32,18 @@ def test_a_small_sweep_on_a_local_dask_cluster(cell_fmu, fmpy_sweep, tmp_path):
     # Identical parameters, identical results (timing aside).
     strip = lambda x: {k: repr(v) for k, v in x.items() if k != "wall_s"}  # repr: NaN == NaN
     assert strip(rows[4]) == strip(rows[1])
+
+
+def test_without_dask_the_sweep_names_what_to_install(cell_fmu, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "fmpy_sweep.py"
+    # dask made unimportable, as on a machine without it.
+    code = ("import sys, runpy; sys.modules['dask'] = None; sys.modules['dask.distributed'] = None; "
+            f"sys.argv = ['fmpy_sweep.py', '--fmu', {str(cell_fmu)!r}]; runpy.run_path({str(script)!r}, run_name='__main__')")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert "needs dask[distributed]" in r.stderr and "tests/python/requirements.txt" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr, r.stderr
