@@ -288,6 +288,13 @@ fn switch_run_with(
         if started.is_none() && l.ctrl.signals().in_transition {
             started = Some((k, t));
             let (traj, _) = l.ctrl.switch_state().transition.expect("transition");
+            // The first transition step already reports the trajectory point it tracks: the
+            // matched start pose (4.47), millimetres from the TCP, not the origin.
+            let k0 = traj.eval(t);
+            let sig = l.ctrl.signals();
+            assert_eq!(sig.kappa_pos, <[f64; 3]>::from(k0.pos), "kappa_pos at t0");
+            let tcp = Vector3::from(sig.tcp_pos);
+            assert!((k0.pos - tcp).norm() < 0.05, "kappa(t0) {:?} vs TCP {tcp:?}", k0.pos);
             capture = Some(TransitionStart::capture(&l, traj));
         }
         if let Some((k0, _)) = started {
@@ -390,9 +397,8 @@ fn the_transition_meets_its_boundary_conditions_and_stays_in_so3() {
     }
     // Torque matching: the trajectory controller's virtual input equals the path controller's.
     let zero = Vector3::zeros();
-    let (v_ttc, _) = pathsnap_control::path_switch::tracking_input(
-        &traj, traj.t0, p, &c.y, &c.y_dot, &c.q_t, &c.omega, &zero, &zero,
-    );
+    let (v_ttc, _) =
+        pathsnap_control::boundary::tracking_input(&traj, traj.t0, p, &c.y, &c.y_dot, &c.q_t, &c.omega, &zero, &zero);
     let dv = (v_ttc - c.v_pfc).norm();
     println!("t0: |v_ttc - v_pfc| = {dv:.1e}");
     assert!(dv < 1e-9);
@@ -488,7 +494,7 @@ fn torques_stay_smooth_at_t0_and_t1_and_the_boundary_conditions_are_why() {
         c.params.switch.shape,
     );
     let zero = Vector3::zeros();
-    let (v_naive, _) = pathsnap_control::path_switch::tracking_input(
+    let (v_naive, _) = pathsnap_control::boundary::tracking_input(
         &naive, naive.t0, &c.params, &c.y, &c.y_dot, &c.q_t, &c.omega, &zero, &zero,
     );
     let jump = (c.mass * (c.pinv * (v_naive - c.v_pfc))).abs().max();
