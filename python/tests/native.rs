@@ -58,17 +58,12 @@ fn columns_are_numeric_when_rectangular_and_fall_back_otherwise() {
 fn a_run_and_its_recording_as_columns() {
     let dir = tempfile::tempdir().expect("dir");
     let script = repo().join("scenarios/regression/snap_in.rhai");
-    let r = run_scenario(
-        &script,
-        &["operator.tremor_std=0.0".into()],
-        3,
-        dir.path(),
-        true,
-        1,
-        None,
-        None,
-    )
-    .expect("runs");
+    let req = RunRequest {
+        overrides: vec!["operator.tremor_std=0.0".into()],
+        seed: 3,
+        ..RunRequest::new(dir.path())
+    };
+    let r = run_scenario(&script, &req).expect("runs");
     assert_eq!(r.exit_code, 0, "{:?}", r.error);
     let summary: Value = serde_json::from_str(&r.summary_json).expect("json");
     assert_eq!(summary["outcome"], "ok");
@@ -126,17 +121,7 @@ fn errors_name_the_cause() {
     };
     let e = run_scenario(&repo().join("scenarios/regression/snap_in.rhai"), &req).expect_err("invalid setting");
     assert!(e.contains("plant_inertia=foo") && e.contains("drake_menagerie"), "{e}");
-    let e = run_scenario(
-        &dir.path().join("missing.rhai"),
-        &[],
-        0,
-        dir.path(),
-        false,
-        1,
-        None,
-        None,
-    )
-    .expect_err("no file");
+    let e = run_scenario(&dir.path().join("missing.rhai"), &RunRequest::new(dir.path())).expect_err("no file");
     assert!(e.contains("missing.rhai"), "{e}");
     let e = model_json(&[0.0; 6], &[0.0; 7], &[0.0; 7], "lbrstack_cad", "drill").expect_err("6 joints");
     assert!(e.contains("expected 7"), "{e}");
