@@ -1280,6 +1280,44 @@ mod tests {
     use super::*;
 
     #[test]
+    fn relative_scenarios_are_looked_up_in_the_working_directory_then_the_resources() {
+        let dir = std::env::temp_dir().join(format!("pathsnap_resolve_{}", std::process::id()));
+        let (cwd, res) = (dir.join("cwd"), dir.join("res"));
+        for d in [&cwd, &res] {
+            std::fs::create_dir_all(d.join("scenarios")).expect("mkdir");
+        }
+        std::fs::write(cwd.join("scenarios/mine.rhai"), "run(0.1);").expect("write");
+        std::fs::write(res.join("scenarios/mine.rhai"), "run(0.2);").expect("write");
+        std::fs::write(res.join("scenarios/theirs.rhai"), "run(0.3);").expect("write");
+        let found = |rel: &str, cwd: Option<&Path>, res: Option<&Path>| resolve_scenario(rel, cwd, res);
+        // The working directory wins.
+        let (src, how) = found("scenarios/mine.rhai", Some(&cwd), Some(&res)).expect("found");
+        assert_eq!(src, Source::File(cwd.join("scenarios/mine.rhai")));
+        assert!(how.starts_with("found in the working directory"), "{how}");
+        // Else the resources, saying where else it looked.
+        let (src, how) = found("scenarios/theirs.rhai", Some(&cwd), Some(&res)).expect("found");
+        assert_eq!(src, Source::File(res.join("scenarios/theirs.rhai")));
+        assert!(
+            how.contains("FMU's resources") && how.contains(&cwd.display().to_string()),
+            "{how}"
+        );
+        // Else the compiled-in copy of a bundled scenario.
+        let (src, how) = found(DEFAULT_SCENARIO, Some(&dir), None).expect("bundled");
+        assert!(matches!(src, Source::Embedded(..)), "{src:?}");
+        assert!(how.contains("compiled into the FMU"), "{how}");
+        // Absolute paths are taken as they are; a missing file names every place looked at.
+        let abs = res.join("scenarios/theirs.rhai");
+        let (src, _) = found(&abs.display().to_string(), Some(&cwd), None).expect("absolute");
+        assert_eq!(src, Source::File(abs));
+        let e = found("scenarios/none.rhai", Some(&cwd), Some(&res)).expect_err("missing");
+        assert!(
+            e.contains(&cwd.display().to_string()) && e.contains(&res.display().to_string()),
+            "{e}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn the_bundle_holds_every_committed_scenario_file() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
         let mut on_disk = Vec::new();
