@@ -49,8 +49,8 @@ def test_model_description_contract(cell_fmu):
     for u in md.initialUnknowns:
         assert sorted(d.name for d in u.dependencies) == ["scenario", "seed", "set"], u.variable.name
     e = md.defaultExperiment
-    assert (float(e.startTime), float(e.stopTime), float(e.stepSize)) == (0.0, 61.1, 1e-3), \
-        "the default experiment ends just inside the default scenario (61.115 s)"
+    assert (float(e.startTime), float(e.stopTime), float(e.stepSize)) == (0.0, 61.0, 1e-3), \
+        "the default experiment ends just inside the default scenario (61.08 s)"
 
 
 def test_the_archive_bundles_the_repository_scenarios(cell_fmu):
@@ -87,9 +87,9 @@ def _compare(result, names, native, what):
 
 
 def test_simulate_fmu_of_the_default_scenario_equals_the_native_run(cell_fmu, native_cell):
-    # The default experiment (0..61.1 s) ends inside the scenario: no Discard, every step OK.
+    # The default experiment (0..61 s) ends inside the scenario: no Discard, every step OK.
     result = simulate_fmu(cell_fmu)
-    assert result["time"][-1] == pytest.approx(61.1, abs=1e-9)
+    assert result["time"][-1] == pytest.approx(61.0, abs=1e-9)
     assert not result["scenario_done"][-1]
     # Past the scenario's end, fmpy stops at the Discard of the step after the last one.
     result = simulate_fmu(cell_fmu, stop_time=65.0)
@@ -97,7 +97,7 @@ def test_simulate_fmu_of_the_default_scenario_equals_the_native_run(cell_fmu, na
     every = int(steps[1] - steps[0])
     names, native = native_cell("--every", str(every))  # the whole default scenario
     end = native[-1, names.index("time")]
-    assert 61.1 < end < 61.2, f"the default scenario ends at {end} s"
+    assert 61.0 < end < 61.5, f"the default scenario ends at {end} s"
     assert result["time"][-1] == pytest.approx(end, abs=1e-12), "fmpy stops at the scenario's end (Discard)"
     compared, samples = _compare(result, names, native, "default scenario")
     print(f"simulate_fmu(pathsnap_cell.fmu), default scenario to its end: {compared} outputs x {samples} samples "

@@ -90,11 +90,12 @@ use crate::slots::{SlotTable, WXYZ, XYZ};
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
 /// The default experiment's stop time [s]: just inside [`DEFAULT_SCENARIO`], which ends at
-/// 61.115 s (after the third hole's retract), so that a default run ends with `fmi2OK`: a step
+/// 61.08 s (after the third hole's retract), so that a default run ends with `fmi2OK`: a step
 /// past the scenario's end is `fmi2Discard`, which FMU checkers count as an error, and a stop
 /// time on the last step itself would depend on how a master accumulates its time. Run to
-/// 61.115 s (or past it, ending in `fmi2Discard`) to see `scenario_done`.
-pub const DEFAULT_STOP_TIME: f64 = 61.1;
+/// the scenario's end (or past it, ending in `fmi2Discard`) to see `scenario_done`. A test
+/// checks that the stop time stays inside the scenario, and at most 0.5 s before its end.
+pub const DEFAULT_STOP_TIME: f64 = 61.0;
 
 /// The parameters every output's initial value depends on (`ModelStructure/InitialUnknowns`).
 pub const INITIAL_DEPENDENCIES: [&str; 3] = ["scenario", "set", "seed"];

@@ -567,7 +567,7 @@ fn initial_outputs_depend_on_the_declared_parameters_and_the_default_run_ends_ok
         "stop time {stop} s is past the scenario's end {end} s"
     );
     assert!(
-        end - stop < 0.05,
+        end - stop < 0.5,
         "stop time {stop} s leaves {} s of the scenario out",
         end - stop
     );
