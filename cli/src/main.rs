@@ -10,6 +10,7 @@ mod fmu_cmd;
 mod model_cmd;
 mod out;
 mod run_cmd;
+mod urdf_cmd;
 
 #[derive(Parser)]
 #[command(
@@ -39,6 +40,8 @@ enum Command {
     Check(run_cmd::CheckArgs),
     /// Draw the figures (PNG) of a recording.
     Plot(run_cmd::PlotArgs),
+    /// Print the URDF of the iiwa 14 (with the drill), generated from the robot model.
+    Urdf(urdf_cmd::UrdfArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(&args),
         Command::Check(args) => run_cmd::check(&args),
         Command::Plot(args) => run_cmd::plot(&args),
+        Command::Urdf(args) => urdf_cmd::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -88,7 +88,8 @@ fn parse_limit(s: &str) -> Result<f64, String> {
 
 #[derive(Args, Debug)]
 pub struct PlotArgs {
-    /// A recording (run.mcap); unfinished recordings are plotted up to where they end.
+    /// A recording (run.mcap). A damaged or unfinished one is plotted from what is valid, with
+    /// where and why it ends on stderr, and exit code 1.
     recording: PathBuf,
     /// Output directory (default: plots/ next to the recording).
     #[arg(long)]
@@ -103,12 +104,31 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<ExitCode> {
             .map(|p| p.join("plots"))
             .unwrap_or_else(|| PathBuf::from("plots"))
     });
-    match pathsnap_plot::plot_run(&args.recording, &out) {
-        Ok(files) => {
-            for f in &files {
+    match pathsnap_plot::plot_run_report(&args.recording, &out, &pathsnap_plot::PlotOptions::default()) {
+        Ok(report) => {
+            for f in report.written() {
                 outln!("{}", f.display());
             }
-            Ok(ExitCode::SUCCESS)
+            for d in &report.decode_errors {
+                errln!(
+                    "warning: {}: {} messages on {} could not be decoded (left out): {}",
+                    args.recording.display(),
+                    d.count,
+                    d.topic,
+                    d.first
+                );
+            }
+            match &report.truncated {
+                Some(why) => {
+                    errln!(
+                        "error: {}: {why}; drew the {} figures from what is valid",
+                        args.recording.display(),
+                        report.figures.len()
+                    );
+                    Ok(ExitCode::from(1))
+                }
+                None => Ok(ExitCode::SUCCESS),
+            }
         }
         Err(e) => {
             errln!("error: {e}");
@@ -273,6 +293,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }),
         max_wall_time: (args.max_wall_time > 0.0).then_some(args.max_wall_time),
         max_recording_bytes: (args.max_recording_mb > 0.0).then_some((args.max_recording_mb * 1e6) as u64),
+        live: None,
     };
     let report = match scenario.run(opts) {
         Ok(r) => r,

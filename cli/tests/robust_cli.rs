@@ -87,6 +87,7 @@ fn a_closed_pipe_ends_output_quietly_without_a_panic() {
         vec!["model", "--q", "0,0.5,0,-1,0,1,0", "--json"],
         vec!["run", snap_in, "--out", out_dir, "--no-plots", "--events"],
         vec!["fmu", "--help"],
+        vec!["urdf"],
     ] {
         // The reading end is closed before pathsnap starts: every write to stdout fails with
         // EPIPE, as after `| head -1` has read its line.

@@ -138,6 +138,8 @@ pub struct RunOptions {
     pub max_wall_time: Option<f64>,
     /// Size the MCAP recording may reach [bytes] (default: no limit).
     pub max_recording_bytes: Option<u64>,
+    /// Also hand every recorded message to this sink (a live viewer); needs `record`.
+    pub live: Option<Box<dyn pathsnap_sim::recording::LiveSink>>,
 }
 
 impl Default for RunOptions {
@@ -155,6 +157,7 @@ impl Default for RunOptions {
             max_sim_time: None,
             max_wall_time: None,
             max_recording_bytes: None,
+            live: None,
         }
     }
 }
@@ -530,6 +533,7 @@ impl Scenario {
         }
         st.max_wall_time = opts.max_wall_time;
         st.max_recording_bytes = opts.max_recording_bytes;
+        st.live = opts.live;
         st.started = started;
         let state = Rc::new(RefCell::new(st));
         let e = engine(&self.limits, &state);
@@ -651,6 +655,7 @@ fn new_state(path: &Path, file: &str, source: &str, limits: &Limits) -> State {
         interrupt: None,
         progress: None,
         step_hook: None,
+        live: None,
         next_progress: 0.0,
         started: Instant::now(),
         expectations: Expectations::default(),
