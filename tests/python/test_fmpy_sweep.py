@@ -20,7 +20,9 @@ def test_a_small_sweep_on_a_local_dask_cluster(cell_fmu, fmpy_sweep, tmp_path):
     r = {(x["d0_t"], x["offset"]): x for x in rows[:4]}
     for x in rows:
         assert x["end_time"] == 9.0, "the scenario ends at 9 s: the FMU discards the next step"
-        assert abs(x["t_release"] - 6.0) < 1e-9, "the operator lets go at 6 s"
+        # The operator lets go at 6 s; the hand's force fades over its grip change time
+        # (operator.grip_change_time, 0.1 s), so the last non-zero force is just before 6.1 s.
+        assert 6.0 < x["t_release"] <= 6.1 + 1e-9, "the operator lets go at 6 s, over 0.1 s"
         assert x["max_attraction"] < 80.0, "the attraction stays below f_h,t (4.20)"
     # The preset (d0_t = 4 cm, c_t = 2.5) snaps in from 6 cm, not from 12 cm.
     assert r[(0.04, 0.06)]["snapped"] and r[(0.04, 0.06)]["snap_count"] == 1
