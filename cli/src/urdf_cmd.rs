@@ -29,7 +29,7 @@ pub fn run(args: &UrdfArgs) -> anyhow::Result<ExitCode> {
     let text = iiwa14_urdf(&model);
     match &args.out {
         Some(path) => std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?,
-        None => print!("{text}"),
+        None => crate::out::stdout(format_args!("{text}")),
     }
     Ok(ExitCode::SUCCESS)
 }
