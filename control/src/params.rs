@@ -20,9 +20,17 @@ pub struct Impedance {
 impl Impedance {
     /// Masses > 0 where used (`translation`/`rotation`), damping > 0 where used, stiffness >= 0.
     pub fn validate(&self, field: &str, translation: bool, rotation: bool) -> Result<(), ControlError> {
-        check_finite(&format!("{field}.mass"), &self.mass)?;
-        check_finite(&format!("{field}.damping"), &self.damping)?;
-        check_finite(&format!("{field}.stiffness"), &self.stiffness)?;
+        // (The names are formatted only for an error: validation allocates nothing when it
+        // passes, so a run-time change inside a control step stays allocation-free.)
+        for (part, v) in [
+            ("mass", &self.mass),
+            ("damping", &self.damping),
+            ("stiffness", &self.stiffness),
+        ] {
+            if v.iter().any(|x| !x.is_finite()) {
+                check_finite(&format!("{field}.{part}"), v)?;
+            }
+        }
         for i in 0..6 {
             let used = if i < 3 { translation } else { rotation };
             if !used {

@@ -11,7 +11,7 @@
 //! |---|---|---|---|
 //! | `time` | independent | s | |
 //! | `tasks` | fixed parameter | String | tasks JSON file (absolute, or relative to the FMU's resources directory); inline JSON if it starts with `{`; empty (default) = the bundled `tasks_drilling.json` |
-//! | `preset` | fixed parameter | String | `teach_in`, `snap_in` (default), `path_switch` (thesis Tables A.3-A.5), or a `.json` file of `ControllerParams` (resolved like `tasks`, e.g. `presets/path_switch.json`) |
+//! | `preset` | tunable parameter | String | `teach_in`, `snap_in` (default), `path_switch` (thesis Tables A.3-A.5), or a `.json` file of `ControllerParams` (resolved like `tasks`, e.g. `presets/path_switch.json`) |
 //! | `inertia_set`, `tool` | fixed parameter | String | the controller's own robot model (`lbrstack_cad`/`drake_menagerie`, `drill`/`none`) |
 //! | `n_paths` | calculated parameter | Integer | number of task paths |
 //! | `tau_ext_feedback`, `torque_saturation` | tunable parameter | Boolean | always override the preset (false, true) |
@@ -334,10 +334,11 @@ fn table() -> (VariableTable, Vec<Slot>) {
     );
     b.add(
         Variable::string("preset")
-            .fixed_parameter(d.preset.as_str())
+            .tunable_parameter(d.preset.as_str())
             .description(
                 "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file of \
-             ControllerParams resolved like tasks (e.g. presets/path_switch.json)",
+             ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running is \
+             applied with the mode and gains set at the same communication point, as one bumpless change",
             ),
         Slot::Preset,
     );
@@ -929,6 +930,11 @@ pub struct ControllerFmu {
     sim: Option<Sim>,
     /// Why the controller could not be built from the current parameters (initialization mode).
     invalid: Option<String>,
+    /// The parameters the running controller was last configured with; `params` may hold
+    /// changes set since, applied together at the next tick.
+    applied: Params,
+    /// `params` differs from `applied` (a change is staged).
+    pending: bool,
     logger: Logger,
 }
 
@@ -981,65 +987,102 @@ impl ControllerFmu {
         Ok(ControllerOutputs::of(&sim.ctrl, sim.stepped))
     }
 
-    /// A tunable parameter changed to the value now in `self.params` (`old` before): while
-    /// running it reaches the controller through `set_params` (validated; on error the old
-    /// value stays).
-    fn tunable_changed(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
-        match (self.phase, self.sim.as_mut()) {
-            (Phase::Running, Some(sim)) => {
-                let p = self.params.effective(&sim.base);
-                if let Err(e) = sim.ctrl.set_params(p) {
-                    self.params = old;
-                    return Err(FmuError::new(format!(
-                        "parameter '{name}' = {shown} rejected ({}): {e}",
-                        self.params.describe()
-                    )));
-                }
-                self.logger.info(
-                    pathsnap_fmu::logger::LOG_EVENTS,
-                    &format!("parameter '{name}' = {shown} from the next tick on"),
-                );
+    /// A tunable parameter or an input that configures the controller changed to the value
+    /// now in `self.params` (`old` before). While running, the value is checked on its own
+    /// here and staged: every change set between two communication points is applied as one
+    /// at the next tick ([`ControllerFmu::apply_staged`]), so only the resulting configuration
+    /// is validated (a mode and a preset set in either order, say). Before running, the
+    /// controller follows the parameters.
+    fn stage(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
+        if self.phase != Phase::Running || self.sim.is_none() {
+            self.parameter_changed();
+            return Ok(());
+        }
+        let alone = self.params.mode().and_then(|_| {
+            if self.params.preset != old.preset {
+                load_preset(&self.params.preset, self.resources.as_deref()).map(|_| ())
+            } else {
                 Ok(())
             }
-            _ => {
-                self.parameter_changed();
+        });
+        if let Err(e) = alone {
+            self.params = old;
+            return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
+        }
+        self.pending = self.params != self.applied;
+        if self.pending
+            && self
+                .logger
+                .is_enabled(pathsnap_fmu::ffi::fmi2Status::fmi2OK, pathsnap_fmu::logger::LOG_EVENTS)
+        {
+            self.logger.info(
+                pathsnap_fmu::logger::LOG_EVENTS,
+                &format!(
+                    "'{name}' = {shown}: applied with the other changes of this communication point at the next tick"
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// Applies the staged changes as one (`Controller::configure`: bumpless, validated as a
+    /// whole). On error nothing changes: the staged values are dropped, the controller runs on
+    /// as before, and the step reports the reason.
+    fn apply_staged(&mut self) -> Result<(), FmuError> {
+        if !std::mem::take(&mut self.pending) {
+            return Ok(());
+        }
+        let Some(sim) = self.sim.as_mut() else { return Ok(()) };
+        let result = (|| -> Result<Mode, FmuError> {
+            let base = if self.params.preset != self.applied.preset {
+                load_preset(&self.params.preset, self.resources.as_deref())?
+            } else {
+                sim.base
+            };
+            let mode = self.params.mode()?;
+            sim.ctrl
+                .configure(mode, self.params.effective(&base))
+                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode_name(mode), self.params.describe())))?;
+            sim.base = base;
+            Ok(mode)
+        })();
+        match result {
+            Ok(mode) => {
+                self.applied = self.params.clone();
+                if self
+                    .logger
+                    .is_enabled(pathsnap_fmu::ffi::fmi2Status::fmi2OK, pathsnap_fmu::logger::LOG_EVENTS)
+                {
+                    self.logger.info(
+                        pathsnap_fmu::logger::LOG_EVENTS,
+                        &format!(
+                            "configured: mode {} ({}), {}",
+                            mode_code(mode),
+                            mode_name(mode),
+                            self.params.describe()
+                        ),
+                    );
+                }
                 Ok(())
+            }
+            Err(e) => {
+                self.params = self.applied.clone();
+                Err(FmuError::new(format!(
+                    "the changes set since the last communication point were refused, nothing changed: {}",
+                    e.message()
+                )))
             }
         }
     }
 
-    /// `mode`/`follow_path` changed: validated now, acts from the next tick.
+    /// A tunable parameter changed (see [`ControllerFmu::stage`]).
+    fn tunable_changed(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
+        self.stage(name, shown, old)
+    }
+
+    /// `mode`/`follow_path` changed (see [`ControllerFmu::stage`]).
     fn mode_changed(&mut self, name: &str, value: i32, old: Params) -> Result<(), FmuError> {
-        match (self.phase, self.sim.as_mut()) {
-            (Phase::Running, Some(sim)) => {
-                let mode = match self.params.mode() {
-                    Ok(m) => m,
-                    Err(e) => {
-                        self.params = old;
-                        return Err(e);
-                    }
-                };
-                if mode == sim.ctrl.mode() {
-                    return Ok(());
-                }
-                if let Err(e) = sim.ctrl.set_mode(mode) {
-                    self.params = old;
-                    return Err(FmuError::new(format!(
-                        "input '{name}' = {value} ({}) rejected: {e}",
-                        mode_name(mode)
-                    )));
-                }
-                self.logger.info(
-                    pathsnap_fmu::logger::LOG_EVENTS,
-                    &format!("mode {} ({}) from the next tick on", mode_code(mode), mode_name(mode)),
-                );
-                Ok(())
-            }
-            _ => {
-                self.parameter_changed();
-                Ok(())
-            }
-        }
+        self.stage(name, &value.to_string(), old)
     }
 
     fn log_switch_events(&mut self, t: f64) {
@@ -1143,6 +1186,8 @@ impl FmuModel for ControllerFmu {
             resources: ctx.resources.map(Path::to_path_buf),
             sim: None,
             invalid: None,
+            applied: Params::default(),
+            pending: false,
             logger: ctx.logger.clone(),
         })
     }
@@ -1259,10 +1304,14 @@ impl FmuModel for ControllerFmu {
     }
 
     fn set_string(&mut self, vr: ValueRef, value: &str) -> Result<(), FmuError> {
+        if let Slot::Preset = Self::slot(vr)? {
+            let old = self.params.clone();
+            self.params.preset = value.to_string();
+            return self.stage("preset", value, old);
+        }
         let p = &mut self.params;
         match Self::slot(vr)? {
             Slot::Tasks => p.tasks = value.to_string(),
-            Slot::Preset => p.preset = value.to_string(),
             Slot::InertiaSet => p.inertia_set = value.to_string(),
             Slot::Tool => p.tool = value.to_string(),
             _ => return Err(not_settable(vr)),
@@ -1289,6 +1338,8 @@ impl FmuModel for ControllerFmu {
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         self.rebuild()?;
         self.phase = Phase::Running;
+        self.applied = self.params.clone();
+        self.pending = false;
         if let Some(sim) = &self.sim {
             let names: Vec<&str> = sim.ctrl.paths().iter().map(|p| p.name()).collect();
             let p = sim.ctrl.params();
@@ -1315,6 +1366,10 @@ impl FmuModel for ControllerFmu {
     }
 
     fn tick(&mut self, tick: &Tick) -> Result<(), StepError> {
+        if self.sim.is_none() {
+            return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
+        }
+        self.apply_staged()?;
         let Some(sim) = self.sim.as_mut() else {
             return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
         };
@@ -1324,8 +1379,7 @@ impl FmuModel for ControllerFmu {
             tau_ext: SVector::from(self.tau_ext),
         };
         let mode = sim.ctrl.mode();
-        // A failed step may have updated part of the controller (observer, time): an error,
-        // not a discard; fmi2SetFMUstate recovers.
+        // A rejected step leaves the controller as it was (the step is transactional).
         sim.ctrl.step(&input).map_err(|e| {
             FmuError::new(format!(
                 "controller step at t = {} s ({}) failed: {e}",
@@ -1407,6 +1461,7 @@ impl FmuModel for ControllerFmu {
                 .map(|e| e.message().to_string()),
             _ => None,
         };
+        let params_applied = params.clone();
         *self = ControllerFmu {
             params,
             q,
@@ -1417,6 +1472,8 @@ impl FmuModel for ControllerFmu {
             resources: self.resources.clone(),
             sim,
             invalid,
+            applied: params_applied,
+            pending: false,
             logger: self.logger.clone(),
         };
         Ok(())

@@ -353,12 +353,20 @@ fn misuse_is_an_error_naming_the_problem() {
     assert_eq!(s, OK, "{}", f.log.dump());
     assert_eq!(f.set_reals(&cv.arr("q", 7), &q_ref), OK);
     assert_eq!(f.do_step(0.0, TICK), OK);
-    assert_eq!(f.set_integer(cv.vr("mode"), 3), ERROR);
+    // A mode change is staged when set and applied with the other changes of the
+    // communication point at the next step: that step refuses it, nothing changes, and the
+    // instance runs on.
+    assert_eq!(f.set_integer(cv.vr("mode"), 3), OK);
+    assert_eq!(f.do_step(TICK, TICK), ERROR);
     assert!(
-        f.log.has(ERROR, &["'mode' = 3", "at least two paths"]),
+        f.log.has(
+            ERROR,
+            &["refused, nothing changed", "Path Switch", "at least two paths"]
+        ),
         "{}",
         f.log.dump()
     );
+    assert_eq!(f.get_integer(cv.vr("mode")), 1, "the refused mode was dropped");
 
     // Too many paths.
     let nine = format!(
@@ -399,15 +407,40 @@ fn misuse_is_an_error_naming_the_problem() {
     );
     assert_eq!(f.do_step(0.0, TICK), OK, "the rejected calls left the instance usable");
 
-    // Tunable gains: a valid change applies, an invalid one names the value and the bound.
+    // Tunable gains: a valid change applies, an invalid one is refused at the next step,
+    // naming the value and the bound, and leaves the gain as it was.
     assert_eq!(f.set_reals(&[cv.vr("k_t")], &[800.0]), OK, "{}", f.log.dump());
     assert_eq!(f.do_step(TICK, TICK), OK);
-    assert_eq!(f.set_reals(&[cv.vr("switch_b_th")], &[1.5]), ERROR);
+    assert_eq!(f.set_reals(&[cv.vr("switch_b_th")], &[1.5]), OK);
+    assert_eq!(f.do_step(2.0 * TICK, TICK), ERROR);
     assert!(
-        f.log.has(ERROR, &["switch_b_th", "1.5", "0 < b_th < 1"]),
+        f.log.has(ERROR, &["switch.b_th", "1.5", "0 < b_th < 1"]),
         "{}",
         f.log.dump()
     );
+    assert_eq!(
+        f.get_reals(&[cv.vr("switch_b_th")]),
+        vec![-1.0],
+        "back to the preset's value"
+    );
+    // (After fmi2Error FMI lets a master go on only through a saved FMU state.)
+
+    // A mode and a preset set in either order are one change: from Path Switch to the
+    // Orientation Snap with the teach-in parameters (Path Switch with teach-in, or the
+    // Orientation Snap with the Path Switch parameters, would each be refused alone).
+    let (f, s) = controller_with(&lib, &cv, &[("preset", "path_switch")], 3);
+    assert_eq!(s, OK, "{}", f.log.dump());
+    assert_eq!(f.set_reals(&cv.arr("q", 7), &q_ref), OK);
+    assert_eq!(f.do_step(0.0, TICK), OK);
+    assert_eq!(f.set_string(cv.vr("preset"), "teach_in"), OK, "{}", f.log.dump());
+    assert_eq!(f.set_integer(cv.vr("mode"), 2), OK);
+    assert_eq!(f.do_step(TICK, TICK), OK, "{}", f.log.dump());
+    assert_eq!(f.set_integer(cv.vr("mode"), 3), OK);
+    assert_eq!(f.set_string(cv.vr("preset"), "path_switch"), OK);
+    assert_eq!(f.do_step(2.0 * TICK, TICK), OK, "{}", f.log.dump());
+    // An unknown preset is refused when set.
+    assert_eq!(f.set_string(cv.vr("preset"), "turbo"), ERROR);
+    assert!(f.log.has(ERROR, &["preset", "turbo"]), "{}", f.log.dump());
 }
 
 #[test]
