@@ -6,7 +6,6 @@ with the reason."""
 
 import numpy as np
 import pytest
-from fmpy.fmi1 import FMICallException
 
 
 def _pull(sim, target):
@@ -61,22 +60,40 @@ def test_entering_the_path_switch_from_snap_in_away_from_the_paths_is_bumpless(f
     assert mode == 3 and entered, "the Path Switch runs and entered its path with a transition"
 
 
-def test_a_meaningless_combination_is_refused_by_the_next_step(fmpy_cosim, fmu_dir):
-    sim = fmpy_cosim.CoSimulation(fmu_dir, mode=1, preset="snap_in")
-    try:
-        for _ in range(10):
-            sim.step([0.0] * 6)
-        c, vrs = sim.ctrl.fmu, sim.ctrl.vrs
-        # Path Switch with the teach-in parameters: no translational path impedance.
-        c.setString(vrs("preset"), ["teach_in"])
-        c.setInteger(vrs("mode"), [3])
-        with pytest.raises(FMICallException):
-            sim.ctrl.fmu.doStep(currentCommunicationPoint=sim.time, communicationStepSize=fmpy_cosim.DT)
-        assert c.getInteger(vrs("mode")) == [1], "nothing was applied"
-        assert c.getString(vrs("preset")) in ([b"snap_in"], ["snap_in"])
-        # After fmi2Error FMI allows getters, reset, set-state or free: reset, and the close
-        # then only frees the instance.
-        c.reset()
-        c.terminate = lambda: None
-    finally:
-        sim.close()
+_REFUSAL = """
+import sys
+sys.path.insert(0, sys.argv[2])
+import fmpy_cosim
+sim = fmpy_cosim.CoSimulation(sys.argv[1], mode=1, preset="snap_in")
+for _ in range(10):
+    sim.step([0.0] * 6)
+c, vrs = sim.ctrl.fmu, sim.ctrl.vrs
+# Path Switch with the teach-in parameters: no translational path impedance.
+c.setString(vrs("preset"), ["teach_in"])
+c.setInteger(vrs("mode"), [3])
+try:
+    c.doStep(currentCommunicationPoint=sim.time, communicationStepSize=fmpy_cosim.DT)
+    print("NOT REFUSED")
+except FMICallException:
+    print("REFUSED", c.getInteger(vrs("mode")), c.getString(vrs("preset")))
+c.reset()
+c.freeInstance()
+sim.plant.close()
+"""
+
+
+def test_a_meaningless_combination_is_refused_by_the_next_step(fmu_dir):
+    # In a process of its own: fmpy's logger proxy is one global, which an earlier test's
+    # freed instance can leave dangling, and an fmi2Error message is always forwarded.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    out = subprocess.run([sys.executable, "-c", _REFUSAL, str(fmu_dir), str(examples)], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    text = out.stdout
+    assert "REFUSED [1]" in text, text
+    assert "snap_in" in text.split("REFUSED")[1], "nothing was applied: " + text
+    assert "refused, nothing changed" in text and "Path Switch" in text and "teach_in" in text, text
