@@ -21,7 +21,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..pathsnap_sim::CellConfig::default()
     };
     let mut cell = pathsnap_sim::Cell::new(config)?;
-    let mut stats = pathsnap_sim::soak::SoakStats::new();
+    let mut stats = pathsnap_sim::soak::SoakStats {
+        time_steps: true,
+        ..pathsnap_sim::soak::SoakStats::new()
+    };
     if let Ok(w) = std::env::var("SOAK_DUMP") {
         let v: Vec<f64> = w.split(',').filter_map(|x| x.parse().ok()).collect();
         if v.len() == 2 {
@@ -73,6 +76,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "closest joint margin {:.2} deg; wall time {wall:.1} s ({:.0}x real time)",
         stats.min_joint_margin_deg,
         stats.sim_time / wall
+    );
+    let (median, p999, worst) = pathsnap_sim::soak::percentiles(&mut stats.step_ns);
+    println!(
+        "controller step: median {:.2} us, 99.9 % {:.2} us, worst {:.2} us",
+        median as f64 / 1e3,
+        p999 as f64 / 1e3,
+        worst as f64 / 1e3
     );
     Ok(())
 }

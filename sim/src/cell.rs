@@ -146,6 +146,8 @@ pub struct Cell {
     max_torque_step: f64,
     /// The largest per-step torque change since the last [`Cell::reset_torque_step_window`].
     window_torque_step: f64,
+    /// Wall time of the last controller step [ns] (for step-time statistics).
+    ctrl_step_ns: u64,
     /// The smallest distance of any joint to its limit over the run [rad].
     min_joint_margin: f64,
     max_operator_force: f64,
@@ -235,6 +237,7 @@ impl Cell {
             switch_started_now: false,
             max_torque_step: 0.0,
             window_torque_step: 0.0,
+            ctrl_step_ns: 0,
             min_joint_margin: f64::INFINITY,
             max_operator_force: 0.0,
             max_drill_force: 0.0,
@@ -430,6 +433,11 @@ impl Cell {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// Wall time the last controller step took [ns] (`Controller::step` alone).
+    pub fn controller_step_ns(&self) -> u64 {
+        self.ctrl_step_ns
+    }
+
     /// The largest per-step torque change since the last reset (or the start) [Nm].
     pub fn torque_step_window(&self) -> f64 {
         self.window_torque_step
@@ -500,11 +508,13 @@ impl Cell {
         let dt = self.config.dt;
         let o = *self.plant.output();
         let t = o.t;
+        let started = std::time::Instant::now();
         let tau = *self.ctrl.step(&ControllerInput {
             q: o.q,
             qd: o.qd,
             tau_ext: o.tau_ext,
         })?;
+        self.ctrl_step_ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
         self.bookkeeping(t, &tau)?;
         let tcp = self.tcp();
         self.update_tasks(t, &tcp)?;

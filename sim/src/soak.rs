@@ -127,8 +127,18 @@ fn scaled(p: &ControllerParams, which: usize, scale: f64) -> ControllerParams {
     p
 }
 
+/// Median, 99.9th percentile and largest of step times [ns] (sorts `ns`).
+pub fn percentiles(ns: &mut [u64]) -> (u64, u64, u64) {
+    if ns.is_empty() {
+        return (0, 0, 0);
+    }
+    ns.sort_unstable();
+    let at = |q: f64| ns[((ns.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.999), ns[ns.len() - 1])
+}
+
 /// What a soak measured.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct SoakStats {
     /// Control steps simulated.
     pub steps: u64,
@@ -147,6 +157,10 @@ pub struct SoakStats {
     pub sim_time: f64,
     /// When the largest excess step happened [s].
     pub worst_t: f64,
+    /// Record every controller step's wall time into `step_ns` (step-time statistics).
+    pub time_steps: bool,
+    /// The controller steps' wall times [ns] when `time_steps`.
+    pub step_ns: Vec<u64>,
     /// Print every step in this time window (debugging).
     pub dump: Option<(f64, f64)>,
 }
@@ -286,6 +300,9 @@ pub fn run_for(
         }
         stats.min_joint_margin_deg = stats.min_joint_margin_deg.min(cell.joint_margin().to_degrees());
         stats.steps += 1;
+        if stats.time_steps {
+            stats.step_ns.push(cell.controller_step_ns());
+        }
         if let Some((t0, t1)) = stats.dump {
             let t = cell.t();
             if t >= t0 && t <= t1 {

@@ -62,6 +62,7 @@ def test_entering_the_path_switch_from_snap_in_away_from_the_paths_is_bumpless(f
 
 _REFUSAL = """
 import sys
+from fmpy.fmi1 import FMICallException
 sys.path.insert(0, sys.argv[2])
 import fmpy_cosim
 sim = fmpy_cosim.CoSimulation(sys.argv[1], mode=1, preset="snap_in")
