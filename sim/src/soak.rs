@@ -137,6 +137,25 @@ pub fn percentiles(ns: &mut [u64]) -> (u64, u64, u64) {
     (at(0.5), at(0.999), ns[ns.len() - 1])
 }
 
+/// Keeps in `fastest` each step's smaller time of `fastest` and `run`: repeated runs of the same
+/// deterministic simulation give each step's cost without the operating system's preemptions.
+///
+/// # Errors
+/// The runs took different numbers of steps (they were not the same simulation).
+pub fn fastest_of(fastest: &mut [u64], run: &[u64]) -> Result<(), String> {
+    if fastest.len() != run.len() {
+        return Err(format!(
+            "the repeated run took {} steps, the first {}: not the same simulation",
+            run.len(),
+            fastest.len()
+        ));
+    }
+    for (f, r) in fastest.iter_mut().zip(run) {
+        *f = (*f).min(*r);
+    }
+    Ok(())
+}
+
 /// What a soak measured.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SoakStats {
@@ -315,12 +334,13 @@ pub fn run_for(
                     .collect();
                 let qd = cell.plant().output().qd;
                 println!(
-                    "{t:.3} {} tr {} w {:.2} manip {:.3} v {:.2} qd {:.2?} margin [{}] tau {:.1?} lim {:.1?} op {:.1?} vin {:.2?} kappa {:.4?} tcp {:.4?} fe {:.1?}",
+                    "{t:.3} {} tr {} w {:.2} manip {:.3} v {:.2} omega {:.2} qd {:.2?} margin [{}] tau {:.1?} lim {:.1?} op {:.1?} vin {:.2?} kappa {:.4?} tcp {:.4?} fe {:.1?}",
                     c.mode(),
                     s.in_transition,
                     s.handover_weight,
                     s.manipulability,
                     cell.tcp().vel().norm(),
+                    cell.tcp().omega().norm(),
                     qd.as_slice(),
                     margin.join(" "),
                     tau.as_slice(),
