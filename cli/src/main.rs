@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use crate::out::errln;
 
 mod fmu_cmd;
+mod live;
 mod model_cmd;
 mod out;
 mod run_cmd;

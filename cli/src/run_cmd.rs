@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
+use crate::live::{LiveServer, Pacer};
 use crate::out::{errln, outln};
 use clap::Args;
 use pathsnap_scripting::{Override, Progress, RunOptions, RunReport, Scenario};
@@ -51,12 +52,29 @@ pub struct RunArgs {
     /// Stop the run (exit 2) when the simulated time reaches S seconds; 0: no limit.
     #[arg(long, value_name = "S", default_value_t = DEFAULT_MAX_SIM_TIME, value_parser = parse_limit)]
     max_sim_time: f64,
-    /// Stop the run (exit 2) after S seconds of wall-clock time; 0: no limit.
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_MAX_WALL_TIME, value_parser = parse_limit)]
-    max_wall_time: f64,
+    /// Stop the run (exit 2) after S seconds of wall-clock time; 0: no limit [default: 600, with
+    /// --live: none].
+    #[arg(long, value_name = "S", value_parser = parse_limit)]
+    max_wall_time: Option<f64>,
     /// Stop the run (exit 2) when run.mcap reaches MB megabytes (10^6 bytes); 0: no limit.
     #[arg(long, value_name = "MB", default_value_t = DEFAULT_MAX_RECORDING_MB, value_parser = parse_limit)]
     max_recording_mb: f64,
+    /// Stream the run over the Foxglove WebSocket protocol while it simulates (open
+    /// ws://HOST:PORT in Foxglove); the recording is written as well.
+    #[arg(long, conflicts_with = "no_record")]
+    live: bool,
+    /// Port of the live view (0: any free port; the URL is printed on stderr).
+    #[arg(long, default_value_t = 8765, requires = "live")]
+    port: u16,
+    /// Address the live view listens on (0.0.0.0: every interface).
+    #[arg(long, default_value = "127.0.0.1", requires = "live")]
+    host: String,
+    /// Pace of the live view: this many times real time; 0: as fast as possible.
+    #[arg(long, value_name = "X", default_value_t = 1.0, value_parser = parse_limit, requires = "live")]
+    speed: f64,
+    /// Start the run only once a live-view client has subscribed.
+    #[arg(long, requires = "live")]
+    wait_for_client: bool,
 }
 
 /// Default `--max-sim-time` [s]: an hour of robot time (the thesis experiments take about a minute).
@@ -272,6 +290,24 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let out = args.out.clone().unwrap_or_else(|| default_out(&args.scenario));
+    let interrupt = interrupt_flag();
+    let live = if args.live {
+        match LiveServer::start(&args.host, args.port) {
+            Ok(server) => {
+                errln!(
+                    "live view: {} (Foxglove: Open connection, Foxglove WebSocket)",
+                    server.url()
+                );
+                Some(server)
+            }
+            Err(e) => {
+                errln!("error: {e}");
+                return Ok(ExitCode::from(2));
+            }
+        }
+    } else {
+        None
+    };
     let opts = RunOptions {
         out_dir: Some(out.clone()),
         record: !args.no_record,
@@ -283,19 +319,33 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         record_every: args.record_every,
         seed: args.seed,
         overrides: args.set.clone(),
-        interrupt: Some(interrupt_flag()),
+        interrupt: Some(interrupt.clone()),
         progress: progress_bar(),
-        step_hook: None,
+        step_hook: live.as_ref().filter(|_| args.speed > 0.0).map(|_| {
+            let mut pacer = Pacer::new(args.speed, interrupt.clone());
+            Box::new(move |cell: &pathsnap_sim::cell::Cell| {
+                pacer.pace(cell.t());
+                true
+            }) as pathsnap_scripting::StepHook
+        }),
         max_sim_time: Some(if args.max_sim_time > 0.0 {
             args.max_sim_time
         } else {
             f64::INFINITY
         }),
-        max_wall_time: (args.max_wall_time > 0.0).then_some(args.max_wall_time),
+        max_wall_time: Some(
+            args.max_wall_time
+                .unwrap_or(if args.live { 0.0 } else { DEFAULT_MAX_WALL_TIME }),
+        )
+        .filter(|s| *s > 0.0),
         max_recording_bytes: (args.max_recording_mb > 0.0).then_some((args.max_recording_mb * 1e6) as u64),
-        live: None,
+        live: live.as_ref().map(|l| l.sink(args.wait_for_client, interrupt.clone())),
     };
-    let report = match scenario.run(opts) {
+    let report = scenario.run(opts);
+    if let Some(server) = live {
+        server.stop();
+    }
+    let report = match report {
         Ok(r) => r,
         Err(e) => {
             errln!("error: {e}");
