@@ -39,7 +39,7 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// Compile and validate a scenario (and --set overrides) without running it.
     Check(run_cmd::CheckArgs),
-    /// Draw the figures (PNG) of a recording.
+    /// Draw the figures (PNG or SVG) of a recording.
     Plot(run_cmd::PlotArgs),
     /// Print the URDF of the iiwa 14 (with the drill), generated from the robot model.
     Urdf(urdf_cmd::UrdfArgs),

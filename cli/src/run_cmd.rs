@@ -49,6 +49,9 @@ pub struct RunArgs {
     /// Do not draw DIR/plots/*.png.
     #[arg(long)]
     no_plots: bool,
+    /// The figures' file format: png or svg.
+    #[arg(long, value_name = "FORMAT", default_value = "png", value_parser = parse_format, conflicts_with = "no_plots")]
+    plots: pathsnap_plot::Format,
     /// Stop the run (exit 2) when the simulated time reaches S seconds; 0: no limit.
     #[arg(long, value_name = "S", default_value_t = DEFAULT_MAX_SIM_TIME, value_parser = parse_limit)]
     max_sim_time: f64,
@@ -112,9 +115,16 @@ pub struct PlotArgs {
     /// Output directory (default: plots/ next to the recording).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// The figures' file format: png or svg.
+    #[arg(long, default_value = "png", value_parser = parse_format)]
+    format: pathsnap_plot::Format,
 }
 
-/// `pathsnap plot RUN.mcap [--out DIR]`.
+fn parse_format(s: &str) -> Result<pathsnap_plot::Format, String> {
+    s.parse()
+}
+
+/// `pathsnap plot RUN.mcap [--out DIR] [--format png|svg]`.
 pub fn plot(args: &PlotArgs) -> anyhow::Result<ExitCode> {
     let out = args.out.clone().unwrap_or_else(|| {
         args.recording
@@ -122,7 +132,11 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<ExitCode> {
             .map(|p| p.join("plots"))
             .unwrap_or_else(|| PathBuf::from("plots"))
     });
-    match pathsnap_plot::plot_run_report(&args.recording, &out, &pathsnap_plot::PlotOptions::default()) {
+    match pathsnap_plot::plot_run_report(
+        &args.recording,
+        &out,
+        &pathsnap_plot::PlotOptions::default().format(args.format),
+    ) {
         Ok(report) => {
             for f in report.written() {
                 outln!("{}", f.display());
@@ -355,7 +369,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     // The figures, from the finished recording.
     let mut figures = Vec::new();
     if let (Some(mcap), false) = (&report.mcap, args.no_plots) {
-        match pathsnap_plot::plot_run(mcap, &out.join("plots")) {
+        let options = pathsnap_plot::PlotOptions::default().format(args.plots);
+        match pathsnap_plot::plot_run_with(mcap, &out.join("plots"), &options) {
             Ok(files) => figures = files,
             Err(e) => errln!("warning: no plots: {e}"),
         }

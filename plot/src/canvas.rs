@@ -1,17 +1,22 @@
-//! An in-memory RGB canvas that plotters draws on, written out as PNG.
+//! What figures are drawn on: an in-memory RGB canvas written out as PNG, or an SVG document.
 
 use std::{fs::File, io::BufWriter, path::Path};
 
 use plotters::{
     coord::Shift,
-    prelude::{BitMapBackend, DrawingArea, IntoDrawingArea},
+    prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend},
     style::{Color, IntoFont, TextStyle, WHITE},
 };
 
-use crate::{layout::PanelLayout, style, PlotError};
+use crate::{layout::PanelLayout, style, Format, PlotError};
 
-/// The drawing area figures draw on.
-pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+/// The drawing area figures draw on (a bitmap or an SVG document).
+pub(crate) type Area<DB> = DrawingArea<DB, Shift>;
+
+/// A figure that can be drawn on any plotters backend.
+pub(crate) trait Draw {
+    fn draw<DB: DrawingBackend>(&self, area: &Area<DB>) -> DrawResult<Vec<PanelLayout>>;
+}
 
 /// Errors while drawing, as text (plotters' error types are generic over the backend).
 pub(crate) type DrawResult<T> = Result<T, String>;
@@ -32,13 +37,45 @@ pub(crate) fn text(size: f64) -> TextStyle<'static> {
     (style::FAMILY, size).into_font().color(&plotters::style::BLACK)
 }
 
-/// Draws a `width` x `height` figure with `draw` and writes it to `path` as an 8-bit RGB PNG.
+/// Draws a `width` x `height` figure with `figure` and writes it to `path`: an 8-bit RGB PNG
+/// or an SVG document of the same size in pixels.
 pub(crate) fn render(
     path: &Path,
     width: u32,
     height: u32,
-    draw: impl FnOnce(&Area<'_>) -> DrawResult<Vec<PanelLayout>>,
+    format: Format,
+    figure: &impl Draw,
 ) -> Result<Vec<PanelLayout>, PlotError> {
+    match format {
+        Format::Png => render_png(path, width, height, figure),
+        Format::Svg => render_svg(path, width, height, figure),
+    }
+}
+
+fn draw_on<DB: DrawingBackend>(root: &Area<DB>, figure: &impl Draw) -> DrawResult<Vec<PanelLayout>> {
+    root.fill(&WHITE).or_text()?;
+    let panels = figure.draw(root)?;
+    root.present().or_text()?;
+    Ok(panels)
+}
+
+fn render_svg(path: &Path, width: u32, height: u32, figure: &impl Draw) -> Result<Vec<PanelLayout>, PlotError> {
+    let mut svg = String::new();
+    let panels = {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        draw_on(&root, figure).map_err(|message| PlotError::Draw {
+            path: path.to_path_buf(),
+            message,
+        })?
+    };
+    std::fs::write(path, svg).map_err(|source| PlotError::Write {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(panels)
+}
+
+fn render_png(path: &Path, width: u32, height: u32, figure: &impl Draw) -> Result<Vec<PanelLayout>, PlotError> {
     let draw_error = |message: String| PlotError::Draw {
         path: path.to_path_buf(),
         message,
@@ -46,10 +83,7 @@ pub(crate) fn render(
     let mut buf = vec![255u8; width as usize * height as usize * 3];
     let panels = {
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        root.fill(&WHITE).or_text().map_err(draw_error)?;
-        let panels = draw(&root).map_err(draw_error)?;
-        root.present().or_text().map_err(draw_error)?;
-        panels
+        draw_on(&root, figure).map_err(draw_error)?
     };
     let write_error = |source: std::io::Error| PlotError::Write {
         path: path.to_path_buf(),

@@ -1,7 +1,7 @@
 //! # pathsnap-plot
 //!
 //! Figures of a pathsnap recording (MCAP, JSON messages of `pathsnap_sim::messages`), drawn as
-//! PNG after the thesis's Figures 5.2-5.11.
+//! PNG (or SVG, [`PlotOptions::format`]) after the thesis's Figures 5.2-5.11.
 //!
 //! ```no_run
 //! let written = pathsnap_plot::plot_run("run.mcap".as_ref(), "figures".as_ref())?;
@@ -114,9 +114,23 @@ impl Figure {
         }
     }
 
-    /// The figure whose file name (with or without `.png`) is `name`.
+    /// The file name in `format` (`errors.png`, `errors.svg`).
+    pub fn file_name_in(self, format: Format) -> String {
+        format!("{}.{}", self.stem(), format.extension())
+    }
+
+    /// The file name without its extension (`errors`).
+    pub fn stem(self) -> &'static str {
+        let name = self.file_name();
+        name.strip_suffix(".png").unwrap_or(name)
+    }
+
+    /// The figure whose file name (with or without `.png` or `.svg`) is `name`.
     pub fn from_name(name: &str) -> Option<Figure> {
-        let stem = name.strip_suffix(".png").unwrap_or(name);
+        let stem = name
+            .strip_suffix(".png")
+            .or_else(|| name.strip_suffix(".svg"))
+            .unwrap_or(name);
         Figure::ALL
             .into_iter()
             .find(|f| f.file_name().strip_suffix(".png") == Some(stem))
@@ -126,6 +140,39 @@ impl Figure {
 impl std::fmt::Display for Figure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.file_name())
+    }
+}
+
+/// The file format of the figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Format {
+    /// 8-bit RGB PNG (the default).
+    #[default]
+    Png,
+    /// SVG: vector graphics of the same size in pixels, every series a `<polyline>`, text as
+    /// `<text>` (font family `sans-serif`).
+    Svg,
+}
+
+impl Format {
+    /// The file extension (`png`, `svg`).
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "png" => Ok(Format::Png),
+            "svg" => Ok(Format::Svg),
+            _ => Err(format!("unknown figure format {s:?} (allowed: png, svg)")),
+        }
     }
 }
 
@@ -144,6 +191,8 @@ pub struct PlotOptions {
     /// ... where the estimated force exceeds this many newtons (default 5, the interaction threshold
     /// of Section 4.2.1).
     pub force_arrow_threshold: f64,
+    /// The file format (default PNG).
+    pub format: Format,
 }
 
 impl Default for PlotOptions {
@@ -154,6 +203,7 @@ impl Default for PlotOptions {
             figures: Figure::ALL.to_vec(),
             force_arrow_period: 0.5,
             force_arrow_threshold: 5.0,
+            format: Format::Png,
         }
     }
 }
@@ -163,6 +213,12 @@ impl PlotOptions {
     pub fn size(mut self, width: u32, height: u32) -> Self {
         self.width = width;
         self.height = height;
+        self
+    }
+
+    /// The file format.
+    pub fn format(mut self, format: Format) -> Self {
+        self.format = format;
         self
     }
 
@@ -285,13 +341,22 @@ pub fn plot_run_report(mcap: &Path, out_dir: &Path, options: &PlotOptions) -> Re
             Err(reason) => skipped.push(SkippedFigure { figure, reason }),
         }
     }
+    struct Drawing<'a>(&'a Job, style::Sizes);
+    impl canvas::Draw for Drawing<'_> {
+        fn draw<DB: plotters::prelude::DrawingBackend>(
+            &self,
+            area: &canvas::Area<DB>,
+        ) -> canvas::DrawResult<Vec<PanelLayout>> {
+            match self.0 {
+                Job::Trajectory(t) => trajectory::draw(area, t, self.1),
+                Job::Series(s) => timeseries::draw(area, s, self.1),
+            }
+        }
+    }
     let (w, h) = (options.width, options.height);
     let render = |(figure, job): &(Figure, Job)| -> Result<FigureLayout, PlotError> {
-        let path = out_dir.join(figure.file_name());
-        let panels = canvas::render(&path, w, h, |area| match job {
-            Job::Trajectory(t) => trajectory::draw(area, t, sizes),
-            Job::Series(s) => timeseries::draw(area, s, sizes),
-        })?;
+        let path = out_dir.join(figure.file_name_in(options.format));
+        let panels = canvas::render(&path, w, h, options.format, &Drawing(job, sizes))?;
         Ok(FigureLayout {
             figure: *figure,
             path,

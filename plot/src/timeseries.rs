@@ -195,7 +195,11 @@ const Y_TICKS: usize = 5;
 const T_TICKS: usize = 12;
 
 /// Draws `fig` on `area`.
-pub(crate) fn draw(area: &Area<'_>, fig: &TimeFigure, sizes: Sizes) -> DrawResult<Vec<PanelLayout>> {
+pub(crate) fn draw<DB: DrawingBackend>(
+    area: &Area<DB>,
+    fig: &TimeFigure,
+    sizes: Sizes,
+) -> DrawResult<Vec<PanelLayout>> {
     let (w, h) = area.dim_in_pixel();
     let title_h = (sizes.title * 1.9) as u32;
     area.draw(&Text::new(
@@ -364,8 +368,8 @@ pub(crate) fn draw(area: &Area<'_>, fig: &TimeFigure, sizes: Sizes) -> DrawResul
 /// height. (Drawn here rather than by plotters: with the `ab_glyph` font backend plotters
 /// places rotated text half a line too far left, off the image.)
 fn draw_y_desc<DB: DrawingBackend>(
-    area: &Area<'_>,
-    panel_area: &Area<'_>,
+    area: &Area<DB>,
+    panel_area: &Area<DB>,
     chart: &ChartContext<
         '_,
         DB,
@@ -412,7 +416,12 @@ pub(crate) enum LegendEntry {
 }
 
 /// Draws `entries` top-down in `area`, starting `top` pixels below its top edge.
-pub(crate) fn draw_legend(area: &Area<'_>, entries: &[LegendEntry], sizes: Sizes, top: i32) -> DrawResult<()> {
+pub(crate) fn draw_legend<DB: DrawingBackend>(
+    area: &Area<DB>,
+    entries: &[LegendEntry],
+    sizes: Sizes,
+    top: i32,
+) -> DrawResult<()> {
     let row = (sizes.legend * 1.45) as i32;
     let sample = (sizes.legend * 1.6) as i32;
     let x0 = (sizes.legend * 0.5) as i32;

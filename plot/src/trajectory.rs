@@ -226,7 +226,11 @@ struct Plane {
 const AXIS_NAMES: [&str; 3] = ["x [m]", "y [m]", "z [m]"];
 
 /// Draws the figure.
-pub(crate) fn draw(area: &Area<'_>, traj: &Trajectory, sizes: Sizes) -> DrawResult<Vec<PanelLayout>> {
+pub(crate) fn draw<DB: DrawingBackend>(
+    area: &Area<DB>,
+    traj: &Trajectory,
+    sizes: Sizes,
+) -> DrawResult<Vec<PanelLayout>> {
     let (w, _) = area.dim_in_pixel();
     let title_h = (sizes.title * 1.9) as u32;
     area.draw(&Text::new(
@@ -337,7 +341,7 @@ fn nice_force(f: f64) -> f64 {
     m * e
 }
 
-fn draw_colour_bar(area: &Area<'_>, symbol: &str, top: i32, sizes: Sizes) -> DrawResult<()> {
+fn draw_colour_bar<DB: DrawingBackend>(area: &Area<DB>, symbol: &str, top: i32, sizes: Sizes) -> DrawResult<()> {
     let (_, h) = area.dim_in_pixel();
     let x0 = (sizes.legend * 0.5) as i32;
     let bar_w = (sizes.legend * 1.6) as i32;
@@ -396,8 +400,8 @@ fn arrow_2d(p: (f64, f64), f: (f64, f64), scale: f64) -> Option<[Vec<(f64, f64)>
     Some([vec![p, tip], vec![left, tip, right]])
 }
 
-fn draw_projection(
-    cell: &Area<'_>,
+fn draw_projection<DB: DrawingBackend>(
+    cell: &Area<DB>,
     traj: &Trajectory,
     runs: &[(RGBColor, Vec<[f64; 3]>)],
     bounds: &[(f64, f64); 3],
@@ -529,8 +533,8 @@ fn equal_aspect(x: (f64, f64), y: (f64, f64), pw: u32, ph: u32) -> ((f64, f64), 
     (widen(x, pw), widen(y, ph))
 }
 
-fn draw_3d(
-    cell: &Area<'_>,
+fn draw_3d<DB: DrawingBackend>(
+    cell: &Area<DB>,
     traj: &Trajectory,
     runs: &[(RGBColor, Vec<[f64; 3]>)],
     bounds: &[(f64, f64); 3],
