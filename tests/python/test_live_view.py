@@ -151,6 +151,12 @@ def test_live_view_streams_the_recordings_channels_and_schemas(tmp_path):
     ids = {e["id"] for e in got["/scene/static"][0][1]["entities"]}
     assert any(i.startswith("robot/") for i in ids), ids
 
+    # Streaming changes nothing in the recording: the same bytes as a run without --live.
+    plain = subprocess.run([str(pathsnap_bin()), "run", str(tmp_path / "short.rhai"), "--out", str(tmp_path / "plain"),
+                            "--no-plots"], capture_output=True, text=True, check=False)
+    assert plain.returncode == 0, plain.stderr
+    assert (tmp_path / "plain" / "run.mcap").read_bytes() == (tmp_path / "out" / "run.mcap").read_bytes()
+
 
 def test_a_client_that_disconnects_does_not_stop_the_run(tmp_path):
     proc, url = start_live(tmp_path, "--speed", "0")
