@@ -13,6 +13,7 @@
 //! | mass matrix (CRBA) | [`crba`] | `mass_matrix` |
 //! | Coriolis matrix, `Mdot = C + C^T` | [`coriolis_matrix`] | `coriolis` |
 //! | gravity g(q) | [`gravity`] | `gravity` |
+//! | gravity regressor `g = Y_g(q) pi` | [`gravity_regressor`] | a [`GravityRegressor`] |
 //! | forward dynamics | [`forward_dynamics`] | `qdd` |
 //! | the controller bundle | [`compute_all_terms`] | all of the above except `tau`, `qdd` |
 //!
@@ -31,6 +32,7 @@ pub mod gravity;
 pub mod iiwa14;
 pub mod inertia;
 pub mod kinematics;
+pub mod regressor;
 pub mod report;
 pub mod rnea;
 pub mod robot;
@@ -49,6 +51,10 @@ pub use gravity::{gravity, kinetic_energy, potential_energy};
 pub use iiwa14::{iiwa14, iiwa14_spec, Iiwa14, InertiaSet, ToolKind, IIWA_DOF};
 pub use inertia::{RigidBodyInertia, SpatialInertia};
 pub use kinematics::{add_point_wrench_torques, forward_kinematics, jdot_qdot, tcp_jacobian, tcp_wrench_torques};
+pub use regressor::{
+    gravity_regressor, stacked_regressor, BaseParameters, GravityParams, GravityRegressor, UniformStream,
+    PARAMS_PER_BODY,
+};
 pub use report::{iiwa14_report, ModelReport};
 pub use rnea::rnea;
 pub use robot::{JointGeometry, JointLimits, RobotModel, RobotSpec, Tool};

@@ -11,6 +11,8 @@ static ALLOC: CountingAllocator = CountingAllocator;
 fn ten_thousand_dynamics_calls_allocate_nothing() {
     let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
     let mut d = Data::new(&model);
+    let mut y = GravityRegressor::default();
+    let pi = GravityParams::of_model(&model);
     let n = allocations_during(|| {
         let mut acc = 0.0;
         for k in 0..10_000 {
@@ -30,6 +32,8 @@ fn ten_thousand_dynamics_calls_allocate_nothing() {
                 .unwrap_or(0.0);
             acc += tcp_wrench_torques(&d, &Vector6::repeat(1.0))[0];
             acc += d.tcp_quat_wxyz()[0];
+            gravity_regressor(&model, &mut d, &q, &mut y);
+            acc += y.torques(&pi)[1];
         }
         acc
     });
