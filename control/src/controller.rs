@@ -23,7 +23,7 @@
 //! step leaves the controller exactly as it was.
 
 use nalgebra::{SMatrix, SVector, Vector3, Vector6};
-use pathsnap_models::{compute_all_terms, Data, RobotModel};
+use pathsnap_models::{compute_all_terms, gravity_regressor, Data, GravityParams, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, ControlError};
@@ -78,6 +78,9 @@ pub struct Controller<const N: usize> {
     paths: Vec<Path>,
     grid: Vec<Path>,
     ws: Workspace<N>,
+    /// Identified gravity parameters replacing the model's g(q) (see
+    /// [`Controller::set_gravity_parameters`]).
+    gravity: Option<GravityParams<N>>,
     state: ControllerState<N>,
     /// The state a step works on before it commits.
     next: ControllerState<N>,
@@ -126,9 +129,59 @@ impl<const N: usize> Controller<N> {
             paths,
             grid,
             ws,
+            gravity: None,
             next: state.clone(),
             state,
         })
+    }
+
+    /// Replaces the robot model between steps, e.g. by one with identified load data
+    /// ([`RobotModel::with_tool`]). The kinematics (joints, flange, TCP, limits, gravity) must
+    /// be the same: only mass properties may change.
+    pub fn set_model(&mut self, model: RobotModel<N>) -> Result<(), ControlError> {
+        let (a, b) = (self.model.spec(), model.spec());
+        let same = a.joints == b.joints
+            && a.limits == b.limits
+            && a.flange_d_z == b.flange_d_z
+            && a.gravity == b.gravity
+            && a.tool.flange_tcp_pos == b.tool.flange_tcp_pos
+            && a.tool.flange_tcp_rot == b.tool.flange_tcp_rot;
+        if !same {
+            return Err(ControlError::invalid(
+                "model",
+                b.name.clone(),
+                format!(
+                    "a model with the kinematics, limits, gravity and TCP of {:?} (only masses may change)",
+                    a.name
+                ),
+            ));
+        }
+        self.model = model;
+        Ok(())
+    }
+
+    /// Installs (or with `None` removes) gravity parameters that replace the model's g(q) by
+    /// `Y_g(q) pi` at every step, e.g. identified base parameters in the form of
+    /// [`pathsnap_models::BaseParameters::equivalent`]. Non-finite entries are rejected.
+    pub fn set_gravity_parameters(&mut self, pi: Option<GravityParams<N>>) -> Result<(), ControlError> {
+        if let Some(p) = &pi {
+            for k in 0..GravityParams::<N>::LEN {
+                if !p.get(k).is_finite() {
+                    return Err(ControlError::invalid(
+                        format!("gravity parameter {}", GravityParams::<N>::name(k)),
+                        p.get(k),
+                        "a finite number",
+                    ));
+                }
+            }
+        }
+        self.gravity = pi;
+        Ok(())
+    }
+
+    /// The installed gravity parameters, if any.
+    pub fn gravity_parameters(&self) -> Option<&GravityParams<N>> {
+        self.gravity.as_ref()
     }
 
     /// The controller's robot model.
@@ -343,6 +396,7 @@ impl<const N: usize> Controller<N> {
             mode: self.mode,
             paths: &self.paths,
             grid: &self.grid,
+            gravity: self.gravity.as_ref(),
         };
         run(&ctx, &mut self.ws, &mut self.next, input)?;
         std::mem::swap(&mut self.state, &mut self.next);
@@ -373,6 +427,10 @@ fn run<const N: usize>(
     }
     // 1. Model terms and the pseudoinverse.
     compute_all_terms(ctx.model, &mut ws.data, &q, &qd);
+    if let Some(pi) = ctx.gravity {
+        gravity_regressor(ctx.model, &mut ws.data, &q, &mut ws.regressor);
+        ws.data.gravity = ws.regressor.torques(pi);
+    }
     let pinv = pseudoinverse(&ws.data.jacobian, &p.pseudoinverse).ok_or_else(|| {
         ControlError::invalid(
             "input.q",

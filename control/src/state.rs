@@ -8,7 +8,7 @@
 //! the whole step succeeded.
 
 use nalgebra::{SVector, Vector6};
-use pathsnap_models::{Data, RobotModel};
+use pathsnap_models::{Data, GravityParams, GravityRegressor, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::feedback::FeedbackState;
@@ -30,6 +30,8 @@ pub(crate) struct StepContext<'a, const N: usize> {
     pub mode: Mode,
     pub paths: &'a [Path],
     pub grid: &'a [Path],
+    /// Identified gravity parameters that replace the model's g(q), if installed.
+    pub gravity: Option<&'a GravityParams<N>>,
 }
 
 /// Per-step scratch: model data, the inverse-kinematics scratch and the path states of this
@@ -38,6 +40,7 @@ pub(crate) struct StepContext<'a, const N: usize> {
 pub(crate) struct Workspace<const N: usize> {
     pub data: Data<N>,
     pub ik_data: Data<N>,
+    pub regressor: GravityRegressor<N>,
     pub states: Vec<Option<PathState>>,
     pub grid_states: Vec<Option<PathState>>,
 }
@@ -47,6 +50,7 @@ impl<const N: usize> Workspace<N> {
         Self {
             data: Data::new(model),
             ik_data: Data::new(model),
+            regressor: GravityRegressor::default(),
             states: vec![None; n_paths],
             grid_states: vec![None; n_grid],
         }

@@ -31,8 +31,13 @@ fn ten_thousand_controller_steps_allocate_nothing() {
         (Preset::SnapIn, Mode::SnapIn),
         (Preset::TeachIn, Mode::OrientationSnap),
     ] {
-        for feedback in [false, true] {
+        for (feedback, identified) in [(false, false), (true, false), (false, true)] {
             let mut l = Loop::new(q_start(), params(preset, feedback), paths.clone(), mode);
+            if identified {
+                // Installed gravity parameters are evaluated in every step.
+                let pi = pathsnap_models::GravityParams::of_model(l.ctrl.model());
+                l.ctrl.set_gravity_parameters(Some(pi)).expect("install");
+            }
             l.step(force(Vector3::zeros()));
             let n = allocations_during(|| {
                 for k in 0..10_000 {
@@ -40,7 +45,10 @@ fn ten_thousand_controller_steps_allocate_nothing() {
                     l.step(force(Vector3::new(f, 0.0, f)));
                 }
             });
-            assert_eq!(n, 0, "{mode:?} feedback {feedback}: allocations in 10,000 steps");
+            assert_eq!(
+                n, 0,
+                "{mode:?} feedback {feedback} identified {identified}: allocations in 10,000 steps"
+            );
         }
     }
 }

@@ -29,6 +29,7 @@ pub mod data;
 pub mod error;
 pub mod forward_dynamics;
 pub mod gravity;
+pub mod identify;
 pub mod iiwa14;
 pub mod inertia;
 pub mod kinematics;
@@ -48,6 +49,10 @@ pub use forward_dynamics::{
     cholesky, cholesky_solve, dynamics_terms, forward_dynamics, solve_spd, NotPositiveDefinite,
 };
 pub use gravity::{gravity, kinetic_energy, potential_energy};
+pub use identify::{
+    fit_base_parameters, fit_load_data, least_squares, select_poses, IdentificationError, LinearFit, LoadData,
+    StaticSample,
+};
 pub use iiwa14::{iiwa14, iiwa14_spec, Iiwa14, InertiaSet, ToolKind, IIWA_DOF};
 pub use inertia::{RigidBodyInertia, SpatialInertia};
 pub use kinematics::{add_point_wrench_torques, forward_kinematics, jdot_qdot, tcp_jacobian, tcp_wrench_torques};

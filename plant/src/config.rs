@@ -3,6 +3,8 @@
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
+use pathsnap_models::RobotModel;
+
 use crate::error::{check_finite, PlantError};
 
 /// Time integration scheme.
@@ -75,6 +77,10 @@ pub struct SensorNoise {
     pub qd_std: f64,
     /// External joint torque noise [Nm].
     pub tau_ext_std: f64,
+    /// Joint torque sensor noise [Nm] on `PlantOutput::tau_measured`, drawn from a stream of
+    /// its own (seeded from `seed`) so switching it on leaves the other signals' noise as it is.
+    #[serde(default)]
+    pub tau_std: f64,
 }
 
 impl Default for SensorNoise {
@@ -84,15 +90,23 @@ impl Default for SensorNoise {
             q_std: 0.0,
             qd_std: 0.0,
             tau_ext_std: 0.0,
+            tau_std: 0.0,
         }
     }
 }
 
 impl SensorNoise {
+    /// The q, qd and tau_ext noise is off (the joint torque sensor's has its own stream).
     pub fn is_off(&self) -> bool {
         self.q_std == 0.0 && self.qd_std == 0.0 && self.tau_ext_std == 0.0
     }
 }
+
+/// Largest relative tool mass error: the plant's tool is at most 5 times as heavy as the
+/// model's (`tool_mass_error` 4) and at least a tenth of it (-0.9).
+pub const TOOL_MASS_ERROR_RANGE: (f64, f64) = (-0.9, 4.0);
+/// Largest tool centre-of-mass shift per axis [m].
+pub const TOOL_COG_ERROR_MAX: f64 = 0.2;
 
 /// Everything about the plant that is not the robot model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -111,6 +125,13 @@ pub struct PlantConfig<const N: usize> {
     /// Viscous joint friction coefficients [Nms/rad], zero = off (the default).
     pub viscous_friction: SVector<f64, N>,
     pub sensor_noise: SensorNoise,
+    /// The plant's tool is this much heavier than the model it is built from says (relative:
+    /// 0.25 = 25 % heavier; its rotational inertia scales with it). -0.9 ..= 4; needs a tool
+    /// with mass unless 0.
+    pub tool_mass_error: f64,
+    /// The plant's tool's centre of mass is shifted by this from the model's, in the flange
+    /// frame [m], each entry -0.2 ..= 0.2 m; needs a tool with mass unless zero.
+    pub tool_cog_error: nalgebra::Vector3<f64>,
 }
 
 impl<const N: usize> Default for PlantConfig<N> {
@@ -123,6 +144,8 @@ impl<const N: usize> Default for PlantConfig<N> {
             end_stops: EndStops::default(),
             viscous_friction: SVector::zeros(),
             sensor_noise: SensorNoise::default(),
+            tool_mass_error: 0.0,
+            tool_cog_error: nalgebra::Vector3::zeros(),
         }
     }
 }
@@ -153,12 +176,56 @@ impl<const N: usize> PlantConfig<N> {
             ("sensor_noise.q_std", n.q_std),
             ("sensor_noise.qd_std", n.qd_std),
             ("sensor_noise.tau_ext_std", n.tau_ext_std),
+            ("sensor_noise.tau_std", n.tau_std),
         ] {
             check_finite(name, &[v])?;
             if v < 0.0 {
                 return Err(PlantError::invalid(name, v, ">= 0"));
             }
         }
+        check_finite("tool_mass_error", &[self.tool_mass_error])?;
+        let (lo, hi) = TOOL_MASS_ERROR_RANGE;
+        if !(lo..=hi).contains(&self.tool_mass_error) {
+            return Err(PlantError::invalid(
+                "tool_mass_error",
+                self.tool_mass_error,
+                format!("{lo} ..= {hi} (relative: 0.25 = the tool is 25 % heavier than its model)"),
+            ));
+        }
+        check_finite("tool_cog_error", self.tool_cog_error.as_slice())?;
+        if let Some(i) = self.tool_cog_error.iter().position(|c| c.abs() > TOOL_COG_ERROR_MAX) {
+            return Err(PlantError::invalid(
+                format!("tool_cog_error[{i}]"),
+                format!("{} m", self.tool_cog_error[i]),
+                format!("-{TOOL_COG_ERROR_MAX} ..= {TOOL_COG_ERROR_MAX} m (flange frame)"),
+            ));
+        }
         Ok(())
+    }
+
+    /// `model` with this configuration's tool mass and centre-of-mass errors applied: the
+    /// robot the plant really is. Errors if an error is set on a model without a tool mass.
+    pub fn apply_payload_error(&self, model: RobotModel<N>) -> Result<RobotModel<N>, PlantError> {
+        if self.tool_mass_error == 0.0 && self.tool_cog_error == nalgebra::Vector3::zeros() {
+            return Ok(model);
+        }
+        let mut tool = model.tool().clone();
+        let Some(body) = tool.inertia.as_mut() else {
+            return Err(PlantError::invalid(
+                "tool_mass_error",
+                format!(
+                    "{} (tool_cog_error {:?} m) with tool {:?}",
+                    self.tool_mass_error,
+                    self.tool_cog_error.as_slice(),
+                    tool.name
+                ),
+                "0 and [0, 0, 0] for a tool without mass",
+            ));
+        };
+        let k = 1.0 + self.tool_mass_error;
+        body.mass *= k;
+        body.inertia_com *= k;
+        body.com += self.tool_cog_error;
+        Ok(model.with_tool(tool)?)
     }
 }

@@ -23,6 +23,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Integrator, PlantConfig};
 use crate::error::{check_finite, PlantError};
 
+/// Mixed into the noise seed for the joint torque sensors' stream.
+const TAU_NOISE_STREAM: u64 = 0x7A05_E45E_0000_0001;
+
 /// Maximum number of extra point wrenches per step (besides the TCP wrench).
 pub const MAX_POINT_WRENCHES: usize = 4;
 
@@ -135,6 +138,10 @@ pub struct PlantOutput<const N: usize> {
     pub tau_ext: SVector<f64, N>,
     /// The same without noise.
     pub tau_ext_true: SVector<f64, N>,
+    /// Joint torque sensors [Nm]: the torque each joint transmits to its link, the motor
+    /// torque less viscous friction (`tau_applied - B qd`), plus `sensor_noise.tau_std` noise.
+    /// At rest it is `g(q) - tau_e` of the true robot, what load-data identification measures.
+    pub tau_measured: SVector<f64, N>,
     /// Motor torques of the last integration stage of the last step (command, plus gravity
     /// with internal compensation, after saturation) [Nm].
     pub tau_applied: SVector<f64, N>,
@@ -160,18 +167,23 @@ pub struct Plant<const N: usize> {
     output: PlantOutput<N>,
     last_input: PlantInput<N>,
     rng: ChaCha8Rng,
+    /// The joint torque sensors' noise stream.
+    rng_tau: ChaCha8Rng,
     /// Some stage of the current step saturated a motor torque.
     saturated: bool,
 }
 
 impl<const N: usize> Plant<N> {
     /// A plant with its own copy of `model` (so it can differ from the controller's), a
-    /// validated configuration and an initial state.
+    /// validated configuration and an initial state. The configuration's tool errors
+    /// (`tool_mass_error`, `tool_cog_error`) are applied to `model`'s tool.
     pub fn new(model: RobotModel<N>, config: PlantConfig<N>, initial: PlantState<N>) -> Result<Self, PlantError> {
         config.validate()?;
         Self::validate_state(&initial)?;
+        let model = config.apply_payload_error(model)?;
         let data = Data::new(&model);
         let rng = ChaCha8Rng::seed_from_u64(config.sensor_noise.seed);
+        let rng_tau = ChaCha8Rng::seed_from_u64(config.sensor_noise.seed ^ TAU_NOISE_STREAM);
         let mut plant = Self {
             output: blank_output(),
             last_input: PlantInput::default(),
@@ -180,6 +192,7 @@ impl<const N: usize> Plant<N> {
             config,
             state: initial,
             rng,
+            rng_tau,
             saturated: false,
         };
         plant.update_output(SVector::zeros(), false);
@@ -418,6 +431,7 @@ impl<const N: usize> Plant<N> {
         o.tau_ext_true = tau_ext;
         o.tau_ext = tau_ext;
         o.tau_applied = tau_applied;
+        o.tau_measured = tau_applied - self.config.viscous_friction.component_mul(&qd);
         o.tcp_pos = self.data.tcp_pos;
         o.tcp_rot = self.data.tcp_rot;
         o.tcp_twist = pathsnap_models::spatial::twist_at_point(&twist, &self.data.tcp_pos);
@@ -436,6 +450,12 @@ impl<const N: usize> Plant<N> {
                 self.output.tau_ext[i] += noise.tau_ext_std * c;
             }
         }
+        if noise.tau_std > 0.0 {
+            for i in 0..N {
+                let a: f64 = StandardNormal.sample(&mut self.rng_tau);
+                self.output.tau_measured[i] += noise.tau_std * a;
+            }
+        }
     }
 }
 
@@ -447,6 +467,7 @@ fn blank_output<const N: usize>() -> PlantOutput<N> {
         tau_ext: SVector::zeros(),
         tau_ext_true: SVector::zeros(),
         tau_applied: SVector::zeros(),
+        tau_measured: SVector::zeros(),
         tcp_pos: Vector3::zeros(),
         tcp_rot: Matrix3::identity(),
         tcp_twist: Vector6::zeros(),

@@ -171,6 +171,7 @@ fn sensor_noise_is_seeded_and_off_by_default() {
             q_std: 1e-4,
             qd_std: 1e-3,
             tau_ext_std: 0.1,
+            tau_std: 0.0,
         },
         ..PlantConfig::default()
     };

@@ -21,6 +21,7 @@ fn ten_thousand_plant_steps_allocate_nothing() {
                 q_std: 1e-5,
                 qd_std: 1e-4,
                 tau_ext_std: 0.05,
+                tau_std: 0.1,
             },
             ..PlantConfig::default()
         };

@@ -73,7 +73,14 @@ impl Default for CellConfig {
             plant_inertia: InertiaSet::LbrstackCad,
             controller_inertia: InertiaSet::LbrstackCad,
             tool: ToolKind::Drill,
-            plant: PlantConfig::default(),
+            // The iiwa's joint torque sensors: 0.1 Nm noise on `tau_measured` (its own stream).
+            plant: PlantConfig {
+                sensor_noise: pathsnap_plant::SensorNoise {
+                    tau_std: 0.1,
+                    ..Default::default()
+                },
+                ..PlantConfig::default()
+            },
             q0: reference::q_before_hole(0).unwrap_or([0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0]),
             panels: reference_cell_panels(),
             drill: DrillParams::default(),
@@ -156,6 +163,8 @@ pub struct Cell {
     drill_task: Option<DrillTask>,
     push_task: Option<PushTask>,
     taught: Vec<(TaughtPath, PathSpec)>,
+    /// The identification's joint-space hold, while it drives the robot.
+    hold: Option<crate::identify::Override>,
 }
 
 impl Cell {
@@ -245,6 +254,7 @@ impl Cell {
             drill_task: None,
             push_task: None,
             taught: Vec::new(),
+            hold: None,
         })
     }
 
@@ -328,6 +338,20 @@ impl Cell {
     }
     pub fn controller(&self) -> &Controller<7> {
         &self.ctrl
+    }
+    /// The controller, e.g. to install an identified model between steps.
+    pub fn controller_mut(&mut self) -> &mut Controller<7> {
+        &mut self.ctrl
+    }
+    /// The torque applied over the last step.
+    pub(crate) fn last_torque(&self) -> Option<SVector<f64, 7>> {
+        self.last_tau
+    }
+    pub(crate) fn set_override(&mut self, hold: Option<crate::identify::Override>) {
+        self.hold = hold;
+    }
+    pub(crate) fn override_mut(&mut self) -> Option<&mut crate::identify::Override> {
+        self.hold.as_mut()
     }
     pub fn paths(&self) -> &[Path] {
         &self.paths
@@ -509,12 +533,15 @@ impl Cell {
         let o = *self.plant.output();
         let t = o.t;
         let started = std::time::Instant::now();
-        let tau = *self.ctrl.step(&ControllerInput {
+        let mut tau = *self.ctrl.step(&ControllerInput {
             q: o.q,
             qd: o.qd,
             tau_ext: o.tau_ext,
         })?;
         self.ctrl_step_ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        if let Some(h) = &self.hold {
+            tau = h.torque(t, &o.q, &o.qd, self.ctrl.data(), &tau);
+        }
         self.bookkeeping(t, &tau)?;
         let tcp = self.tcp();
         self.update_tasks(t, &tcp)?;

@@ -9,6 +9,7 @@
 pub mod cell;
 pub mod compact;
 pub mod error;
+pub mod identify;
 pub mod messages;
 pub mod operator;
 pub mod recording;
@@ -19,6 +20,7 @@ pub mod tasks;
 
 pub use cell::{euler_zyz_of, Cell, CellConfig, Event, EventLevel, SNAP_IN, SNAP_OUT};
 pub use error::SimError;
+pub use identify::{IdentifyOptions, IdentifyReport};
 pub use operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};
 pub use summary::Summary;
 pub use tasks::{DrillStage, DrillTaskParams, PushParams, PushStage};

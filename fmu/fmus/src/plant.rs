@@ -420,6 +420,7 @@ impl Params {
             viscous_friction: Joints::from(self.friction),
             // The adapter draws the noise itself (see the module docs).
             sensor_noise: Default::default(),
+            ..PlantConfig::default()
         };
         config
             .validate()

@@ -189,6 +189,7 @@ fn noise() -> SensorNoise {
         q_std: 1e-4,
         qd_std: 1e-3,
         tau_ext_std: 0.05,
+        tau_std: 0.0,
     }
 }
 
