@@ -746,6 +746,18 @@ fn register_drilling(e: &mut Engine, st: &St) {
         );
         Ok(Dynamic::from_map(m))
     };
+    let s3 = st.clone();
+    let identify = move |opts: Dynamic| -> R<Dynamic> {
+        let mut s = lock(&s3)?;
+        s.check_held()?;
+        let o = options("identify_load options", &opts, pathsnap_sim::IdentifyOptions::default())?;
+        let report = sim("identify_load", s.cell()?.identify_load(&o))?;
+        let v = serde_json::to_value(&report).or_else(|e| fail(format!("identify_load: {e}")))?;
+        Ok(from_json(&v))
+    };
+    let i2 = identify.clone();
+    e.register_fn("identify_load", identify);
+    e.register_fn("identify_load", move || i2(Dynamic::UNIT));
     let g = drill_hole.clone();
     e.register_fn("drill_hole", drill_hole);
     e.register_fn("drill_hole", move || g(Dynamic::UNIT));

@@ -119,6 +119,7 @@ pub(crate) const API_ARGS: &[(&str, &[(&str, Arg)])] = &[
     ("spindle", &[("", Bool)]),
     ("start_drilling", &[("options", Map)]),
     ("drill_hole", &[("options", Map)]),
+    ("identify_load", &[("options", Map)]),
     ("run", &[("seconds", Secs(MAX_WAIT))]),
     ("wait_until", &[("condition", Any), ("timeout", Secs(MAX_WAIT))]),
     ("path_name", &[("path", Path)]),

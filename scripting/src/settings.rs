@@ -155,7 +155,7 @@ pub fn config_path(name: &str) -> Option<String> {
     if PARAM_KEYS.contains(&first) {
         return Some(format!("params.{name}"));
     }
-    const CELL_KEYS: [&str; 14] = [
+    const CELL_KEYS: [&str; 15] = [
         "plant_inertia",
         "controller_inertia",
         "tool",
@@ -170,6 +170,7 @@ pub fn config_path(name: &str) -> Option<String> {
         "operator",
         "seed",
         "dt",
+        "payload_identification",
     ];
     CELL_KEYS.contains(&first).then(|| name.to_string())
 }

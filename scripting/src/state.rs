@@ -197,6 +197,11 @@ impl State {
                 }
                 self.mcap = Some(path);
             }
+            if cell.config().payload_identification {
+                let t = cell.t();
+                cell.identify_load(&pathsnap_sim::IdentifyOptions::default())
+                    .or_else(|e| fail(format!("payload_identification at t = {t:.3} s: {e}")))?;
+            }
             self.cell = Some(cell);
         }
         match self.cell.as_mut() {

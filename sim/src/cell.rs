@@ -65,6 +65,10 @@ pub struct CellConfig {
     pub seed: u64,
     /// Control period = communication step [s].
     pub dt: f64,
+    /// Identify the tool's load data and the gravity model before the scenario's first step
+    /// and install them in the controller ([`Cell::identify_load`] with default options).
+    #[serde(default)]
+    pub payload_identification: bool,
 }
 
 impl Default for CellConfig {
@@ -93,6 +97,7 @@ impl Default for CellConfig {
             operator: OperatorParams::default(),
             seed: 0,
             dt: 1e-3,
+            payload_identification: false,
         }
     }
 }
@@ -343,10 +348,6 @@ impl Cell {
     pub fn controller_mut(&mut self) -> &mut Controller<7> {
         &mut self.ctrl
     }
-    /// The torque applied over the last step.
-    pub(crate) fn last_torque(&self) -> Option<SVector<f64, 7>> {
-        self.last_tau
-    }
     pub(crate) fn set_override(&mut self, hold: Option<crate::identify::Override>) {
         self.hold = hold;
     }
@@ -539,8 +540,8 @@ impl Cell {
             tau_ext: o.tau_ext,
         })?;
         self.ctrl_step_ns = u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
-        if let Some(h) = &self.hold {
-            tau = h.torque(t, &o.q, &o.qd, self.ctrl.data(), &tau);
+        if let Some(h) = &mut self.hold {
+            tau = h.torque(t, dt, &o.q, &o.qd, self.ctrl.data(), &tau, self.last_tau.as_ref());
         }
         self.bookkeeping(t, &tau)?;
         let tcp = self.tcp();

@@ -36,7 +36,7 @@ pub struct IdentifyOptions {
     pub average_time: f64,
     /// Shortest move between poses [s], 0.5 ..= 20 (longer moves keep 0.5 rad/s peak speed).
     pub move_time: f64,
-    /// Natural frequency of the joint-space hold [rad/s], 5 ..= 60.
+    /// Pole of the joint-space hold's PID, `(s + omega)^3` [rad/s], 5 ..= 40.
     pub omega: f64,
     /// Smallest distance of the robot and drill to a panel, and of the links to the floor, at
     /// and between the poses [m], 0.02 ..= 0.5.
@@ -56,7 +56,7 @@ impl Default for IdentifyOptions {
             settle_time: 1.5,
             average_time: 1.0,
             move_time: 2.5,
-            omega: 20.0,
+            omega: 15.0,
             clearance: 0.12,
             install_load: true,
             install_gravity: true,
@@ -74,7 +74,7 @@ impl IdentifyOptions {
             ("identify.settle_time", self.settle_time, 0.2, 10.0, "s"),
             ("identify.average_time", self.average_time, 0.05, 10.0, "s"),
             ("identify.move_time", self.move_time, 0.5, 20.0, "s"),
-            ("identify.omega", self.omega, 5.0, 60.0, "rad/s"),
+            ("identify.omega", self.omega, 5.0, 40.0, "rad/s"),
             ("identify.clearance", self.clearance, 0.02, 0.5, "m"),
         ] {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
@@ -172,34 +172,52 @@ fn distance_to_panel(panel: &Panel, p: &Vector3<f64>) -> f64 {
     (da * da + db * db + ds * ds).sqrt()
 }
 
-/// Smallest clearance along the straight joint-space move `a -> b` (21 samples).
-fn move_clearance(model: &RobotModel<7>, data: &mut Data<7>, a: &V7, b: &V7, panels: &[Panel]) -> f64 {
-    (0..=20)
+/// Smallest clearance along the straight joint-space move `a -> b`: 21 samples, or `fine`,
+/// one per 0.005 rad of the largest joint's travel (about 7 mm at the TCP at full reach,
+/// finer than a panel's thickness).
+fn move_clearance(model: &RobotModel<7>, data: &mut Data<7>, a: &V7, b: &V7, panels: &[Panel], fine: bool) -> f64 {
+    let n = if fine {
+        ((b - a).amax() / 0.005).ceil().max(20.0) as u32
+    } else {
+        20
+    };
+    (0..=n)
         .map(|k| {
-            let s = f64::from(k) / 20.0;
+            let s = f64::from(k) / f64::from(n);
             clearance_of(model, data, &(a + (b - a) * s), panels)
         })
         .fold(f64::INFINITY, f64::min)
 }
 
-/// A move is safe if it stays `clearance` from everything, or, leaving or entering a pose
-/// closer than that (the start pose before a hole), never comes closer than that pose is.
-fn move_is_safe(model: &RobotModel<7>, data: &mut Data<7>, a: &V7, b: &V7, panels: &[Panel], clearance: f64) -> bool {
-    let ends = clearance_of(model, data, a, panels).min(clearance_of(model, data, b, panels));
-    let bound = clearance.min(ends - 1e-3);
-    move_clearance(model, data, a, b, panels) >= bound
+/// A move is safe if it stays `bound` from everything: the clearance between measurement
+/// poses, and leaving or entering the start pose (closer than that before a hole) no closer
+/// than the start pose is.
+fn move_is_safe(
+    model: &RobotModel<7>,
+    data: &mut Data<7>,
+    a: &V7,
+    b: &V7,
+    panels: &[Panel],
+    bound: f64,
+    fine: bool,
+) -> bool {
+    move_clearance(model, data, a, b, panels, fine) >= bound
 }
 
 /// The pose with the TCP `back` metres back along its own axis (out of a hole or away from a
-/// panel it points at) and `up` metres higher, orientation kept: damped least squares in 200
+/// panel it points at), `up` metres higher and `inward` metres closer to the base's axis
+/// (horizontally), orientation kept: damped least squares in 200
 /// small steps along the straight line, so the straight joint move from `start` stays close to
 /// it.
-pub fn retreat_pose(model: &RobotModel<7>, start: &V7, back: f64, up: f64) -> V7 {
+pub fn retreat_pose(model: &RobotModel<7>, start: &V7, back: f64, up: f64, inward: f64) -> V7 {
     let mut data = Data::new(model);
     pathsnap_models::forward_kinematics(model, &mut data, start);
     let (p0, r0) = (data.tcp_pos, data.tcp_rot);
     let axis = r0.column(2).into_owned();
-    let d = -axis * back + Vector3::z() * up;
+    let radial = Vector3::new(p0.x, p0.y, 0.0)
+        .try_normalize(1e-9)
+        .unwrap_or_else(Vector3::x);
+    let d = -axis * back + Vector3::z() * up - radial * inward;
     let mut q = *start;
     const STEPS: u32 = 200;
     for k in 1..=STEPS {
@@ -229,6 +247,9 @@ pub fn retreat_pose(model: &RobotModel<7>, start: &V7, back: f64, up: f64) -> V7
     V7::from_fn(|i, _| q[i].clamp(lo[i] + 0.05, hi[i] - 0.05))
 }
 
+/// Largest joint travel of one move [rad].
+const MAX_MOVE: f64 = 2.5;
+
 /// Measurement poses from `start`: candidates uniform within the inner 70 % of the joint
 /// ranges that stay `clearance` from the panels and the floor, picked greedily for the
 /// information of the base gravity parameters and the load data, each reachable from the one
@@ -256,33 +277,62 @@ pub fn identification_poses(
             break;
         }
     }
-    // First away from the panel the drill may be in front of: 0.2 m back along the drill
-    // axis and 0.15 m up, the first measurement pose.
-    let via = retreat_pose(model, start, 0.2, 0.15);
-    if !move_is_safe(model, &mut data, start, &via, panels, opts.clearance) {
-        return Err(SimError::invalid(
-            "identify",
-            "the start pose",
-            "a pose from which the drill can back off 0.2 m along its axis and rise 0.15 m without coming closer to a panel",
-        ));
-    }
+    // First away from the panel the drill may be in front of: back along the drill axis and
+    // up or down, to the first such pose that is `clearance` clear (the first measurement
+    // pose), by a move no closer to anything than the start pose is.
+    let start_bound = opts.clearance.min(clearance_of(model, &mut data, start, panels) - 1e-3);
+    let via = [
+        (0.2, 0.15, 0.0),
+        (0.2, 0.0, 0.0),
+        (0.3, 0.3, 0.0),
+        (0.15, 0.1, 0.25),
+        (0.1, 0.2, 0.3),
+        (0.2, 0.0, 0.3),
+        (0.1, 0.0, 0.35),
+    ]
+    .into_iter()
+    .map(|(back, up, inward)| retreat_pose(model, start, back, up, inward))
+        .find(|v| {
+            clearance_of(model, &mut data, v, panels) >= opts.clearance
+                && move_is_safe(model, &mut data, start, v, panels, start_bound, true)
+        })
+        .ok_or_else(|| {
+            SimError::invalid(
+                "identify",
+                "the start pose",
+                format!(
+                    "a pose from which the drill can back off along its axis to a pose {} m clear of the panels without coming closer to one",
+                    opts.clearance
+                ),
+            )
+        })?;
     let mut chosen: Vec<V7> = vec![via];
     let mut prev = via;
     while chosen.len() < opts.poses {
-        // Candidates reachable from the previous pose, at most 1.6 rad per joint away.
-        let reachable: Vec<V7> = candidates
+        // Candidates reachable from the previous pose, at most MAX_MOVE per joint away.
+        let mut reachable: Vec<V7> = candidates
             .iter()
             .filter(|c| !chosen.contains(c))
-            .filter(|c| (*c - prev).amax() <= 1.6)
-            .filter(|c| move_is_safe(model, &mut data, &prev, c, panels, opts.clearance))
+            .filter(|c| (*c - prev).amax() <= MAX_MOVE)
+            .filter(|c| move_is_safe(model, &mut data, &prev, c, panels, opts.clearance, false))
             .copied()
             .collect();
-        let pick = select_poses(model, &base, &chosen, &reachable, 1);
-        let Some(&i) = pick.first() else {
+        // The best one whose move also passes the fine check.
+        let next = loop {
+            let pick = select_poses(model, &base, &chosen, &reachable, 1);
+            let Some(&i) = pick.first() else {
+                break None;
+            };
+            if move_is_safe(model, &mut data, &prev, &reachable[i], panels, opts.clearance, true) {
+                break Some(reachable[i]);
+            }
+            reachable.swap_remove(i);
+        };
+        let Some(next) = next else {
             break;
         };
-        chosen.push(reachable[i]);
-        prev = reachable[i];
+        chosen.push(next);
+        prev = next;
     }
     // The way back: retrace the poses, skipping ahead to the earliest one a safe move reaches
     // (the reverse of every move out is safe), then to the start.
@@ -291,12 +341,19 @@ pub fn identification_poses(
     while cur > 0 {
         let next = (0..cur)
             .find(|&k| {
-                (chosen[cur] - chosen[k]).amax() <= 1.6
-                    && move_is_safe(model, &mut data, &chosen[cur], &chosen[k], panels, opts.clearance)
+                (chosen[cur] - chosen[k]).amax() <= MAX_MOVE
+                    && move_is_safe(model, &mut data, &chosen[cur], &chosen[k], panels, opts.clearance, true)
             })
             .unwrap_or(cur - 1);
         back.push(chosen[next]);
         cur = next;
+    }
+    if !move_is_safe(model, &mut data, &via, start, panels, start_bound, true) {
+        return Err(SimError::invalid(
+            "identify",
+            "the way back",
+            "a safe move back to the start pose",
+        ));
     }
     back.push(*start);
     if chosen.len() < 3 {
@@ -348,30 +405,20 @@ pub(crate) struct JointHold {
     to: V7,
     t0: f64,
     duration: f64,
-    omega: f64,
 }
 
-impl JointHold {
-    /// The hold's torque at time `t` on the controller's model data (M, C, g at the measured
-    /// state).
-    fn torque(&self, t: f64, q: &V7, qd: &V7, data: &Data<7>, gravity: &V7) -> V7 {
-        let (qr, qdr, qddr) = min_jerk(&self.from, &self.to, self.duration, t - self.t0);
-        let w = self.omega;
-        let a = qddr + (qr - q) * (w * w) + (qdr - qd) * (2.0 * w);
-        gravity + data.coriolis * qd + data.mass_matrix * a
-    }
-}
-
-/// The blend back from the hold to the controller's torque.
+/// The identification's torque: the joint-space hold and the hand-back blend.
 #[derive(Debug, Clone)]
 pub(crate) struct Override {
     pub hold: JointHold,
+    /// Pole of the hold's PID, `(s + w)^3` per unit inertia [rad/s].
+    pub omega: f64,
+    /// The integral term [rad/s^2]; `None` until the first step, which sets it so that the
+    /// hold takes over the torque of the step before (bumpless), and again after installing
+    /// a model.
+    pub integral: Option<V7>,
     /// `Some(t_start)` while blending back to the controller.
     pub blend_from: Option<f64>,
-    /// `(t_start, tau_before)`: after the identified model is installed (at rest), the torque
-    /// moves from the last one of the old model's hold to the new hold's over [`BLEND_TIME`],
-    /// so installing does not step it.
-    pub install_blend: Option<(f64, V7)>,
 }
 
 fn smoothstep(x: f64) -> f64 {
@@ -383,13 +430,37 @@ fn smoothstep(x: f64) -> f64 {
 pub(crate) const BLEND_TIME: f64 = 0.5;
 
 impl Override {
-    /// The torque to apply given the controller's `tau_ctrl`.
-    pub(crate) fn torque(&self, t: f64, q: &V7, qd: &V7, data: &Data<7>, tau_ctrl: &V7) -> V7 {
-        let mut hold = self.hold.torque(t, q, qd, data, &data.gravity);
-        if let Some((t0, tau0)) = self.install_blend {
-            let s = smoothstep((t - t0) / BLEND_TIME);
-            hold = tau0 * (1.0 - s) + hold * s;
-        }
+    /// The torque to apply at time `t` (step `dt`) on the controller's model data (M, C, g at
+    /// the measured state), given the controller's `tau_ctrl` and the torque of the last step.
+    /// Computed torque with PID on the joint error: the integral removes the sag a wrong
+    /// gravity model would leave.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn torque(
+        &mut self,
+        t: f64,
+        dt: f64,
+        q: &V7,
+        qd: &V7,
+        data: &Data<7>,
+        tau_ctrl: &V7,
+        tau_last: Option<&V7>,
+    ) -> V7 {
+        let h = &self.hold;
+        let (qr, qdr, qddr) = min_jerk(&h.from, &h.to, h.duration, t - h.t0);
+        let w = self.omega;
+        let e = qr - q;
+        let a = qddr + e * (3.0 * w * w) + (qdr - qd) * (3.0 * w);
+        let base = data.gravity + data.coriolis * qd + data.mass_matrix * a;
+        let z = match (self.integral, tau_last) {
+            (Some(z), _) => z,
+            (None, Some(last)) => data
+                .mass_matrix
+                .cholesky()
+                .map_or(V7::zeros(), |c| c.solve(&(last - base))),
+            (None, None) => V7::zeros(),
+        };
+        let hold = base + data.mass_matrix * z;
+        self.integral = Some(z + e * (w * w * w * dt));
         match self.blend_from {
             None => hold,
             Some(t0) => {
@@ -401,22 +472,44 @@ impl Override {
 }
 
 impl crate::Cell {
+    /// Nothing may touch the robot while it identifies: neither a panel nor the operator.
+    fn check_no_contact(&self) -> Result<(), SimError> {
+        let drill = self.drill_output().wrench.fixed_rows::<3>(0).norm();
+        let hand = self.operator_wrench().total.fixed_rows::<3>(0).norm();
+        if drill > 0.0 || hand > 0.0 {
+            return Err(SimError::invalid(
+                "identify",
+                format!(
+                    "a force on the robot at t = {:.3} s (panel {drill:.1} N, operator {hand:.1} N)",
+                    self.t()
+                ),
+                "no contact while identifying: release the drill and keep it clear of the panels",
+            ));
+        }
+        Ok(())
+    }
+
     /// Moves on the joint-space hold from `from` to `to` and waits `settle` seconds.
     fn hold_move(&mut self, from: &mut V7, to: &V7, opts: &IdentifyOptions, settle: f64) -> Result<(), SimError> {
-        let duration = move_duration(from, to, opts.move_time);
-        self.set_override(Some(Override {
-            hold: JointHold {
-                from: *from,
-                to: *to,
-                t0: self.t(),
-                duration,
+        let hold = JointHold {
+            from: *from,
+            to: *to,
+            t0: self.t(),
+            duration: move_duration(from, to, opts.move_time),
+        };
+        let duration = hold.duration;
+        match self.override_mut() {
+            Some(o) => o.hold = hold,
+            None => self.set_override(Some(Override {
+                hold,
                 omega: opts.omega,
-            },
-            blend_from: None,
-            install_blend: None,
-        }));
+                integral: None,
+                blend_from: None,
+            })),
+        }
         for _ in 0..((duration + settle) / self.dt()).round() as u64 {
             self.step()?;
+            self.check_no_contact()?;
         }
         *from = *to;
         Ok(())
@@ -455,6 +548,7 @@ impl crate::Cell {
             let (mut q_sum, mut tau_sum) = (V7::zeros(), V7::zeros());
             for _ in 0..n {
                 self.step()?;
+                self.check_no_contact()?;
                 let o = self.plant().output();
                 q_sum += o.q;
                 tau_sum += o.tau_measured;
@@ -471,8 +565,8 @@ impl crate::Cell {
             .map_err(|e| SimError::invalid("identify", "the measurements", e.to_string()))?;
         let load = fit_load_data(&ctrl_model, &samples)
             .map_err(|e| SimError::invalid("identify", "the measurements", e.to_string()))?;
-        // Install at rest in the last pose, the hold's gravity blended to the new model.
-        let tau_before = self.last_torque().unwrap_or_else(|| self.controller().data().gravity);
+        // Install at rest in the last pose; the hold takes over its own last torque on the new
+        // model (bumpless).
         if opts.install_load {
             let mut tool: Tool = ctrl_model.tool().clone();
             let scale = tool.inertia.map_or(1.0, |b| load.mass / b.mass);
@@ -499,9 +593,8 @@ impl crate::Cell {
                 .ok_or_else(|| SimError::invalid("identify", "base parameters", "one value per base parameter"))?;
             self.controller_mut().set_gravity_parameters(Some(eq))?;
         }
-        let t_install = self.t();
         if let Some(o) = self.override_mut() {
-            o.install_blend = Some((t_install, tau_before));
+            o.integral = None;
         }
         for _ in 0..steps(BLEND_TIME) {
             self.step()?;
