@@ -4,7 +4,8 @@
 //!
 //! * a setting is a dotted path into the cell configuration ([`pathsnap_sim::CellConfig`] as
 //!   JSON): `plant_inertia`, `controller_inertia`, `tool`, `seed`, `dt`, `grid`, `q0`,
-//!   `plant.integrator`, `plant.sensor_noise.q_std`, `drill.bit_diameter`,
+//!   `plant.integrator`, `plant.sensor_noise.q_std`, `plant.tool_mass_error`,
+//!   `payload_identification`, `drill.bit_diameter`,
 //!   `operator.hand.stiffness`, `operator.reaction_time`, `params.snap.c_t`, ... Paths into
 //!   the controller parameters may leave out `params.`: `switch.b_th=0.7`, `snap.c_t=4`,
 //!   `impedance.stiffness[1]=800`, `tau_ext_feedback=true` (the first segment is one of

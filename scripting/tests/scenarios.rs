@@ -47,6 +47,44 @@ scenarios! {
     regression_near_singular => "scenarios/regression/near_singular.rhai",
     regression_model_mismatch => "scenarios/regression/model_mismatch.rhai",
     regression_mode_changes => "scenarios/regression/mode_changes.rhai",
+    regression_payload_mass => "scenarios/regression/payload_mass.rhai",
+    regression_payload_cog => "scenarios/regression/payload_cog.rhai",
+}
+
+/// The model-error scenarios with identification first (`identify=true` sets
+/// `payload_identification`): each asserts the thesis's bounds then, and the error without.
+#[test]
+fn regression_model_mismatch_identified() {
+    check_with("scenarios/regression/model_mismatch.rhai", &["identify=true"]);
+}
+
+#[test]
+fn regression_payload_mass_identified() {
+    check_with("scenarios/regression/payload_mass.rhai", &["identify=true"]);
+}
+
+#[test]
+fn regression_payload_cog_identified() {
+    check_with("scenarios/regression/payload_cog.rhai", &["identify=true"]);
+}
+
+/// Both drilling experiments on Drake's inertias with the controller on the nominal ones pass
+/// every expectation of the thesis's figures once the gravity model and load data are
+/// identified (without, they miss the rotation bound 0.01 on every hole).
+#[test]
+fn path_switch_drilling_on_the_other_inertia_set_identified() {
+    check_with(
+        "scenarios/path_switch_drilling.rhai",
+        &["plant_inertia=drake_menagerie", "payload_identification=true"],
+    );
+}
+
+#[test]
+fn snap_in_drilling_on_the_other_inertia_set_identified() {
+    check_with(
+        "scenarios/snap_in_drilling.rhai",
+        &["plant_inertia=drake_menagerie", "payload_identification=true"],
+    );
 }
 
 /// The drilling experiments with the measured external torque fed back (passive feedback,
