@@ -45,6 +45,7 @@ fn payload_error_is_identified_within_one_percent_and_two_millimetres() {
     let tool = cell.controller().model().tool().inertia.expect("tool");
     assert!((tool.mass - r.mass).abs() < 1e-12);
     // The drive was gentle: no torque step above 2 Nm.
+    eprintln!("largest torque step {:.3} Nm", cell.summary().max_torque_step_nm);
     assert!(
         cell.summary().max_torque_step_nm < 2.0,
         "{}",
