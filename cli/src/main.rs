@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use crate::out::errln;
 
 mod fmu_cmd;
+mod identify_cmd;
 mod model_cmd;
 mod out;
 mod run_cmd;
@@ -42,6 +43,9 @@ enum Command {
     Plot(run_cmd::PlotArgs),
     /// Print the URDF of the iiwa 14 (with the drill), generated from the robot model.
     Urdf(urdf_cmd::UrdfArgs),
+    /// Identify the drill's load data and the gravity model in the cell of the settings and
+    /// write the identified model as JSON.
+    Identify(identify_cmd::IdentifyArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +57,7 @@ fn main() -> ExitCode {
         Command::Check(args) => run_cmd::check(&args),
         Command::Plot(args) => run_cmd::plot(&args),
         Command::Urdf(args) => urdf_cmd::run(&args),
+        Command::Identify(args) => identify_cmd::run(&args),
     };
     match result {
         Ok(code) => code,

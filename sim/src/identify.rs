@@ -120,6 +120,100 @@ pub struct IdentifyReport {
     pub installed_gravity: bool,
 }
 
+/// The identified model in a form that can be stored and installed in another controller of
+/// the same robot: the tool's load data and the base gravity parameters (by name, so a
+/// controller with other kinematics refuses them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdentifiedModel {
+    /// `"pathsnap-identified-model/1"`.
+    pub format: String,
+    /// Tool mass [kg].
+    pub tool_mass: f64,
+    /// Tool centre of mass in the flange frame [m].
+    pub tool_cog: [f64; 3],
+    /// The base gravity parameters' names and values [kg m].
+    pub base_names: Vec<String>,
+    pub base_params: Vec<f64>,
+}
+
+/// The `format` of an [`IdentifiedModel`].
+pub const IDENTIFIED_MODEL_FORMAT: &str = "pathsnap-identified-model/1";
+
+impl IdentifiedModel {
+    /// Installs the load data (the controller's tool with this mass and centre of mass, its
+    /// rotational inertia scaled with the mass) and, if `gravity`, the base gravity parameters
+    /// in `ctrl`. Checks the format, the numbers and that the names are the base set of the
+    /// controller's model.
+    pub fn install(
+        &self,
+        ctrl: &mut pathsnap_control::Controller<7>,
+        load: bool,
+        gravity: bool,
+    ) -> Result<(), SimError> {
+        if self.format != IDENTIFIED_MODEL_FORMAT {
+            return Err(SimError::invalid(
+                "identified model format",
+                format!("{:?}", self.format),
+                format!("{IDENTIFIED_MODEL_FORMAT:?}"),
+            ));
+        }
+        let model = ctrl.model().clone();
+        let base = BaseParameters::of_model(&model);
+        if self.base_names != base.names() || self.base_params.len() != base.len() {
+            return Err(SimError::invalid(
+                "identified model base_names",
+                format!("{} names, {} values", self.base_names.len(), self.base_params.len()),
+                format!(
+                    "the base parameters of the controller's model: {}",
+                    base.names().join(", ")
+                ),
+            ));
+        }
+        crate::error::check_finite("identified model base_params", &self.base_params)?;
+        if load {
+            let mut tool: Tool = model.tool().clone();
+            let cog = Vector3::from(self.tool_cog);
+            let inertia = match tool.inertia {
+                Some(b) => pathsnap_models::RigidBodyInertia::new(
+                    "identified model tool",
+                    self.tool_mass,
+                    cog,
+                    b.inertia_com * (self.tool_mass / b.mass),
+                )?,
+                None => pathsnap_models::RigidBodyInertia::solid_box(
+                    "identified model tool",
+                    self.tool_mass,
+                    cog,
+                    Vector3::from(pathsnap_models::iiwa14::DRILL_BOX_EDGES),
+                )?,
+            };
+            tool.inertia = Some(inertia);
+            ctrl.set_model(model.with_tool(tool)?)?;
+        }
+        if gravity {
+            let eq = base.equivalent(&self.base_params).ok_or_else(|| {
+                SimError::invalid("identified model base_params", "length", "one value per base parameter")
+            })?;
+            ctrl.set_gravity_parameters(Some(eq))?;
+        }
+        Ok(())
+    }
+}
+
+impl IdentifyReport {
+    /// What was identified, to store and install elsewhere.
+    pub fn model(&self) -> IdentifiedModel {
+        IdentifiedModel {
+            format: IDENTIFIED_MODEL_FORMAT.into(),
+            tool_mass: self.mass,
+            tool_cog: self.cog,
+            base_names: self.base_names.clone(),
+            base_params: self.base_params.clone(),
+        }
+    }
+}
+
 /// Points of the robot and drill to keep clear, with their radii: along every link (joint
 /// origin to the next), the flange, the TCP and the corners of the drill's box.
 fn clearance_of(model: &RobotModel<7>, data: &mut Data<7>, q: &V7, panels: &[Panel]) -> f64 {
@@ -567,32 +661,14 @@ impl crate::Cell {
             .map_err(|e| SimError::invalid("identify", "the measurements", e.to_string()))?;
         // Install at rest in the last pose; the hold takes over its own last torque on the new
         // model (bumpless).
-        if opts.install_load {
-            let mut tool: Tool = ctrl_model.tool().clone();
-            let scale = tool.inertia.map_or(1.0, |b| load.mass / b.mass);
-            let inertia = match tool.inertia {
-                Some(b) => pathsnap_models::RigidBodyInertia::new(
-                    "identified tool",
-                    load.mass,
-                    load.cog,
-                    b.inertia_com * scale,
-                )?,
-                None => pathsnap_models::RigidBodyInertia::solid_box(
-                    "identified tool",
-                    load.mass,
-                    load.cog,
-                    Vector3::from(pathsnap_models::iiwa14::DRILL_BOX_EDGES),
-                )?,
-            };
-            tool.inertia = Some(inertia);
-            self.controller_mut().set_model(ctrl_model.with_tool(tool)?)?;
-        }
-        if opts.install_gravity {
-            let eq = base
-                .equivalent(base_fit.x.as_slice())
-                .ok_or_else(|| SimError::invalid("identify", "base parameters", "one value per base parameter"))?;
-            self.controller_mut().set_gravity_parameters(Some(eq))?;
-        }
+        let identified = IdentifiedModel {
+            format: IDENTIFIED_MODEL_FORMAT.into(),
+            tool_mass: load.mass,
+            tool_cog: load.cog.into(),
+            base_names: base.names(),
+            base_params: base_fit.x.iter().copied().collect(),
+        };
+        identified.install(self.controller_mut(), opts.install_load, opts.install_gravity)?;
         if let Some(o) = self.override_mut() {
             o.integral = None;
         }

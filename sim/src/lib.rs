@@ -20,7 +20,7 @@ pub mod tasks;
 
 pub use cell::{euler_zyz_of, Cell, CellConfig, Event, EventLevel, SNAP_IN, SNAP_OUT};
 pub use error::SimError;
-pub use identify::{IdentifyOptions, IdentifyReport};
+pub use identify::{IdentifiedModel, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
 pub use operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};
 pub use summary::Summary;
 pub use tasks::{DrillStage, DrillTaskParams, PushParams, PushStage};
