@@ -135,6 +135,8 @@ pub const BUNDLED_FILES: &[(&str, &str)] = bundled![
     "scenarios/regression/no_switch_nothing.rhai",
     "scenarios/regression/no_switch_weak_push.rhai",
     "scenarios/regression/orientation_snap.rhai",
+    "scenarios/regression/payload_cog.rhai",
+    "scenarios/regression/payload_mass.rhai",
     "scenarios/regression/snap_in.rhai",
     "scenarios/regression/snap_out_rotation.rhai",
     "scenarios/regression/snap_out_translation.rhai",

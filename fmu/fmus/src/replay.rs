@@ -121,6 +121,9 @@ fn check_replayable(cell: &Cell) -> Result<(), String> {
     let mut plant = c.plant.clone();
     let defaults = PlantConfig::<7>::default();
     plant.sensor_noise.seed = defaults.sensor_noise.seed;
+    // The joint torque sensors' noise (the cell's 0.1 Nm) only affects `tau_measured`, which
+    // neither the controller nor the replay reads.
+    plant.sensor_noise.tau_std = defaults.sensor_noise.tau_std;
     if plant != defaults {
         return Err(format!(
             "the scenario configures the plant ({}); the replay uses the plant FMU with its default \
@@ -128,6 +131,13 @@ fn check_replayable(cell: &Cell) -> Result<(), String> {
             serde_json::to_string(&c.plant).unwrap_or_default(),
             serde_json::to_string(&defaults).unwrap_or_default()
         ));
+    }
+    if c.payload_identification || cell.controller().gravity_parameters().is_some() {
+        return Err(
+            "the scenario identifies the load data (payload_identification); the controller FMU has no \
+             parameter for an identified model"
+                .into(),
+        );
     }
     if cell.paths().len() > MAX_PATHS {
         return Err(format!(
