@@ -4,7 +4,8 @@
 //!
 //! * a setting is a dotted path into the cell configuration ([`pathsnap_sim::CellConfig`] as
 //!   JSON): `plant_inertia`, `controller_inertia`, `tool`, `seed`, `dt`, `grid`, `q0`,
-//!   `plant.integrator`, `plant.sensor_noise.q_std`, `drill.bit_diameter`,
+//!   `plant.integrator`, `plant.sensor_noise.q_std`, `plant.tool_mass_error`,
+//!   `payload_identification`, `drill.bit_diameter`,
 //!   `operator.hand.stiffness`, `operator.reaction_time`, `params.snap.c_t`, ... Paths into
 //!   the controller parameters may leave out `params.`: `switch.b_th=0.7`, `snap.c_t=4`,
 //!   `impedance.stiffness[1]=800`, `tau_ext_feedback=true` (the first segment is one of
@@ -155,7 +156,7 @@ pub fn config_path(name: &str) -> Option<String> {
     if PARAM_KEYS.contains(&first) {
         return Some(format!("params.{name}"));
     }
-    const CELL_KEYS: [&str; 14] = [
+    const CELL_KEYS: [&str; 15] = [
         "plant_inertia",
         "controller_inertia",
         "tool",
@@ -170,6 +171,7 @@ pub fn config_path(name: &str) -> Option<String> {
         "operator",
         "seed",
         "dt",
+        "payload_identification",
     ];
     CELL_KEYS.contains(&first).then(|| name.to_string())
 }
