@@ -518,3 +518,39 @@ fn write_signals<const N: usize>(ctx: &StepContext<'_, N>, st: &mut ControllerSt
         (1.0, 1.0, 1.0, 0.0, 0.0)
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    #[test]
+    fn switching_forces_scale_with_the_distance_over_the_closest_candidates() {
+        // (4.36)-(4.37): f_s,i = f_h,t (sigma_i(theta-bar*_i) - y) / d_min. Two vertical lines
+        // ahead of the TCP in the push direction (+x) at 0.1 m and 0.25 m, the active one
+        // behind it (no candidate); by hand: f_s = (80, 0, 0) N and (200, 0, 0) N, and the
+        // mismatches (4.38) |f - f_s| for a 60 N push are 60, 20 and 140 N.
+        let q = UnitQuaternion::identity();
+        let line = |name: &str, x: f64| {
+            Path::line(name, Vector3::new(x, 0.0, -0.3), Vector3::new(x, 0.0, 0.3), q).expect("line")
+        };
+        let paths = [line("behind", -0.1), line("near", 0.1), line("far", 0.25)];
+        let p = crate::Preset::PathSwitch.params();
+        assert_eq!(p.switch.f_h_t, 80.0);
+        let mut st = SwitchState::new(3);
+        let f = Vector3::new(60.0, 0.0, 0.0);
+        update_beliefs(&mut st, &paths, &Vector3::zeros(), &f, true, |_| 0.0, &p, 1e-3);
+        assert!(st.candidates[0].is_none());
+        for (i, want) in [(0, 0.0), (1, 80.0), (2, 200.0)] {
+            let got = st.switching_force[i];
+            assert!((got - Vector3::new(want, 0.0, 0.0)).norm() < 1e-9, "path {i}: {got}");
+        }
+        for (i, want) in [(0, 60.0), (1, 20.0), (2, 140.0)] {
+            assert!((st.mismatch[i] - want).abs() < 1e-9, "path {i}: {}", st.mismatch[i]);
+        }
+        // Algorithm 1 with the two smallest mismatches 20 and 60: the winner's rate is
+        // eps_f (60 - 20) / 2.
+        let rate = p.switch.eps_f * (60.0 - 20.0) / 2.0;
+        assert!((st.beliefs.rates[1] - rate).abs() < 1e-9, "{:?}", st.beliefs.rates);
+    }
+}

@@ -1,0 +1,441 @@
+//! One test per equation of Chapters 3-4, each against an independent computation: finite
+//! differences, an analytic solution, a brute-force search or the formula evaluated by hand.
+//! The tolerances are close to what the code achieves (the measured errors are printed).
+
+use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
+use pathsnap_control::impedance::virtual_input;
+use pathsnap_control::nullspace::barrier;
+use pathsnap_control::observer::ObserverState;
+use pathsnap_control::params::NullspaceParams;
+use pathsnap_control::path::{ArcOrientation, OrientationSpec, PathSpec, Waypoint};
+use pathsnap_control::path_coordinates::path_state;
+use pathsnap_control::transition::duration;
+use pathsnap_control::{Path, Preset};
+use pathsnap_models::{coriolis_matrix, crba, gravity, iiwa14, rnea, Data, InertiaSet, ToolKind};
+
+type V7 = SVector<f64, 7>;
+
+const CENTER: [f64; 3] = [0.5, 0.0, 0.4];
+const RADIUS: f64 = 0.2;
+
+/// A half circle of radius 0.2 m about the vertical axis; its orientation turns with the
+/// tangent when `follow` is set.
+fn arc(follow: bool) -> Path {
+    Path::new(PathSpec::Arc {
+        name: "arc".into(),
+        center: CENTER,
+        axis: [0.0, 0.0, 1.0],
+        start: [CENTER[0] + RADIUS, CENTER[1], CENTER[2]],
+        sweep_deg: 180.0,
+        orientation: OrientationSpec::EulerZyzDeg([0.0, 180.0, 0.0]),
+        orientation_mode: if follow {
+            ArcOrientation::FollowTangent
+        } else {
+            ArcOrientation::Fixed
+        },
+    })
+    .expect("arc")
+}
+
+/// A twisted spline through five points (torsion: the frame's transport is non-trivial), with
+/// an orientation that changes from waypoint to waypoint.
+fn spline(closed: bool) -> Path {
+    let pts = [
+        [0.5, -0.3, 0.3],
+        [0.65, -0.1, 0.45],
+        [0.6, 0.15, 0.35],
+        [0.45, 0.3, 0.5],
+        [0.35, 0.05, 0.6],
+    ];
+    let eul = [
+        [0.0, 180.0, 0.0],
+        [20.0, 160.0, 10.0],
+        [40.0, 150.0, -15.0],
+        [60.0, 165.0, 5.0],
+        [80.0, 140.0, 20.0],
+    ];
+    Path::new(PathSpec::Spline {
+        name: "spline".into(),
+        waypoints: pts
+            .iter()
+            .zip(eul)
+            .map(|(p, e)| Waypoint {
+                pos: *p,
+                orientation: OrientationSpec::EulerZyzDeg(e),
+            })
+            .collect(),
+        closed,
+    })
+    .expect("spline")
+}
+
+/// The parameter a share `f` of the way along the path's domain.
+fn at_fraction(path: &Path, f: f64) -> f64 {
+    let (lo, hi) = path.domain();
+    lo + f * (hi - lo)
+}
+
+/// A TCP moving with constant acceleration: position and velocity at time t.
+fn motion(y0: &Vector3<f64>, v: &Vector3<f64>, a: &Vector3<f64>, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+    (y0 + v * t + 0.5 * a * t * t, v + a * t)
+}
+
+/// A point inside the arc (radius 0.15 m, 3 cm above its plane) at 60 deg, moving mostly
+/// along the arc and accelerating: alpha = 1 - 0.15 / 0.2 = 0.25, beta = 4/3.
+fn inside_arc() -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, f64) {
+    let phi = 60f64.to_radians();
+    let r = 0.15;
+    let c = Vector3::from(CENTER);
+    let radial = Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let tangent = Vector3::new(-phi.sin(), phi.cos(), 0.0);
+    let y0 = c + r * radial + Vector3::new(0.0, 0.0, 0.03);
+    let v = 0.3 * tangent + 0.05 * radial + Vector3::new(0.0, 0.0, -0.02);
+    let a = 0.8 * tangent - 0.4 * radial + Vector3::new(0.0, 0.0, 0.3);
+    (y0, v, a, r)
+}
+
+#[test]
+fn path_coordinates_with_alpha_nonzero_match_finite_differences() {
+    // (3.13)-(3.17), (3.26)-(3.27): xi_dot = [beta e_par; e_perp; e_bin] y_dot and
+    // theta*_dot against central differences of xi and theta* along the motion.
+    let q = UnitQuaternion::identity();
+    let cases = [(arc(false), inside_arc()), {
+        let s = spline(false);
+        let smp = s.sample(at_fraction(&s, 0.6));
+        let y0 = smp.pos + 0.04 * smp.e_perp - 0.03 * smp.e_bin;
+        let v = 0.25 * smp.e_par + 0.05 * smp.e_perp + 0.02 * smp.e_bin;
+        (s, (y0, v, Vector3::new(0.3, -0.2, 0.5), 0.0))
+    }];
+    for (k, (path, (y0, v, a, r))) in cases.into_iter().enumerate() {
+        let st = path_state(&path, &y0, &v, &q, None);
+        if k == 0 {
+            // Inside the arc at radius r: alpha = 1 - r / R exactly.
+            assert!(
+                (st.beta - RADIUS / r).abs() < 1e-12,
+                "beta {} vs {}",
+                st.beta,
+                RADIUS / r
+            );
+        }
+        assert!(
+            (st.beta - 1.0).abs() > 0.05,
+            "the case must have alpha != 0: beta {}",
+            st.beta
+        );
+        let h = 2e-5;
+        let at = |t: f64| {
+            let (y, yd) = motion(&y0, &v, &a, t);
+            path_state(&path, &y, &yd, &q, Some(st.projection.theta))
+        };
+        let (p, m) = (at(h), at(-h));
+        let xi_dot = (p.xi - m.xi) / (2.0 * h);
+        let theta_dot = (p.projection.theta - m.projection.theta) / (2.0 * h);
+        let e1 = (xi_dot - st.xi_dot).norm();
+        let e2 = (theta_dot - st.theta_dot).abs();
+        println!(
+            "case {k}: beta {:.4}, |xi_dot - fd| {e1:.2e}, |theta_dot - fd| {e2:.2e}",
+            st.beta
+        );
+        // The spline's transported normal is interpolated on a grid (2e-4 rad/m off (3.6a),
+        // see the frame test), which the perpendicular rates see at ~3e-7 m/s.
+        assert!(
+            e1 < 1e-6 && e2 < 1e-7,
+            "case {k}: xi_dot {} vs fd {xi_dot}; theta_dot {} vs {theta_dot}",
+            st.xi_dot,
+            st.theta_dot
+        );
+    }
+}
+
+#[test]
+fn the_cartesian_input_produces_the_commanded_path_acceleration() {
+    // (4.4): a TCP accelerating with v_t = B^-1 (v_xi - B_dot y_dot) has xi_ddot = v_xi, with
+    // v_xi (3.38) evaluated by hand; xi_ddot by central differences of xi_dot along the motion.
+    let p = Preset::PathSwitch.params();
+    let imp = p.impedance;
+    let q = UnitQuaternion::identity();
+    let cases = [(arc(false), inside_arc()), {
+        let s = spline(false);
+        let smp = s.sample(at_fraction(&s, 0.3));
+        let y0 = smp.pos - 0.02 * smp.e_perp + 0.03 * smp.e_bin;
+        (s, (y0, 0.3 * smp.e_par - 0.05 * smp.e_bin, Vector3::zeros(), 0.0))
+    }];
+    for (k, (path, (y0, v, _, _))) in cases.into_iter().enumerate() {
+        let st = path_state(&path, &y0, &v, &q, None);
+        let (vt, _) = virtual_input(
+            &st,
+            &p,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            false,
+            path.length(),
+            None,
+        );
+        // Setpoint zero; k_par = 0, so the tangential spring contributes nothing.
+        assert_eq!(imp.stiffness[0], 0.0);
+        let v_xi =
+            Vector3::from_fn(|i, _| (-imp.damping[i] * st.xi_dot[i] - imp.stiffness[i] * st.xi[i]) / imp.mass[i]);
+        let h = 1e-4;
+        let at = |t: f64| {
+            let (y, yd) = motion(&y0, &v, &vt, t);
+            path_state(&path, &y, &yd, &q, Some(st.projection.theta)).xi_dot
+        };
+        let xi_ddot = (at(h) - at(-h)) / (2.0 * h);
+        let err = (xi_ddot - v_xi).norm();
+        let ff = (st.b_inv(&st.bdot_ydot)).norm();
+        println!(
+            "case {k}: |xi_ddot - v_xi| {err:.2e} m/s^2 (|v_xi| {:.2}, |B^-1 Bdot ydot| {ff:.3})",
+            v_xi.norm()
+        );
+        assert!(ff > 0.1, "the case must exercise B_dot y_dot: {ff}");
+        assert!(err < 5e-5, "case {k}: xi_ddot {xi_ddot} vs v_xi {v_xi}");
+    }
+}
+
+/// `log(R_b R_a^-1) / dt`: the base-frame angular velocity that turns `a` into `b` in `dt`.
+fn angular_velocity(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, dt: f64) -> Vector3<f64> {
+    (b * a.inverse()).scaled_axis() / dt
+}
+
+#[test]
+fn the_desired_angular_velocity_and_acceleration_match_finite_differences() {
+    // omega_D = w theta*_dot and omega_D_dot = dw theta*_dot^2 + w theta*_ddot against central
+    // differences of R_D(theta*(t)) and omega_D(t) along an accelerating motion, on an arc
+    // whose orientation turns with the tangent and a spline with interpolated orientations.
+    let q = UnitQuaternion::identity();
+    let (y_arc, v_arc, a_arc, _) = inside_arc();
+    let s = spline(false);
+    let smp = s.sample(at_fraction(&s, 0.45));
+    let cases = [
+        (arc(true), y_arc, v_arc, a_arc),
+        (
+            s,
+            smp.pos + 0.02 * smp.e_perp,
+            0.3 * smp.e_par,
+            0.6 * smp.e_par + 0.2 * smp.e_bin,
+        ),
+    ];
+    for (k, (path, y0, v, a)) in cases.into_iter().enumerate() {
+        let st = path_state(&path, &y0, &v, &q, None);
+        let h = 1e-4;
+        let at = |t: f64| {
+            let (y, yd) = motion(&y0, &v, &a, t);
+            path_state(&path, &y, &yd, &q, Some(st.projection.theta))
+        };
+        let (p, m) = (at(h), at(-h));
+        let omega = angular_velocity(&m.rot_d, &p.rot_d, 2.0 * h);
+        let omega_dot = (p.omega_d - m.omega_d) / (2.0 * h);
+        let theta_ddot = (p.theta_dot - m.theta_dot) / (2.0 * h);
+        let e1 = (omega - st.omega_d).norm();
+        let e2 = (omega_dot - (st.omega_d_dot + st.sample.w * theta_ddot)).norm();
+        println!(
+            "case {k}: |omega_D| {:.3}, |omega_D - fd| {e1:.2e}; |omega_D_dot - fd| {e2:.2e} (theta_ddot {theta_ddot:.3})",
+            st.omega_d.norm()
+        );
+        assert!(st.omega_d.norm() > 0.2, "the case must turn the orientation");
+        assert!(e1 < 1e-6, "case {k}: omega_D {} vs fd {omega}", st.omega_d);
+        assert!(e2 < 1e-5, "case {k}: omega_D_dot vs fd {omega_dot}");
+    }
+}
+
+#[test]
+fn the_spline_frame_is_parallel_transported() {
+    // (3.6a): e_perp' = -(e_par' . e_perp) e_par, so e_perp' has no component along e_bin
+    // (no twist about the tangent); (3.6b), (3.6c): orthonormal. Derivatives by central
+    // differences of the sampled frame; the reported de_perp, de_bin and sigma', sigma'',
+    // sigma''' against differences too. A closed spline twists at a constant rate per arc
+    // length (its holonomy spread evenly), nowhere else.
+    // (path, twists by the holonomy, tolerance of the frame's derivatives): the arc's frame is
+    // exact; the spline's transported normal is a cubic Hermite interpolation of the RK4
+    // solution on a grid, which costs ~2e-4 in its derivative on the open spline and ~5e-3
+    // on the closed one (whose closing segment turns faster).
+    for (path, closed, tol) in [
+        (arc(true), false, 1e-8),
+        (spline(false), false, 5e-4),
+        (spline(true), true, 1e-2),
+    ] {
+        let (lo, hi) = path.domain();
+        let h = 1e-5;
+        let (mut twist_min, mut twist_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut worst_c, mut worst_d, mut worst_o) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 1..200 {
+            let th = lo + (hi - lo) * i as f64 / 200.0;
+            let s = path.sample(th);
+            let (a, b) = (path.sample(th - h), path.sample(th + h));
+            let dperp = (b.e_perp - a.e_perp) / (2.0 * h);
+            let twist = dperp.dot(&s.e_bin) / s.d1.norm();
+            twist_min = twist_min.min(twist);
+            twist_max = twist_max.max(twist);
+            // sigma''' of the piecewise cubic jumps at the knots: its difference is checked away
+            // from them.
+            let dc = [
+                ((b.pos - a.pos) / (2.0 * h) - s.d1).norm(),
+                ((b.d1 - a.d1) / (2.0 * h) - s.d2).norm(),
+                ((b.d2 - a.d2) / (2.0 * h) - s.d3).norm(),
+            ];
+            let jump = path.sample(th - 2.0 * h).d3 - 2.0 * s.d3 + path.sample(th + 2.0 * h).d3;
+            let near_knot = jump.norm() > 1e-6;
+            if !near_knot {
+                worst_c = worst_c.max(dc.iter().cloned().fold(0.0, f64::max));
+            }
+            let dd = [
+                (dperp - s.de_perp).norm(),
+                ((b.e_bin - a.e_bin) / (2.0 * h) - s.de_bin).norm(),
+                ((b.e_par - a.e_par) / (2.0 * h) - s.de_par).norm(),
+            ];
+            worst_d = worst_d.max(dd.iter().cloned().fold(0.0, f64::max));
+            let r = nalgebra::Matrix3::from_columns(&[s.e_par, s.e_perp, s.e_bin]);
+            worst_o = worst_o.max((r.transpose() * r - nalgebra::Matrix3::identity()).abs().max());
+            assert!((r.determinant() - 1.0).abs() < 1e-12);
+        }
+        println!(
+            "{} (closed {closed}): twist per metre in [{twist_min:.2e}, {twist_max:.2e}], sigma derivatives off by {worst_c:.1e}, frame derivatives by {worst_d:.1e}, orthonormality {worst_o:.1e}",
+            path.name()
+        );
+        assert!(worst_c < 1e-6, "sigma derivatives: {worst_c}");
+        assert!(worst_d < tol, "frame derivatives: {worst_d}");
+        assert!(worst_o < 1e-12, "orthonormality: {worst_o}");
+        if closed {
+            assert!(
+                (twist_max - twist_min) < tol,
+                "closing twist not uniform: [{twist_min}, {twist_max}]"
+            );
+        } else {
+            assert!(
+                twist_min.abs().max(twist_max.abs()) < tol,
+                "open spline twists: [{twist_min}, {twist_max}]"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_projection_is_the_global_argmin() {
+    // (3.8): theta* against a dense brute-force search, for points around the spline and the
+    // arc (no warm start), and project(sample(theta)) = theta.
+    for path in [spline(false), spline(true), arc(false)] {
+        let (lo, hi) = path.domain();
+        let n = 20_000;
+        let mut worst_dist = 0.0f64;
+        for i in 0..40 {
+            let th = lo + (hi - lo) * (i as f64 + 0.37) / 40.0;
+            let s = path.sample(th);
+            let rt = path.project(&s.pos, None).theta;
+            assert!((rt - th).abs() < 1e-7, "{}: round trip {th} -> {rt}", path.name());
+            let y = s.pos + 0.05 * (s.e_perp * (i as f64).cos() + s.e_bin * (i as f64).sin());
+            let got = path.project(&y, None);
+            let brute = (0..=n)
+                .map(|k| (y - path.position(lo + (hi - lo) * k as f64 / n as f64)).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                got.distance <= brute + 1e-12,
+                "{}: {} > brute force {brute}",
+                path.name(),
+                got.distance
+            );
+            worst_dist = worst_dist.max(brute - got.distance);
+        }
+        println!(
+            "{}: projection beats the {n}-point search by at most {worst_dist:.2e} m",
+            path.name()
+        );
+    }
+}
+
+#[test]
+fn the_observer_recovers_a_constant_external_torque_during_a_fast_motion() {
+    // (4.24)-(4.27) on the iiwa moving at up to ~2 rad/s with accelerations of ~10 rad/s^2,
+    // where C qd and C^T qd differ by Newton metres: the applied torque is the inverse
+    // dynamics of the exact trajectory minus a constant tau_e (interval mean by Simpson's
+    // rule), and the estimate converges to tau_e up to the drift's trapezoidal error.
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let mut d = Data::new(&model);
+    let q0 = V7::from([0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0]);
+    let amp = V7::from([0.4, 0.3, 0.5, 0.4, 0.6, 0.5, 0.7]);
+    let w = V7::from([5.0, 4.0, 6.0, 5.5, 4.5, 6.5, 3.5]);
+    let traj = |t: f64| {
+        let q = V7::from_fn(|i, _| q0[i] + amp[i] * (w[i] * t).sin());
+        let qd = V7::from_fn(|i, _| amp[i] * w[i] * (w[i] * t).cos());
+        let qdd = V7::from_fn(|i, _| -amp[i] * w[i] * w[i] * (w[i] * t).sin());
+        (q, qd, qdd)
+    };
+    let tau_e = V7::from([8.0, -12.0, 5.0, 7.0, -3.0, 2.0, -1.5]);
+    let dt = 1e-3;
+    let gain = 25.0;
+    let mut obs = ObserverState::<7>::new();
+    let mut inv = |t: f64| {
+        let (q, qd, qdd) = traj(t);
+        *rnea(&model, &mut d, &q, &qd, &qdd)
+    };
+    let mut worst = 0.0f64;
+    let mut asym = 0.0f64;
+    let mut d2 = Data::new(&model);
+    for k in 0..600 {
+        let t = k as f64 * dt;
+        let tau_applied = if k == 0 {
+            V7::zeros()
+        } else {
+            (inv(t - dt) + 4.0 * inv(t - 0.5 * dt) + inv(t)) / 6.0 - tau_e
+        };
+        let (q, qd, _) = traj(t);
+        let m: SMatrix<f64, 7, 7> = *crba(&model, &mut d2, &q);
+        let c: SMatrix<f64, 7, 7> = *coriolis_matrix(&model, &mut d2, &q, &qd);
+        let g: V7 = *gravity(&model, &mut d2, &q);
+        asym = asym.max(((c - c.transpose()) * qd).amax());
+        let est = obs.update(gain, dt, &m, &c, &g, &qd, &tau_applied);
+        if t > 0.4 {
+            worst = worst.max((est - tau_e).amax());
+        }
+    }
+    println!("largest |(C - C^T) qd| {asym:.2} Nm; estimate error after 10 time constants {worst:.2e} Nm");
+    assert!(asym > 2.0, "the motion must tell C qd from C^T qd: {asym}");
+    assert!(worst < 2e-3, "{worst}");
+}
+
+#[test]
+fn the_barrier_has_the_shape_of_3_44() {
+    // tau_kn = k_n (1/(q - q_min)^2 - 1/dq^2) within dq of the lower limit,
+    // k_n (1/dq^2 - 1/(q_max - q)^2) within dq of the upper one, 0 between; evaluated by hand.
+    let p = NullspaceParams {
+        k_barrier: 40.0,
+        ..Preset::PathSwitch.params().nullspace
+    };
+    let (q_min, q_max) = (V7::from_element(-2.0), V7::from_element(2.0));
+    let dq = p.barrier_fraction * 4.0;
+    for d in [0.01, 0.05, 0.2, 0.5, 0.79, 0.81, 1.5] {
+        let lower = barrier(&V7::from_element(-2.0 + d), &q_min, &q_max, &p)[0];
+        let upper = barrier(&V7::from_element(2.0 - d), &q_min, &q_max, &p)[0];
+        let want = if d < dq {
+            40.0 * (1.0 / (d * d) - 1.0 / (dq * dq))
+        } else {
+            0.0
+        };
+        assert!(
+            (lower - want).abs() < 1e-12 * (1.0 + want.abs()),
+            "d {d}: {lower} vs {want}"
+        );
+        assert!(
+            (upper + want).abs() < 1e-12 * (1.0 + want.abs()),
+            "d {d}: {upper} vs {}",
+            -want
+        );
+    }
+}
+
+#[test]
+fn the_transition_duration_is_the_larger_of_its_two_terms() {
+    // (4.71)-(4.74) with Table A.5's c_t = 20 s/m, c_r = 20 s: T = max(c_t d, c_r |eps|),
+    // floored; the translational and the rotational term each dominate once.
+    let sw = Preset::PathSwitch.params().switch;
+    assert_eq!((sw.c_t, sw.c_r), (20.0, 20.0));
+    for (dist, rot, want) in [
+        (0.269, 0.05, 5.38),
+        (0.05, 0.2, 4.0),
+        (0.004, 0.002, 0.2),
+        (0.1, 0.1, 2.0),
+    ] {
+        let t = duration(sw.c_t, dist, sw.c_r, rot, sw.duration_floor);
+        assert!((t - want).abs() < 1e-12, "d {dist} m, |eps| {rot}: {t} s vs {want} s");
+    }
+}
