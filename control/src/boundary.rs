@@ -52,7 +52,11 @@ pub fn start_boundary(
     let eps_k = Vector3::from_fn(|i, _| mk[3 + i] / kk[3 + i] * k[3 + i] / m[3 + i] * st.eps[i]);
     let dw = omega - st.omega_d;
     let omega_k = omega - Vector3::from_fn(|i, _| mk[3 + i] / dk[3 + i] * d[3 + i] / m[3 + i] * dw[i]);
-    let omega_dot_k = st.omega_d_dot + Vector3::from_fn(|i, _| f_r[i] / m[3 + i] - f_r[i] / mk[3 + i]);
+    // omega_D_dot with the path controller's commanded tangential acceleration (v_xi, (3.38)).
+    let v_xi_par = sp.xi_ddot[0] + (f_hat[0] - d[0] * ed[0] - k[0] * e[0]) / m[0];
+    let omega_dot_k = st.omega_d_dot
+        + st.omega_d_per_xi_ddot * v_xi_par
+        + Vector3::from_fn(|i, _| f_r[i] / m[3 + i] - f_r[i] / mk[3 + i]);
     let rot = rotation_with_error(q_t, &eps_k);
     let mut b = Boundary {
         pos,

@@ -63,7 +63,9 @@ pub fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
 }
 
 /// The rotational virtual input of (3.38):
-/// `omega_D_dot + (M_r)^-1 (f_r - D_r (w - w_D) - K_r eps)`.
+/// `omega_D_dot + (M_r)^-1 (f_r - D_r (w - w_D) - K_r eps)`, with the part of `omega_D_dot`
+/// known from the state ([`PathState::omega_d_dot`]; [`virtual_input`] adds the part that
+/// follows the commanded path acceleration).
 pub fn rotational_input(
     st: &PathState,
     p: &ControllerParams,
@@ -103,7 +105,8 @@ pub fn virtual_input(
     let v_xi = Vector3::from_fn(|i, _| {
         sp.xi_ddot[i] + (f_hat[i] - imp.damping[i] * ed[i] - imp.stiffness[i] * e[i]) / imp.mass[i]
     });
-    (st.b_inv(&(v_xi - st.bdot_ydot)), vw)
+    // omega_D_dot's theta*_ddot term follows the commanded tangential path acceleration.
+    (st.b_inv(&(v_xi - st.bdot_ydot)), vw + st.omega_d_per_xi_ddot * v_xi[0])
 }
 
 /// `J M^-1 tau` for checks: the TCP acceleration a torque causes.

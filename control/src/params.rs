@@ -101,10 +101,11 @@ pub struct SnapParams {
     /// `d_0,r` (dimensionless, a quaternion-vector norm) and slope `c_r`.
     pub d0_r: f64,
     pub c_r: f64,
-    /// `D_dam,t` [Ns/m], `c_dam,t`.
+    /// `D_dam,t` [1/s], `c_dam,t`: the damping (4.9) is a virtual input, an acceleration
+    /// `-nu D_dam v` (Table A.4's "Ns/m" is per unit virtual mass).
     pub d_dam_t: [f64; 3],
     pub c_dam_t: f64,
-    /// `D_dam,r` [Nms/rad], `c_dam,r`.
+    /// `D_dam,r` [1/s], `c_dam,r` (an angular acceleration `-nu D_dam,r omega`).
     pub d_dam_r: [f64; 3],
     pub c_dam_r: f64,
     /// Largest admissible human force `f_h,t` [N] (Table A.5: 80 N).
@@ -191,11 +192,11 @@ pub enum NullspaceKind {
 #[serde(deny_unknown_fields)]
 pub struct NullspaceParams {
     pub kind: NullspaceKind,
-    /// `K_n = k_pd I` [1/s^2] (the thesis's "N/m": an acceleration-level gain).
+    /// `K_n = k_pd I` [1/s^2] (the thesis's "N/m": (3.43) is an acceleration, `v_n`).
     pub k_pd: f64,
-    /// Barrier gain `k_n` of (3.44).
+    /// Barrier gain `k_n` of (3.44) [rad^3/s^2]: `k_n / d^2` is a joint acceleration.
     pub k_barrier: f64,
-    /// `D_n = d I` [1/s].
+    /// `D_n = d I` [1/s] (the thesis's "Ns/m").
     pub damping: f64,
     /// Barrier width `Delta q_i` as a fraction of each joint's range (Tables: 0.2).
     pub barrier_fraction: f64,

@@ -52,10 +52,17 @@ pub struct PathState {
     pub theta_dot: f64,
     /// `B_dot y_dot`.
     pub bdot_ydot: Vector3<f64>,
-    /// Desired orientation and its angular velocity / acceleration (base frame).
+    /// Desired orientation and its angular velocity (base frame).
     pub rot_d: UnitQuaternion<f64>,
     pub omega_d: Vector3<f64>,
+    /// The desired angular acceleration is `omega_d_dot + omega_d_per_xi_ddot xi_par_ddot`:
+    /// with `xi_par_dot = |sigma'| theta*_dot`, `theta*_ddot = (xi_par_ddot - (e_par . sigma'')
+    /// theta*_dot^2) / |sigma'|`, so `omega_D_dot = dw theta*_dot^2 + w theta*_ddot` splits into
+    /// the part known from the state, `(dw - w (e_par . sigma'') / |sigma'|) theta*_dot^2`, and
+    /// `w / |sigma'|` times the tangential path acceleration, which the control law commands
+    /// ([`crate::impedance::virtual_input`] uses its own `v_xi`).
     pub omega_d_dot: Vector3<f64>,
+    pub omega_d_per_xi_ddot: Vector3<f64>,
     /// Quaternion error vector `eps` between TCP and path orientation (3.36).
     pub eps: Vector3<f64>,
     /// Translational distance `d_t` (to the closest path point) [m] and rotational `d_r` (4.7).
@@ -109,6 +116,7 @@ pub fn path_state(
             rot_d,
             omega_d: Vector3::zeros(),
             omega_d_dot: Vector3::zeros(),
+            omega_d_per_xi_ddot: Vector3::zeros(),
             eps,
             d_t: f64::INFINITY,
             d_r: eps.norm(),
@@ -135,6 +143,7 @@ pub fn path_state(
             rot_d,
             omega_d: Vector3::zeros(),
             omega_d_dot: Vector3::zeros(),
+            omega_d_per_xi_ddot: Vector3::zeros(),
             eps,
             d_t,
             d_r: eps.norm(),
@@ -172,9 +181,8 @@ pub fn path_state(
         bdot_ydot,
         rot_d,
         omega_d: s.w * theta_dot,
-        // The theta*_ddot term of omega_D_dot needs q_ddot; it vanishes for constant
-        // orientations (the drilling paths) and at steady tangential speed.
-        omega_d_dot: s.dw * theta_dot * theta_dot,
+        omega_d_dot: (s.dw - s.w * (s.e_par.dot(&s.d2) / speed)) * theta_dot * theta_dot,
+        omega_d_per_xi_ddot: s.w / speed,
         eps,
         d_t,
         d_r: eps.norm(),

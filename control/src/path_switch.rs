@@ -543,7 +543,11 @@ mod tests {
         assert!(st.candidates[0].is_none());
         for (i, want) in [(0, 0.0), (1, 80.0), (2, 200.0)] {
             let got = st.switching_force[i];
-            assert!((got - Vector3::new(want, 0.0, 0.0)).norm() < 1e-9, "path {i}: {got}");
+            assert!(
+                (got - Vector3::new(want, 0.0, 0.0)).norm() < 1e-9,
+                "path {i}: switching force {:?} N, want [{want}, 0, 0]",
+                got.as_slice()
+            );
         }
         for (i, want) in [(0, 60.0), (1, 20.0), (2, 140.0)] {
             assert!((st.mismatch[i] - want).abs() < 1e-9, "path {i}: {}", st.mismatch[i]);

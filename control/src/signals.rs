@@ -76,7 +76,8 @@ pub struct PathSignals {
     pub alpha: f64,
     /// theta* clamped at an open end with the TCP beyond it.
     pub beyond_end: bool,
-    /// Weighted transversal spring term `mu_t |K_t e_transversal|` [N] (Fig. 4.4).
+    /// Weighted transversal spring term `mu_t |K_t e_transversal|` [N] (Fig. 4.4), the weight
+    /// scaled by `1 / max(1, sum mu)` where tubes overlap (4.6).
     pub attraction_t: f64,
 }
 

@@ -1,7 +1,8 @@
 //! Path Snap-In (4.1)-(4.12): every path's virtual input (4.1), weighted by the distance
 //! sigmoid (4.5) and summed in the base frame, plus the damping (4.9)-(4.10) that takes over
 //! away from the paths. Coupled (4.11): translation and rotation lock together with
-//! `mu_i = combine(mu_t,i, mu_r,i)`; decoupled (4.12): each with its own weight.
+//! `mu_i = combine(mu_t,i, mu_r,i)`; decoupled (4.12): each with its own weight. Where tubes
+//! overlap the weights are scaled to sum to at most 1 (4.6).
 //!
 //! Without feedback the free (nu-weighted) motion is only damped; with feedback it is
 //! `nu (f_e / m_free - D_dam v)`, since the thesis's free mode has no virtual mass.
@@ -12,6 +13,13 @@ use crate::impedance::{stack, virtual_input, Tcp};
 use crate::params::Coupling;
 use crate::state::{update_path, ControllerState, StepContext, Workspace};
 use crate::weights::{combine, damping_weight, sigmoid_weight};
+
+/// The factor `1 / max(1, sum mu_i)` that makes the weights of overlapping tubes satisfy
+/// (4.6) `sum mu_i <= 1`.
+#[inline]
+pub fn attraction_scale(mu_sum: f64) -> f64 {
+    1.0 / mu_sum.max(1.0)
+}
 
 /// One Snap-In step: the Cartesian virtual input.
 pub(crate) fn step<const N: usize>(
@@ -80,6 +88,18 @@ pub(crate) fn step<const N: usize>(
             damping_weight(mu_r_sum, sp.c_dam_r),
         ),
     };
+    // (4.6): the weights sum to at most 1. Where tubes overlap their weighted inputs are
+    // scaled by 1 / max(1, sum mu): the attraction is then a weighted mean of the paths' springs
+    // and stays within the single-path bound (4.20) (see `attraction_scale`).
+    let (st_t, st_r) = match sp.coupling {
+        Coupling::Coupled => (attraction_scale(mu_sum), attraction_scale(mu_sum)),
+        Coupling::Decoupled => (attraction_scale(mu_t_sum), attraction_scale(mu_r_sum)),
+    };
+    vt *= st_t;
+    vw *= st_r;
+    for sig in st.signals.paths.iter_mut().take(ctx.paths.len()) {
+        sig.attraction_t *= st_t;
+    }
     vt += nu_t * (tcp.f_t / sp.free_mass_t - Vector3::from(sp.d_dam_t).component_mul(&tcp.vel));
     vw += nu_r * (tcp.f_r / sp.free_inertia_r - Vector3::from(sp.d_dam_r).component_mul(&tcp.omega));
     let s = &mut st.signals;

@@ -140,9 +140,7 @@ fn path_coordinates_with_alpha_nonzero_match_finite_differences() {
         // see the frame test), which the perpendicular rates see at ~3e-7 m/s.
         assert!(
             e1 < 1e-6 && e2 < 1e-7,
-            "case {k}: xi_dot {} vs fd {xi_dot}; theta_dot {} vs {theta_dot}",
-            st.xi_dot,
-            st.theta_dot
+            "case {k}: |xi_dot - fd| = {e1:.3e} m/s, |theta_dot - fd| = {e2:.3e}"
         );
     }
 }
@@ -154,7 +152,7 @@ fn the_cartesian_input_produces_the_commanded_path_acceleration() {
     let p = Preset::PathSwitch.params();
     let imp = p.impedance;
     let q = UnitQuaternion::identity();
-    let cases = [(arc(false), inside_arc()), {
+    let cases = [(arc(true), inside_arc()), {
         let s = spline(false);
         let smp = s.sample(at_fraction(&s, 0.3));
         let y0 = smp.pos - 0.02 * smp.e_perp + 0.03 * smp.e_bin;
@@ -162,7 +160,7 @@ fn the_cartesian_input_produces_the_commanded_path_acceleration() {
     }];
     for (k, (path, (y0, v, _, _))) in cases.into_iter().enumerate() {
         let st = path_state(&path, &y0, &v, &q, None);
-        let (vt, _) = virtual_input(
+        let (vt, vw) = virtual_input(
             &st,
             &p,
             &Vector3::zeros(),
@@ -176,20 +174,37 @@ fn the_cartesian_input_produces_the_commanded_path_acceleration() {
         assert_eq!(imp.stiffness[0], 0.0);
         let v_xi =
             Vector3::from_fn(|i, _| (-imp.damping[i] * st.xi_dot[i] - imp.stiffness[i] * st.xi[i]) / imp.mass[i]);
-        let h = 1e-4;
+        let h = 2e-5;
         let at = |t: f64| {
             let (y, yd) = motion(&y0, &v, &vt, t);
             path_state(&path, &y, &yd, &q, Some(st.projection.theta)).xi_dot
         };
         let xi_ddot = (at(h) - at(-h)) / (2.0 * h);
         let err = (xi_ddot - v_xi).norm();
+        // (3.38), rotation: v_w = omega_D_dot + M_r^-1 (-D_r (omega - omega_D) - K_r eps) with
+        // omega = 0 and omega_D_dot the derivative of omega_D along this commanded motion.
+        let wd = |t: f64| {
+            let (y, yd) = motion(&y0, &v, &vt, t);
+            path_state(&path, &y, &yd, &q, Some(st.projection.theta)).omega_d
+        };
+        let omega_d_dot = (wd(h) - wd(-h)) / (2.0 * h);
+        let v_w = Vector3::from_fn(|i, _| {
+            omega_d_dot[i] + (imp.damping[3 + i] * st.omega_d[i] - imp.stiffness[3 + i] * st.eps[i]) / imp.mass[3 + i]
+        });
+        let err_w = (vw - v_w).norm();
+        println!(
+            "case {k}: |v_w - by hand| {err_w:.2e} rad/s^2 (|omega_D_dot| {:.3})",
+            omega_d_dot.norm()
+        );
         let ff = (st.b_inv(&st.bdot_ydot)).norm();
         println!(
             "case {k}: |xi_ddot - v_xi| {err:.2e} m/s^2 (|v_xi| {:.2}, |B^-1 Bdot ydot| {ff:.3})",
             v_xi.norm()
         );
+        assert!(err < 5e-6, "case {k}: |xi_ddot - v_xi| = {err:.3e} m/s^2");
         assert!(ff > 0.1, "the case must exercise B_dot y_dot: {ff}");
-        assert!(err < 5e-5, "case {k}: xi_ddot {xi_ddot} vs v_xi {v_xi}");
+        assert!(err_w < 5e-6, "case {k}: |v_w - by hand| = {err_w:.3e} rad/s^2");
+        assert!(omega_d_dot.norm() > 0.1, "the case must turn the orientation");
     }
 }
 
@@ -200,7 +215,8 @@ fn angular_velocity(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, dt: f64) -
 
 #[test]
 fn the_desired_angular_velocity_and_acceleration_match_finite_differences() {
-    // omega_D = w theta*_dot and omega_D_dot = dw theta*_dot^2 + w theta*_ddot against central
+    // omega_D = w theta*_dot and omega_D_dot = dw theta*_dot^2 + w theta*_ddot (split into the
+    // state's part and the tangential path acceleration's) against central
     // differences of R_D(theta*(t)) and omega_D(t) along an accelerating motion, on an arc
     // whose orientation turns with the tangent and a spline with interpolated orientations.
     let q = UnitQuaternion::identity();
@@ -226,16 +242,25 @@ fn the_desired_angular_velocity_and_acceleration_match_finite_differences() {
         let (p, m) = (at(h), at(-h));
         let omega = angular_velocity(&m.rot_d, &p.rot_d, 2.0 * h);
         let omega_dot = (p.omega_d - m.omega_d) / (2.0 * h);
-        let theta_ddot = (p.theta_dot - m.theta_dot) / (2.0 * h);
+        let xi_par_ddot = (p.xi_dot[0] - m.xi_dot[0]) / (2.0 * h);
         let e1 = (omega - st.omega_d).norm();
-        let e2 = (omega_dot - (st.omega_d_dot + st.sample.w * theta_ddot)).norm();
+        let model = st.omega_d_dot + st.omega_d_per_xi_ddot * xi_par_ddot;
+        let e2 = (omega_dot - model).norm();
+        let dropped = (st.omega_d_per_xi_ddot * xi_par_ddot).norm();
         println!(
-            "case {k}: |omega_D| {:.3}, |omega_D - fd| {e1:.2e}; |omega_D_dot - fd| {e2:.2e} (theta_ddot {theta_ddot:.3})",
+            "case {k}: |omega_D| {:.3}, |omega_D - fd| {e1:.2e}; |omega_D_dot - fd| {e2:.2e} (the theta*_ddot part {dropped:.3})",
             st.omega_d.norm()
         );
-        assert!(st.omega_d.norm() > 0.2, "the case must turn the orientation");
-        assert!(e1 < 1e-6, "case {k}: omega_D {} vs fd {omega}", st.omega_d);
-        assert!(e2 < 1e-5, "case {k}: omega_D_dot vs fd {omega_dot}");
+        assert!(
+            e1 < 1e-6,
+            "case {k}: |omega_D - fd| = {e1:.3e} rad/s (|fd| {:.3})",
+            omega.norm()
+        );
+        assert!(e2 < 1e-5, "case {k}: |omega_D_dot - fd| = {e2:.3e} rad/s^2");
+        assert!(
+            st.omega_d.norm() > 0.2 && dropped > 0.1,
+            "the case must turn the orientation, accelerating"
+        );
     }
 }
 
@@ -390,7 +415,10 @@ fn the_observer_recovers_a_constant_external_torque_during_a_fast_motion() {
     }
     println!("largest |(C - C^T) qd| {asym:.2} Nm; estimate error after 10 time constants {worst:.2e} Nm");
     assert!(asym > 2.0, "the motion must tell C qd from C^T qd: {asym}");
-    assert!(worst < 2e-3, "{worst}");
+    assert!(
+        worst < 2e-3,
+        "estimate off tau_e by {worst:.3e} Nm after 10 time constants"
+    );
 }
 
 #[test]
@@ -438,4 +466,118 @@ fn the_transition_duration_is_the_larger_of_its_two_terms() {
         let t = duration(sw.c_t, dist, sw.c_r, rot, sw.duration_floor);
         assert!((t - want).abs() < 1e-12, "d {dist} m, |eps| {rot}: {t} s vs {want} s");
     }
+}
+
+#[test]
+fn overlapping_tubes_attract_within_the_single_path_bound() {
+    // (4.6) sum mu_i <= 1 and (4.20): one tube's attraction mu_t(d) k_perp d stays below
+    // k_perp d0 < f_h,t for any slope c. Two parallel drilling lines whose tubes overlap, the
+    // TCP at rest between or beside them at every offset pair of a grid (0.1 d0 steps up to
+    // 2 d0, on the same side and at right angles): the summed attraction the Snap-In step
+    // reports stays within k_perp d0 (without (4.6) it reaches 1.17 k_perp d0 for c = 2.5).
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let q0 = V7::from([0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0]);
+    let mut d = Data::new(&model);
+    pathsnap_models::forward_kinematics(&model, &mut d, &q0);
+    let p0 = d.tcp_pos;
+    let rot = pathsnap_control::rotation::quat_from_matrix(&d.tcp_rot);
+    let axis = rot * Vector3::z();
+    let u = rot * Vector3::x();
+    let v = rot * Vector3::y();
+    let params = Preset::SnapIn.params();
+    let (k, d0) = (params.impedance.k_transversal(), params.snap.d0_t);
+    let bound = k * d0;
+    let mut worst = (0.0f64, 0.0, 0.0, false);
+    for same_side in [true, false] {
+        for i in 0..=20 {
+            for j in (0..=20).step_by(2) {
+                let (a, b) = (0.1 * i as f64 * d0, 0.1 * j as f64 * d0);
+                let off_b = if same_side { b * u } else { b * v };
+                let line = |name: &str, off: Vector3<f64>| {
+                    Path::line(name, p0 + off - 0.1 * axis, p0 + off + 0.1 * axis, rot).expect("line")
+                };
+                let paths = vec![line("a", a * u), line("b", off_b)];
+                let mut c =
+                    pathsnap_control::Controller::new(model.clone(), params, paths, pathsnap_control::Mode::SnapIn)
+                        .expect("controller");
+                c.step(&pathsnap_control::ControllerInput {
+                    q: q0,
+                    qd: V7::zeros(),
+                    tau_ext: V7::zeros(),
+                })
+                .expect("step");
+                let s = c.signals();
+                let total = s.paths[0].attraction_t + s.paths[1].attraction_t;
+                if total > worst.0 {
+                    worst = (total, a / d0, b / d0, same_side);
+                }
+            }
+        }
+    }
+    println!(
+        "largest summed attraction {:.3} N = {:.4} k_perp d0 (offsets {:.1} d0 and {:.1} d0, same side {})",
+        worst.0,
+        worst.0 / bound,
+        worst.1,
+        worst.2,
+        worst.3
+    );
+    assert!(worst.0 <= bound * (1.0 + 1e-9), "{} N > k_perp d0 = {bound} N", worst.0);
+    // The grid reaches the worst case: both tubes at d0 on the same side, mu_t = 0.5 each
+    // (times mu_r(0) = 0.9933 with the min combination).
+    assert!(worst.0 > 0.99 * bound, "{}", worst.0);
+}
+
+#[test]
+fn the_presets_are_tables_a3_to_a5_entry_by_entry() {
+    // Translational entries [par, perp, bin], rotational [x, y, z]; the tables' units where
+    // they are consistent (see the docs for the nullspace gains and d_0,r).
+    let (t3, t4, t5) = (
+        Preset::TeachIn.params(),
+        Preset::SnapIn.params(),
+        Preset::PathSwitch.params(),
+    );
+    // Table A.3 (teach-in).
+    assert_eq!(t3.impedance.mass, [0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+    assert_eq!(t3.impedance.damping, [0.0, 0.0, 0.0, 30.0, 30.0, 30.0]);
+    assert_eq!(t3.impedance.stiffness, [0.0, 0.0, 0.0, 200.0, 200.0, 200.0]);
+    // Table A.4 (Snap-In).
+    assert_eq!(t4.impedance.mass, [1.0; 6]);
+    assert_eq!(t4.impedance.damping, [10.0, 60.0, 60.0, 60.0, 60.0, 60.0]);
+    assert_eq!(t4.impedance.stiffness, [0.0, 500.0, 500.0, 500.0, 500.0, 500.0]);
+    // Tables A.3 and A.4 share the Snap-In and nullspace rows.
+    for t in [&t3, &t4] {
+        let s = &t.snap;
+        assert_eq!((s.d0_t, s.c_t, s.d0_r, s.c_r), (0.04, 2.5, 0.1, 2.5));
+        assert_eq!((s.d_dam_t, s.c_dam_t), ([10.0; 3], 16.0));
+        assert_eq!((s.d_dam_r, s.c_dam_r), ([10.0; 3], 16.0));
+        let n = &t.nullspace;
+        assert_eq!(
+            (n.k_pd, n.k_barrier, n.damping, n.barrier_fraction),
+            (0.1, 10.0, 40.0, 0.2)
+        );
+        assert_eq!(t.setpoint, pathsnap_control::params::PathSetpoint::default());
+    }
+    // Table A.5 (Path Switch).
+    assert_eq!(t5.impedance.mass, [1.0; 6]);
+    assert_eq!(t5.impedance.damping, [5.0, 100.0, 100.0, 100.0, 100.0, 100.0]);
+    assert_eq!(t5.impedance.stiffness, [0.0, 1000.0, 1000.0, 1000.0, 1000.0, 1000.0]);
+    let tr = &t5.switch.trajectory;
+    assert_eq!((tr.mass, tr.damping, tr.stiffness), ([1.0; 6], [50.0; 6], [1000.0; 6]));
+    let sw = &t5.switch;
+    assert_eq!(
+        (sw.eps_d, sw.eps_f, sw.b_th, sw.f_h_t, sw.phi_deg),
+        (1.0, 4.0, 0.8, 80.0, 45.0)
+    );
+    assert_eq!((sw.c_t, sw.c_r), (20.0, 20.0));
+    let n = &t5.nullspace;
+    assert_eq!(
+        (n.k_pd, n.k_barrier, n.damping, n.barrier_fraction),
+        (0.01, 40.0, 30.0, 0.2)
+    );
+    assert_eq!(t5.setpoint, pathsnap_control::params::PathSetpoint::default());
+    // Table A.3's orientation grid N_phi = 4, N_theta = 5, N_psi = 4, and Table A.5's
+    // f_h,t = 80 N is the Snap-In limit too.
+    assert_eq!(pathsnap_control::controller::DEFAULT_GRID, (4, 5, 4));
+    assert_eq!(t4.snap.f_h_t, 80.0);
 }
