@@ -581,3 +581,46 @@ fn the_presets_are_tables_a3_to_a5_entry_by_entry() {
     assert_eq!(pathsnap_control::controller::DEFAULT_GRID, (4, 5, 4));
     assert_eq!(t4.snap.f_h_t, 80.0);
 }
+
+#[test]
+fn the_transition_start_matches_the_path_controller_on_a_turning_path() {
+    // (4.47)-(4.49): at t0 the trajectory controller's virtual input (4.44) equals the path
+    // controller's (3.38)/(4.4), here inside an arc whose orientation turns with the tangent
+    // (alpha != 0, B_dot y_dot, omega_D and its theta*_ddot term all non-zero), with the
+    // external wrench fed back and without; the TCP turning off the path's orientation.
+    let path = arc(true);
+    let p = Preset::PathSwitch.params();
+    let (y, v, a, _) = inside_arc();
+    let q_t = UnitQuaternion::from_euler_angles(0.05, -0.08, 0.1) * path.sample(RADIUS * 60f64.to_radians()).rot;
+    let omega = Vector3::new(0.1, -0.2, 0.3);
+    let st = path_state(&path, &y, &v, &q_t, None);
+    let end = pathsnap_control::boundary::end_boundary(&path, 0.1, &p);
+    for (f_t, f_r) in [
+        (Vector3::zeros(), Vector3::zeros()),
+        (Vector3::new(4.0, -6.0, 9.0), Vector3::new(0.5, 0.2, -0.4)),
+    ] {
+        let (vt, vw) = virtual_input(&st, &p, &omega, &f_t, &f_r, false, path.length(), None);
+        let xdd = nalgebra::Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0);
+        let start =
+            pathsnap_control::boundary::start_boundary(&path, &st, &p, &y, &v, &q_t, &omega, &xdd, &f_t, &f_r, None);
+        for shape in [
+            pathsnap_control::transition::Shape::Quintic,
+            pathsnap_control::transition::Shape::JerkMatched,
+        ] {
+            let traj = pathsnap_control::transition::Transition::plan(0.0, 4.0, &start, &end, shape);
+            let (v_ttc, _) =
+                pathsnap_control::boundary::tracking_input(&traj, 0.0, &p, &y, &v, &q_t, &omega, &f_t, &f_r);
+            let dt = (v_ttc.fixed_rows::<3>(0) - vt).norm();
+            let dw = (v_ttc.fixed_rows::<3>(3) - vw).norm();
+            println!(
+                "|f| {:.1} N, {shape:?}: |v_ttc - v_pfc| {dt:.1e} m/s^2, {dw:.1e} rad/s^2",
+                f_t.norm()
+            );
+            assert!(
+                dt < 1e-9 && dw < 1e-9,
+                "{shape:?}, |f| {}: {dt:e} m/s^2, {dw:e} rad/s^2",
+                f_t.norm()
+            );
+        }
+    }
+}
