@@ -9,9 +9,15 @@
 #   scripts/mutants.sh control/src/transition.rs control/src/nullspace.rs
 #                                           # only the mutants of these files
 #
-# Extra cargo-mutants options go after `--` (e.g. `-- --jobs 2 --timeout 120`). Results land
-# in mutants.out/ (caught.txt, missed.txt, unviable.txt, timeout.txt); the summary line is the
-# score. Requires `cargo install cargo-mutants --locked`.
+# Everything after `--` goes to cargo-mutants as it is, including its own `--` before the
+# arguments of `cargo test`. On a small machine, mutate in place (the tree's built target is
+# reused instead of a copy built from scratch; do not edit the tree meanwhile) and judge the
+# mutants by the fast tests:
+#
+#   scripts/mutants.sh control/src/observer.rs -- --in-place --timeout 60 -- --lib --test equations
+#
+# Results land in mutants.out/ (caught.txt, missed.txt, unviable.txt, timeout.txt); the last
+# line of the output is the score. Requires `cargo install cargo-mutants --locked`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -34,11 +40,24 @@ while [ $# -gt 0 ]; do
     esac
 done
 
-# The packages' own tests (unit, integration, property) judge each mutant; the workspace's
-# end-to-end tests are left out to keep a mutant's test run in seconds.
-args=(--package pathsnap-control --package pathsnap-models --test-package pathsnap-control
-      --test-package pathsnap-models)
+# Mutants of the given files (all of control/ and models/ without files), judged by the tests
+# of the packages they belong to; the workspace's end-to-end tests are left out to keep a
+# mutant's test run short.
+packages=()
 if [ ${#files[@]} -eq 0 ]; then
     files=(--file 'control/src/**/*.rs' --file 'models/src/**/*.rs')
+    packages=(pathsnap-control pathsnap-models)
+else
+    for ((i = 1; i < ${#files[@]}; i += 2)); do
+        case "${files[$i]}" in
+            control/src/*) packages+=(pathsnap-control) ;;
+            models/src/*) packages+=(pathsnap-models) ;;
+            *) echo "error: ${files[$i]}: not under control/src or models/src" >&2; exit 2 ;;
+        esac
+    done
 fi
+args=()
+for p in $(printf '%s\n' "${packages[@]}" | sort -u); do
+    args+=(--package "$p" --test-package "$p")
+done
 exec cargo mutants "${args[@]}" "${files[@]}" "${extra[@]}"
