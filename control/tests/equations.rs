@@ -624,3 +624,84 @@ fn the_transition_start_matches_the_path_controller_on_a_turning_path() {
         }
     }
 }
+
+#[test]
+fn the_nullspace_input_is_3_43_plus_the_barrier() {
+    // v_n = -D_n qd - K_n (q - q0) (3.43), plus tau_kn(q) (3.45) for the combined law; by hand.
+    use pathsnap_control::nullspace::nullspace_input;
+    use pathsnap_control::params::NullspaceKind;
+    let base = Preset::SnapIn.params().nullspace;
+    let (q_min, q_max) = (V7::from_element(-2.0), V7::from_element(2.0));
+    let q = V7::from([0.3, -0.5, 1.9, 0.0, -1.95, 0.7, -0.1]);
+    let qd = V7::from([0.2, -0.1, 0.05, 0.4, -0.3, 0.0, 0.1]);
+    let q0 = V7::from([0.1, 0.2, -0.3, 0.0, 0.5, 0.4, -0.2]);
+    let (kp, dn) = (base.k_pd, base.damping);
+    let pd = V7::from_fn(|i, _| -dn * qd[i] - kp * (q[i] - q0[i]));
+    for (kind, want) in [
+        (NullspaceKind::Pd, pd),
+        (NullspaceKind::Barrier, -dn * qd + barrier(&q, &q_min, &q_max, &base)),
+        (NullspaceKind::PdAndBarrier, pd + barrier(&q, &q_min, &q_max, &base)),
+    ] {
+        let p = NullspaceParams { kind, ..base };
+        let got = nullspace_input(&q, &qd, &q0, &q_min, &q_max, &p);
+        assert!(
+            (got - want).amax() < 1e-12,
+            "{kind:?}: {:?} vs {:?}",
+            got.as_slice(),
+            want.as_slice()
+        );
+    }
+    // Joints 3 and 5 are within the barrier's reach (0.8 rad) of a limit: the barrier acts.
+    assert!(barrier(&q, &q_min, &q_max, &base).amax() > 1.0);
+}
+
+#[test]
+fn the_observer_is_a_first_order_lag_with_time_constant_one_over_k_o() {
+    // (4.26): tau_e_est_dot = K_O (tau_e - tau_e_est). A step of tau_e at rest (M, g constant,
+    // C = 0): the exact discretisation gives tau_e (1 - e^{-K_O t}) at every sample.
+    let m = SMatrix::<f64, 2, 2>::new(2.0, 0.3, 0.3, 0.5);
+    let g = SVector::<f64, 2>::new(4.0, -1.0);
+    let tau_e = SVector::<f64, 2>::new(3.0, -2.0);
+    let (gain, dt) = (25.0, 1e-3);
+    let mut obs = ObserverState::<2>::new();
+    let zero = SVector::<f64, 2>::zeros();
+    let mut worst = 0.0f64;
+    // Held at rest by tau = g - tau_e: the momentum stays zero.
+    obs.update(gain, dt, &m, &SMatrix::zeros(), &g, &zero, &(g - tau_e));
+    for k in 1..=200 {
+        let est = obs.update(gain, dt, &m, &SMatrix::zeros(), &g, &zero, &(g - tau_e));
+        let want = tau_e * (1.0 - (-gain * k as f64 * dt).exp());
+        worst = worst.max((est - want).amax());
+    }
+    println!("worst deviation from tau_e (1 - exp(-K_O t)): {worst:.1e} Nm");
+    assert!(worst < 1e-12, "{worst:e}");
+}
+
+#[test]
+fn a_calibrated_bias_is_removed_from_later_estimates() {
+    // MomentumObserver::calibrate_bias at rest takes the estimate as a constant model error;
+    // later estimates are the change from it.
+    use pathsnap_control::observer::MomentumObserver;
+    let m = SMatrix::<f64, 2, 2>::new(2.0, 0.3, 0.3, 0.5);
+    let g = SVector::<f64, 2>::new(4.0, -1.0);
+    let zero = SVector::<f64, 2>::zeros();
+    let (bias, push) = (SVector::<f64, 2>::new(1.5, 0.7), SVector::<f64, 2>::new(-2.0, 3.0));
+    let mut o = MomentumObserver::<2>::new(25.0);
+    let mut est = zero;
+    for _ in 0..1000 {
+        est = o.update(1e-3, &m, &SMatrix::zeros(), &g, &zero, &(g - bias));
+    }
+    assert!((est - bias).amax() < 1e-9, "{:?}", est.as_slice());
+    o.calibrate_bias();
+    for _ in 0..1000 {
+        est = o.update(1e-3, &m, &SMatrix::zeros(), &g, &zero, &(g - bias - push));
+    }
+    assert!(
+        (est - push).amax() < 1e-9,
+        "{:?} vs {:?}",
+        est.as_slice(),
+        push.as_slice()
+    );
+    o.reset();
+    assert_eq!(o.state, ObserverState::new());
+}
