@@ -508,6 +508,10 @@ fn overlapping_tubes_attract_within_the_single_path_bound() {
                 .expect("step");
                 let s = c.signals();
                 let total = s.paths[0].attraction_t + s.paths[1].attraction_t;
+                // At rest without feedback the translational input is the springs' pull over
+                // the virtual mass: within the summed magnitudes.
+                let pull = params.impedance.mass[1] * Vector3::new(s.v[0], s.v[1], s.v[2]).norm();
+                assert!(pull <= total * (1.0 + 1e-9) + 1e-9, "{pull} N > {total} N");
                 if total > worst.0 {
                     worst = (total, a / d0, b / d0, same_side);
                 }
@@ -704,4 +708,160 @@ fn a_calibrated_bias_is_removed_from_later_estimates() {
     );
     o.reset();
     assert_eq!(o.state, ObserverState::new());
+}
+
+#[test]
+fn beta_dot_matches_finite_differences_where_the_parametrisation_is_not_arc_length() {
+    // (3.13), (3.16): on the chord-length spline sigma' . sigma'' != 0, so alpha_dot has the
+    // term -2 alpha (sigma' . sigma'') theta*_dot / |sigma'|^2. At the point of the spline where
+    // that is largest, the TCP at alpha = 0.5 on the normal: B_dot y_dot against central
+    // differences of B y_dot at a fixed y_dot (the first row is the derivative of beta e_par).
+    let path = spline(false);
+    let q = UnitQuaternion::identity();
+    let (lo, hi) = path.domain();
+    let th = (1..400)
+        .map(|k| lo + (hi - lo) * k as f64 / 400.0)
+        .max_by(|a, b| {
+            let f = |t: f64| {
+                let s = path.sample(t);
+                (s.d1.dot(&s.d2) / s.d1.norm_squared()).abs()
+            };
+            f(*a).total_cmp(&f(*b))
+        })
+        .expect("theta");
+    let s = path.sample(th);
+    let n2 = s.d2 - s.e_par * s.e_par.dot(&s.d2);
+    let n = n2.normalize();
+    let y0 = s.pos + 0.5 * s.d1.norm_squared() / n.dot(&s.d2) * n;
+    let v = 0.3 * s.e_par + 0.1 * n;
+    let st = path_state(&path, &y0, &v, &q, None);
+    assert!(
+        (st.projection.alpha - 0.5).abs() < 1e-6,
+        "alpha {}",
+        st.projection.alpha
+    );
+    let h = 2e-5;
+    // B(t) y_dot(0) with y moving at v: the time derivative is B_dot y_dot.
+    let b_ydot = |t: f64| {
+        let (y, _) = motion(&y0, &v, &Vector3::zeros(), t);
+        path_state(&path, &y, &v, &q, Some(st.projection.theta)).xi_dot
+    };
+    let fd = (b_ydot(h) - b_ydot(-h)) / (2.0 * h);
+    let err = (fd - st.bdot_ydot).norm();
+    let term = 2.0 * st.projection.alpha * s.d1.dot(&s.d2) * st.theta_dot / s.d1.norm_squared();
+    println!(
+        "|sigma'.sigma''|/|sigma'|^2 = {:.3}: |B_dot y_dot - fd| {err:.2e} (the -2 alpha ... term: {:.3} in alpha_dot)",
+        (s.d1.dot(&s.d2) / s.d1.norm_squared()).abs(),
+        term.abs()
+    );
+    assert!(term.abs() > 0.05, "the case must exercise the term: {term}");
+    assert!(err < 5e-6, "|B_dot y_dot - fd| = {err:.3e}");
+}
+
+#[test]
+fn the_feedback_force_maps_to_path_coordinates_by_the_transpose() {
+    // (3.37): f_hat = (J_hat^+)^T tau = B^-T f, the adjoint of v_t = B^-1 v_xi:
+    // f_hat . x = f . (B^-1 x) for every x; inside the arc (beta = 4/3).
+    let (y, v, _, _) = inside_arc();
+    let st = path_state(&arc(false), &y, &v, &UnitQuaternion::identity(), None);
+    let f = Vector3::new(3.0, -4.0, 2.5);
+    for x in [Vector3::x(), Vector3::y(), Vector3::z(), Vector3::new(0.3, -1.2, 0.7)] {
+        let (a, b) = (st.b_inv_t(&f).dot(&x), f.dot(&st.b_inv(&x)));
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+    // B^-1 inverts B: B (B^-1 x) = x with B = [beta e_par^T; e_perp^T; e_bin^T].
+    let s = &st.sample;
+    let x = Vector3::new(0.3, -1.2, 0.7);
+    let w = st.b_inv(&x);
+    let bw = Vector3::new(st.beta * s.e_par.dot(&w), s.e_perp.dot(&w), s.e_bin.dot(&w));
+    assert!((bw - x).norm() < 1e-12, "{bw}");
+}
+
+#[test]
+fn closed_paths_take_the_tangential_error_the_short_way_round() {
+    // On a closed path of length L the tangential error lies in [-L/2, L/2): set point and
+    // TCP either side of the seam are close, not L apart.
+    use pathsnap_control::path_coordinates::path_error;
+    let path = Path::new(PathSpec::Arc {
+        name: "circle".into(),
+        center: CENTER,
+        axis: [0.0, 0.0, 1.0],
+        start: [CENTER[0] + RADIUS, CENTER[1], CENTER[2]],
+        sweep_deg: 360.0,
+        orientation: OrientationSpec::EulerZyzDeg([0.0, 180.0, 0.0]),
+        orientation_mode: ArcOrientation::Fixed,
+    })
+    .expect("circle");
+    let l = path.length();
+    let q = UnitQuaternion::identity();
+    for (at, set, want) in [
+        (0.02, l - 0.03, 0.05),
+        (l - 0.01, 0.04, -0.05),
+        (0.3, 0.1, 0.2),
+        (0.1, 0.1 + 0.6 * l, -0.6 * l + l),
+    ] {
+        let y = path.sample(at).pos + Vector3::new(0.0, 0.0, 0.01);
+        let st = path_state(&path, &y, &Vector3::zeros(), &q, None);
+        let e = path_error(&st, &Vector3::new(0.0, 0.0, 0.0), Some(set), true, l);
+        assert!((e[0] - want).abs() < 1e-9, "xi_par {at}, set {set}: {} vs {want}", e[0]);
+        assert!((e[2] - 0.01).abs() < 1e-12 && e[1].abs() < 1e-12, "{e}");
+        // Open, the same numbers give the plain difference.
+        let open = path_error(&st, &Vector3::zeros(), Some(set), false, l);
+        assert!((open[0] - (st.xi[0] - set)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn beyond_an_open_end_the_path_continues_along_its_tangent() {
+    // The control coordinates beyond an open end: xi_par = L + the distance past the end
+    // along the end tangent, the transversal ones in the end's frame, xi_dot their time
+    // derivatives (central differences), alpha = 0 and no B_dot feed-forward.
+    let path = arc(false);
+    let end = path.sample(path.length());
+    let q = UnitQuaternion::identity();
+    let y0 = end.pos + 0.05 * end.e_par + 0.02 * end.e_perp - 0.01 * end.e_bin;
+    let v = Vector3::new(0.1, -0.2, 0.05);
+    let st = path_state(&path, &y0, &v, &q, None);
+    assert_eq!(st.projection.clamped_at_end, Some(true));
+    let want = Vector3::new(path.length() + 0.05, 0.02, -0.01);
+    assert!((st.xi - want).norm() < 1e-12, "{} vs {want}", st.xi);
+    let h = 1e-5;
+    let xi = |t: f64| path_state(&path, &(y0 + v * t), &v, &q, Some(st.projection.theta)).xi;
+    let fd = (xi(h) - xi(-h)) / (2.0 * h);
+    assert!((fd - st.xi_dot).norm() < 1e-9, "{} vs {fd}", st.xi_dot);
+    assert_eq!((st.projection.alpha, st.beta), (0.0, 1.0));
+    assert_eq!(st.bdot_ydot, Vector3::zeros());
+}
+
+#[test]
+fn at_the_beta_limit_beta_is_held_and_so_is_its_feed_forward() {
+    // Near the centre of curvature (alpha -> 1) beta is limited to BETA_MAX; B is then
+    // [BETA_MAX e_par; e_perp; e_bin] with a constant beta. 1 mm from the arc's centre:
+    // alpha = 0.995.
+    use pathsnap_control::path_coordinates::BETA_MAX;
+    let path = arc(false);
+    let q = UnitQuaternion::identity();
+    let phi = 60f64.to_radians();
+    let y0 = Vector3::from(CENTER) + 0.001 * Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let v = Vector3::new(-0.01 * phi.sin(), 0.01 * phi.cos(), 0.0) + Vector3::new(0.0, 0.0, 0.02);
+    let st = path_state(&path, &y0, &v, &q, None);
+    assert!(
+        st.projection.alpha > 1.0 - 1.0 / BETA_MAX,
+        "alpha {}",
+        st.projection.alpha
+    );
+    assert!((st.beta - BETA_MAX).abs() < 1e-9, "beta {}", st.beta);
+    // Held beta: B_dot y_dot = theta*_dot [beta de_par; de_perp; de_bin] y_dot with
+    // theta*_dot = beta e_par . y_dot / |sigma'| (by hand; no beta_dot = beta^2 alpha_dot term,
+    // which here would be of the order of BETA_MAX^2).
+    let sm = &st.sample;
+    let theta_dot = BETA_MAX * sm.e_par.dot(&v) / sm.d1.norm();
+    let want = theta_dot * Vector3::new(BETA_MAX * sm.de_par.dot(&v), sm.de_perp.dot(&v), sm.de_bin.dot(&v));
+    let err = (st.bdot_ydot - want).norm();
+    println!(
+        "at alpha {:.4}: |B_dot y_dot - by hand| {err:.2e} (|B_dot y_dot| {:.3})",
+        st.projection.alpha,
+        want.norm()
+    );
+    assert!(err < 1e-9 * (1.0 + want.norm()), "|B_dot y_dot - by hand| = {err:.3e}");
 }
