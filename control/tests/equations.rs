@@ -484,8 +484,12 @@ fn overlapping_tubes_attract_within_the_single_path_bound() {
     let axis = rot * Vector3::z();
     let u = rot * Vector3::x();
     let v = rot * Vector3::y();
+    // The paths' orientation 0.02 rad off the TCP's: the rotational springs pull too.
+    let rot_d = UnitQuaternion::from_scaled_axis(0.02 * u) * rot;
+    let eps = pathsnap_control::rotation::quat_error(&rot, &rot_d).norm();
     let params = Preset::SnapIn.params();
     let (k, d0) = (params.impedance.k_transversal(), params.snap.d0_t);
+    let k_r = params.impedance.stiffness[3];
     let bound = k * d0;
     let mut worst = (0.0f64, 0.0, 0.0, false);
     for same_side in [true, false] {
@@ -494,7 +498,7 @@ fn overlapping_tubes_attract_within_the_single_path_bound() {
                 let (a, b) = (0.1 * i as f64 * d0, 0.1 * j as f64 * d0);
                 let off_b = if same_side { b * u } else { b * v };
                 let line = |name: &str, off: Vector3<f64>| {
-                    Path::line(name, p0 + off - 0.1 * axis, p0 + off + 0.1 * axis, rot).expect("line")
+                    Path::line(name, p0 + off - 0.1 * axis, p0 + off + 0.1 * axis, rot_d).expect("line")
                 };
                 let paths = vec![line("a", a * u), line("b", off_b)];
                 let mut c =
@@ -512,6 +516,10 @@ fn overlapping_tubes_attract_within_the_single_path_bound() {
                 // the virtual mass: within the summed magnitudes.
                 let pull = params.impedance.mass[1] * Vector3::new(s.v[0], s.v[1], s.v[2]).norm();
                 assert!(pull <= total * (1.0 + 1e-9) + 1e-9, "{pull} N > {total} N");
+                // Both paths have the same orientation: the rotational pull is (sum of the
+                // applied weights) K_r eps <= K_r eps.
+                let turn = params.impedance.mass[3] * Vector3::new(s.v[3], s.v[4], s.v[5]).norm();
+                assert!(turn <= k_r * eps * (1.0 + 1e-9), "{turn} > K_r eps = {}", k_r * eps);
                 if total > worst.0 {
                     worst = (total, a / d0, b / d0, same_side);
                 }
@@ -527,8 +535,8 @@ fn overlapping_tubes_attract_within_the_single_path_bound() {
         worst.3
     );
     assert!(worst.0 <= bound * (1.0 + 1e-9), "{} N > k_perp d0 = {bound} N", worst.0);
-    // The grid reaches the worst case: both tubes at d0 on the same side, mu_t = 0.5 each
-    // (times mu_r(0) = 0.9933 with the min combination).
+    // The grid reaches the worst case: both tubes at d0, mu_t = 0.5 each (the min
+    // combination with mu_r(0.01) = 0.993).
     assert!(worst.0 > 0.99 * bound, "{}", worst.0);
 }
 
@@ -802,9 +810,10 @@ fn closed_paths_take_the_tangential_error_the_short_way_round() {
     ] {
         let y = path.sample(at).pos + Vector3::new(0.0, 0.0, 0.01);
         let st = path_state(&path, &y, &Vector3::zeros(), &q, None);
-        let e = path_error(&st, &Vector3::new(0.0, 0.0, 0.0), Some(set), true, l);
+        let xi_d = Vector3::new(0.7, 0.004, -0.003);
+        let e = path_error(&st, &xi_d, Some(set), true, l);
         assert!((e[0] - want).abs() < 1e-9, "xi_par {at}, set {set}: {} vs {want}", e[0]);
-        assert!((e[2] - 0.01).abs() < 1e-12 && e[1].abs() < 1e-12, "{e}");
+        assert!((e[2] - 0.013).abs() < 1e-12 && (e[1] + 0.004).abs() < 1e-12, "{e}");
         // Open, the same numbers give the plain difference.
         let open = path_error(&st, &Vector3::zeros(), Some(set), false, l);
         assert!((open[0] - (st.xi[0] - set)).abs() < 1e-12);
@@ -843,7 +852,10 @@ fn at_the_beta_limit_beta_is_held_and_so_is_its_feed_forward() {
     let q = UnitQuaternion::identity();
     let phi = 60f64.to_radians();
     let y0 = Vector3::from(CENTER) + 0.001 * Vector3::new(phi.cos(), phi.sin(), 0.0);
-    let v = Vector3::new(-0.01 * phi.sin(), 0.01 * phi.cos(), 0.0) + Vector3::new(0.0, 0.0, 0.02);
+    // Along the arc, outward (alpha_dot != 0) and up.
+    let v = Vector3::new(-0.01 * phi.sin(), 0.01 * phi.cos(), 0.0)
+        + 0.01 * Vector3::new(phi.cos(), phi.sin(), 0.0)
+        + Vector3::new(0.0, 0.0, 0.02);
     let st = path_state(&path, &y0, &v, &q, None);
     assert!(
         st.projection.alpha > 1.0 - 1.0 / BETA_MAX,
