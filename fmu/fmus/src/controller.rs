@@ -13,6 +13,7 @@
 //! | `tasks` | fixed parameter | String | tasks JSON file (absolute, or relative to the FMU's resources directory); inline JSON if it starts with `{`; empty (default) = the bundled `tasks_drilling.json` |
 //! | `preset` | tunable parameter | String | `teach_in`, `snap_in` (default), `path_switch` (thesis Tables A.3-A.5), or a `.json` file of `ControllerParams` (resolved like `tasks`, e.g. `presets/path_switch.json`) |
 //! | `inertia_set`, `tool` | fixed parameter | String | the controller's own robot model (`lbrstack_cad`/`drake_menagerie`, `drill`/`none`) |
+//! | `identified_model` | fixed parameter | String | an identified model (the JSON `pathsnap identify` writes) installed at initialisation: inline JSON if it starts with `{`, else a file (absolute; relative: the working directory, then the resources directory); empty (default) = the nominal model |
 //! | `n_paths` | calculated parameter | Integer | number of task paths |
 //! | `tau_ext_feedback`, `torque_saturation` | tunable parameter | Boolean | always override the preset (false, true) |
 //! | `k_par`, `k_t`, `k_r`, `d_par`, `d_t`, `d_r`, `snap_d0_t`, `snap_c_t`, `snap_d0_r`, `snap_c_r`, `switch_b_th`, `switch_eps_f`, `switch_eps_d`, `observer_gain` | tunable parameter | Real | gains; a negative value (the default, -1) keeps the preset's value |
@@ -44,12 +45,21 @@
 //! at least 2 paths; an error is `fmi2Error` naming the value and the bound) and act from the next
 //! tick on; a tunable gain is validated through `Controller::set_params` when set. Fixed
 //! parameters are checked at `fmi2ExitInitializationMode` (missing or malformed tasks file,
-//! unknown preset, more than `N` paths, ...): `fmi2Error`, logged with the reason.
+//! unknown preset, more than `N` paths, an identified model that is not JSON, of another
+//! robot or with the wrong number of parameters, ...): `fmi2Error`, logged with the reason.
+//!
+//! `identified_model` is fixed, not tunable: installing it replaces the gravity torque and the
+//! tool's load data at once, a torque step of the size of the model error (not bumpless), and
+//! the identification is a property of the robot and its tool, measured before a run. Its
+//! tool mass and centre of mass replace the tool's (rotational inertia scaled with the mass)
+//! and its base gravity parameters replace the model's `g(q)`
+//! ([`pathsnap_sim::IdentifiedModel::install`], as the scenario function `identify_load`
+//! installs them).
 //!
 //! FMU state payload (little-endian, [`pathsnap_fmu::StateWriter`]), version
 //! [`STATE_VERSION`]: `u32` version, every parameter, the inputs, the phase, the start time,
 //! and if the controller exists a CBOR blob (`u64` length + bytes) with the resolved tasks
-//! JSON, the preset's parameters, the mode of the last tick and the complete
+//! JSON, the identified model's JSON (if any), the preset's parameters, the mode of the last tick and the complete
 //! [`ControllerSnapshot`] (observer, Path Switch beliefs and transition, time, signals), so a
 //! restore -- also into a fresh instance, independent of the tasks file on disk -- continues
 //! bit for bit.
@@ -76,7 +86,10 @@ const N: usize = IIWA_DOF;
 pub const TICK: f64 = 1e-3;
 
 /// Version of the model payload in the FMU state.
-pub const STATE_VERSION: u32 = 1;
+pub const STATE_VERSION: u32 = 2;
+
+/// The oldest payload version this binary restores (version 1: no `identified_model`).
+pub const OLDEST_STATE_VERSION: u32 = 1;
 
 /// Number of path slots of the `mu[..]` and `belief[..]` outputs (the most paths a tasks file
 /// may hold).
@@ -283,6 +296,7 @@ enum Slot {
     Preset,
     InertiaSet,
     Tool,
+    IdentifiedModel,
     NPaths,
     TauExtFeedback,
     TorqueSaturation,
@@ -353,6 +367,17 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .fixed_parameter(d.tool.as_str())
             .description("Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)"),
         Slot::Tool,
+    );
+    b.add(
+        Variable::string("identified_model")
+            .fixed_parameter(d.identified_model.as_str())
+            .description(
+                "Identified model installed at initialisation (the JSON `pathsnap identify` writes: tool load data \
+                 and base gravity parameters): inline JSON if it starts with '{', else a file, absolute or relative \
+                 (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
+                 model",
+            ),
+        Slot::IdentifiedModel,
     );
     b.add(
         Variable::integer("n_paths")
@@ -550,6 +575,7 @@ struct Params {
     preset: String,
     inertia_set: String,
     tool: String,
+    identified_model: String,
     tau_ext_feedback: bool,
     torque_saturation: bool,
     gains: [f64; GAINS.len()],
@@ -565,6 +591,7 @@ impl Default for Params {
             preset: DEFAULT_PRESET.name().to_string(),
             inertia_set: InertiaSet::default().name().to_string(),
             tool: ToolKind::default().name().to_string(),
+            identified_model: String::new(),
             tau_ext_feedback: false,
             torque_saturation: true,
             gains: [-1.0; GAINS.len()],
@@ -621,10 +648,11 @@ impl Params {
             .bool(self.torque_saturation)
             .f64s(&self.gains)
             .i32(self.mode)
-            .i32(self.follow_path);
+            .i32(self.follow_path)
+            .str(&self.identified_model);
     }
 
-    fn read(r: &mut StateReader<'_>) -> Result<Params, FmuError> {
+    fn read(r: &mut StateReader<'_>, version: u32) -> Result<Params, FmuError> {
         Ok(Params {
             tasks: r.string()?,
             preset: r.string()?,
@@ -635,6 +663,7 @@ impl Params {
             gains: fixed(r, "gains")?,
             mode: r.i32()?,
             follow_path: r.i32()?,
+            identified_model: if version >= 2 { r.string()? } else { String::new() },
         })
     }
 }
@@ -679,6 +708,75 @@ fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String),
     }
 }
 
+/// The `identified_model` JSON text and where it came from (`None`: empty, the nominal model).
+/// A relative path is looked up in the working directory `cwd`, then in `resources`.
+fn load_identified_model(
+    value: &str,
+    cwd: Option<&Path>,
+    resources: Option<&Path>,
+) -> Result<Option<(String, String)>, FmuError> {
+    let v = value.trim();
+    if v.is_empty() {
+        return Ok(None);
+    }
+    if v.starts_with('{') {
+        return Ok(Some((v.to_string(), "inline JSON".to_string())));
+    }
+    let p = Path::new(v);
+    let mut looked = Vec::new();
+    let candidates: Vec<PathBuf> = if p.is_absolute() {
+        vec![p.to_path_buf()]
+    } else {
+        cwd.iter().chain(resources.iter()).map(|d| d.join(p)).collect()
+    };
+    for c in &candidates {
+        match std::fs::read_to_string(c) {
+            Ok(text) => return Ok(Some((text, c.display().to_string()))),
+            Err(e) => looked.push(format!("{}: {e}", c.display())),
+        }
+    }
+    if looked.is_empty() {
+        looked.push("no working directory and no resources directory to resolve a relative path".into());
+    }
+    Err(FmuError::new(format!(
+        "parameter 'identified_model': cannot read \"{v}\" (a relative path is looked up in the working \
+         directory, then in the FMU's resources directory): {}",
+        looked.join("; ")
+    )))
+}
+
+/// Parses an identified model (the JSON `pathsnap identify` writes; its `report` is ignored)
+/// and installs it in `ctrl`: the tool's load data and the base gravity parameters.
+pub fn install_identified_model(ctrl: &mut Controller<N>, json: &str, source: &str) -> Result<(), FmuError> {
+    let bad = |what: String| FmuError::new(format!("parameter 'identified_model' ({source}): {what}"));
+    let mut v: serde_json::Value = serde_json::from_str(json).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let Some(obj) = v.as_object_mut() else {
+        return Err(bad(
+            "not a JSON object (expected the output of `pathsnap identify`)".into()
+        ));
+    };
+    obj.remove("report");
+    let model: pathsnap_sim::IdentifiedModel = serde_json::from_value(v).map_err(|e| {
+        bad(format!(
+            "not an identified model (fields format, tool_mass, tool_cog, base_names, base_params): {e}"
+        ))
+    })?;
+    if !(model.tool_mass.is_finite() && model.tool_mass > 0.0) || model.tool_cog.iter().any(|c| !c.is_finite()) {
+        return Err(bad(format!(
+            "tool_mass {} kg, tool_cog {:?} m (allowed: a finite mass > 0 and a finite centre of mass)",
+            model.tool_mass, model.tool_cog
+        )));
+    }
+    if ctrl.model().tool().inertia.is_none() {
+        return Err(bad(
+            "the controller's model has no tool (parameter 'tool' = none), so no load data to install; \
+             identified models are for tool = drill"
+                .into(),
+        ));
+    }
+    model.install(ctrl, true, true).map_err(|e| bad(e.to_string()))
+}
+
 /// The preset's parameters (a built-in name or a JSON file).
 fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams, FmuError> {
     let v = value.trim();
@@ -715,6 +813,8 @@ struct Sim {
     base: ControllerParams,
     tasks_json: String,
     tasks_source: String,
+    /// The installed identified model's JSON and where it came from.
+    identified: Option<(String, String)>,
     /// The mode of the last tick (None before the first).
     stepped: Option<Mode>,
     /// Path Switch events already logged.
@@ -725,7 +825,12 @@ impl Sim {
     fn build(params: &Params, resources: Option<&Path>) -> Result<Sim, FmuError> {
         let (tasks_json, tasks_source) = load_tasks(&params.tasks, resources)?;
         let base = load_preset(&params.preset, resources)?;
-        Sim::from_parts(params, params.mode()?, tasks_json, tasks_source, base)
+        let identified = load_identified_model(
+            &params.identified_model,
+            std::env::current_dir().ok().as_deref(),
+            resources,
+        )?;
+        Sim::from_parts(params, params.mode()?, tasks_json, tasks_source, identified, base)
     }
 
     fn from_parts(
@@ -733,6 +838,7 @@ impl Sim {
         mode: Mode,
         tasks_json: String,
         tasks_source: String,
+        identified: Option<(String, String)>,
         base: ControllerParams,
     ) -> Result<Sim, FmuError> {
         let paths = TaskFile::parse(&tasks_json)
@@ -744,7 +850,7 @@ impl Sim {
             )));
         }
         let model = params.model()?;
-        let ctrl = Controller::new(model, params.effective(&base), paths, mode).map_err(|e| {
+        let mut ctrl = Controller::new(model, params.effective(&base), paths, mode).map_err(|e| {
             FmuError::new(format!(
                 "controller ({}, mode {} = {}): {e}",
                 params.describe(),
@@ -752,11 +858,15 @@ impl Sim {
                 mode_name(mode)
             ))
         })?;
+        if let Some((json, source)) = &identified {
+            install_identified_model(&mut ctrl, json, source)?;
+        }
         Ok(Sim {
             ctrl,
             base,
             tasks_json,
             tasks_source,
+            identified,
             stepped: None,
             events_logged: 0,
         })
@@ -911,6 +1021,9 @@ impl Phase {
 struct SimPayload {
     tasks_json: String,
     tasks_source: String,
+    /// The identified model's JSON and source (absent in version 1).
+    #[serde(default)]
+    identified: Option<(String, String)>,
     base: ControllerParams,
     stepped: Option<Mode>,
     events_logged: u64,
@@ -1299,6 +1412,7 @@ impl FmuModel for ControllerFmu {
             Slot::Preset => p.preset.clone(),
             Slot::InertiaSet => p.inertia_set.clone(),
             Slot::Tool => p.tool.clone(),
+            Slot::IdentifiedModel => p.identified_model.clone(),
             s => return Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a String"))),
         })
     }
@@ -1314,6 +1428,7 @@ impl FmuModel for ControllerFmu {
             Slot::Tasks => p.tasks = value.to_string(),
             Slot::InertiaSet => p.inertia_set = value.to_string(),
             Slot::Tool => p.tool = value.to_string(),
+            Slot::IdentifiedModel => p.identified_model = value.to_string(),
             _ => return Err(not_settable(vr)),
         }
         self.parameter_changed();
@@ -1347,7 +1462,7 @@ impl FmuModel for ControllerFmu {
             self.logger.info(
                 pathsnap_fmu::logger::LOG_EVENTS,
                 &format!(
-                    "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {}/{}, \
+                    "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {}/{}{}, \
                      tau_ext_feedback {}, torque_saturation {}, {}",
                     names.len(),
                     sim.tasks_source,
@@ -1356,6 +1471,10 @@ impl FmuModel for ControllerFmu {
                     mode_name(sim.ctrl.mode()),
                     self.params.inertia_set,
                     self.params.tool,
+                    match &sim.identified {
+                        Some((_, source)) => format!(" with the identified model from {source}"),
+                        None => String::new(),
+                    },
                     p.tau_ext_feedback,
                     p.torque_saturation,
                     gains.join(", ")
@@ -1409,6 +1528,7 @@ impl FmuModel for ControllerFmu {
                 let payload = SimPayload {
                     tasks_json: sim.tasks_json.clone(),
                     tasks_source: sim.tasks_source.clone(),
+                    identified: sim.identified.clone(),
                     base: sim.base,
                     stepped: sim.stepped,
                     events_logged: sim.events_logged,
@@ -1426,12 +1546,13 @@ impl FmuModel for ControllerFmu {
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), FmuError> {
         let mut r = StateReader::new(bytes);
         let version = r.u32()?;
-        if version != STATE_VERSION {
+        if !(OLDEST_STATE_VERSION..=STATE_VERSION).contains(&version) {
             return Err(FmuError::new(format!(
-                "pathsnap_controller: FMU state payload version {version}, this binary reads {STATE_VERSION}"
+                "pathsnap_controller: FMU state payload version {version}, this binary reads \
+                 {OLDEST_STATE_VERSION} ..= {STATE_VERSION}"
             )));
         }
-        let params = Params::read(&mut r)?;
+        let params = Params::read(&mut r, version)?;
         let q = fixed::<N>(&mut r, "q")?;
         let dq = fixed::<N>(&mut r, "dq")?;
         let tau_ext = fixed::<N>(&mut r, "tau_ext")?;
@@ -1443,8 +1564,15 @@ impl FmuModel for ControllerFmu {
             r.finish()?;
             let p: SimPayload = ciborium::de::from_reader(blob)
                 .map_err(|e| FmuError::new(format!("FMU state: decoding the controller: {e}")))?;
-            let mut sim = Sim::from_parts(&params, p.controller.mode, p.tasks_json, p.tasks_source, p.base)
-                .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
+            let mut sim = Sim::from_parts(
+                &params,
+                p.controller.mode,
+                p.tasks_json,
+                p.tasks_source,
+                p.identified,
+                p.base,
+            )
+            .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
             sim.ctrl
                 .restore(&p.controller)
                 .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
