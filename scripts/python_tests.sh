@@ -45,4 +45,5 @@ PATHSNAP_FMU_DIR="$out" PATHSNAP_NATIVE_RUN="$bin/examples/native_plant_run" \
     PATHSNAP_NATIVE_COSIM="$bin/examples/native_cosim_run" \
     PATHSNAP_NATIVE_CELL="$bin/examples/native_cell_run" \
     PATHSNAP_RECORD_SCENARIO="$bin/examples/record_scenario" \
+    PATHSNAP_BIN="$bin/pathsnap" \
     "$VENV/bin/python" -m pytest -p no:cacheprovider tests/python "$@"

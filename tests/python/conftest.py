@@ -9,6 +9,7 @@ scripts/python_tests.sh builds everything and sets:
   runs it, its outputs as CSV);
 * PATHSNAP_RECORD_SCENARIO: the `record_scenario` example (a scenario run natively, recorded
   for replay through the plant and controller FMUs).
+* PATHSNAP_BIN: the `pathsnap` binary (e.g. `pathsnap identify`).
 """
 
 import importlib.util
@@ -55,6 +56,11 @@ def cell_fmu(fmu_dir: Path) -> str:
     path = fmu_dir / "pathsnap_cell.fmu"
     assert path.is_file(), f"{path} missing (did `pathsnap fmu` run?)"
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def pathsnap_bin() -> Path:
+    return _required_path("PATHSNAP_BIN")
 
 
 @pytest.fixture(scope="session")

@@ -134,8 +134,10 @@ fn check_replayable(cell: &Cell) -> Result<(), String> {
     }
     if c.payload_identification || cell.controller().gravity_parameters().is_some() {
         return Err(
-            "the scenario identifies the load data (payload_identification); the controller FMU has no \
-             parameter for an identified model"
+            "the scenario identifies the load data (payload_identification): the replay starts at the \
+             scenario's first step and does not reproduce the identification's drive through its poses \
+             (to run the controller FMU on an identified model, give it the JSON of `pathsnap identify` \
+             as its parameter identified_model)"
                 .into(),
         );
     }
