@@ -366,6 +366,29 @@ fn a_script_failing_while_running_fails_that_step() {
     );
 }
 
+/// `payload_identification=true` works in the cell FMU: the identification runs inside
+/// `fmi2ExitInitializationMode` (before the scenario's first step, as in `pathsnap run`), the
+/// outputs equal the native run's bit for bit, and the expectations at rest that only hold
+/// with the identified model (0.2 mm, 0.001; without it 4 mm, 0.016) pass.
+#[test]
+fn payload_identification_runs_before_the_first_step_as_natively() {
+    let lib = Library::load();
+    let o = Outputs::new();
+    let s = CellSetup {
+        scenario: "scenarios/regression/payload_mass.rhai",
+        set: "identify=true",
+        seed: 0,
+    };
+    // The scenario holds the drill for 2 s, then checks the offset at rest.
+    let steps = 2010;
+    let rows = native(&s, Some(steps as u64 + 1));
+    let f = instance_logging(&lib, &o, &s, true);
+    assert_eq!(f.exit_init(), OK, "{}", f.log.dump());
+    assert_eq!(compare(&f, &o, &rows, Some(steps)), steps);
+    assert_eq!(f.get_integer(o.vr("expectations_failed")), 0, "{}", f.log.dump());
+    assert_eq!(f.terminate(), OK);
+}
+
 #[test]
 fn stepping_past_the_end_is_discarded_and_expectations_are_counted() {
     let lib = Library::load();
