@@ -180,3 +180,43 @@ fn stepping_the_plant_and_controller_fmus_allocates_nothing() {
     );
     assert_eq!(n, 0, "fmi2SetReal / fmi2DoStep / fmi2GetReal allocated {n} times");
 }
+
+/// With an identified model installed (the gravity torque from the base parameters, the
+/// tool's identified load data) the controller FMU's step allocates nothing either.
+#[test]
+fn the_controller_fmu_with_an_identified_model_allocates_nothing() {
+    use pathsnap_models::{iiwa14, BaseParameters, GravityParams, InertiaSet, ToolKind};
+    let nominal = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let truth = iiwa14(InertiaSet::DrakeMenagerie, ToolKind::Drill).expect("model");
+    let base = BaseParameters::of_model(&nominal);
+    let beta = base.project(&GravityParams::of_model(&truth));
+    let tool = truth.tool().inertia.expect("drill");
+    let json = serde_json::json!({
+        "format": pathsnap_sim::IDENTIFIED_MODEL_FORMAT,
+        "tool_mass": tool.mass * 1.25,
+        "tool_cog": [tool.com.x + 0.02, tool.com.y, tool.com.z],
+        "base_names": base.names(),
+        "base_params": beta.iter().copied().collect::<Vec<f64>>(),
+    })
+    .to_string();
+    let ctrl = Fmu::new(ModelSpec::of::<ControllerFmu>().expect("controller spec"));
+    ctrl.set_string("identified_model", &json);
+    ctrl.set_int("mode", 1);
+    ctrl.start();
+    let (q, dq, tau) = (ctrl.arr::<7>("q"), ctrl.arr::<7>("dq"), ctrl.arr::<7>("tau"));
+    let q0 = pathsnap_fmus::tasks::q_before_hole(0);
+    let mut sum = 0.0;
+    let n = allocations_during(|| {
+        for k in 0..2000 {
+            let t = k as f64 * TICK;
+            let qk: [f64; 7] = std::array::from_fn(|i| q0[i] + 0.05 * (t * (1.0 + i as f64)).sin());
+            let dqk: [f64; 7] = std::array::from_fn(|i| 0.05 * (1.0 + i as f64) * (t * (1.0 + i as f64)).cos());
+            ctrl.set(&q, &qk);
+            ctrl.set(&dq, &dqk);
+            ctrl.step(t);
+            sum += ctrl.get(&tau).iter().sum::<f64>();
+        }
+    });
+    assert!(sum.is_finite());
+    assert_eq!(n, 0, "2000 Snap-In steps with an identified model allocated {n} times");
+}
