@@ -1,11 +1,11 @@
 //! The belief system (4.32)-(4.38) with the winner-take-all update of Algorithm 1 (with the
-//! ERRATA fixes) and discrete-time integration that keeps every belief in [0, 1] and their sum
+//! fixes of docs/thesis.md) and discrete-time integration that keeps every belief in [0, 1] and their sum
 //! at 1.
 
 /// A belief equal to 1 within this tolerance counts as 1 (Algorithm 1, line 2).
 const ONE: f64 = 1.0 - 1e-12;
 
-/// Algorithm 1, `bdot = Omega(b, bhat_dot)`, with the ERRATA's fixes: the early return sets
+/// Algorithm 1, `bdot = Omega(b, bhat_dot)`, with the fixes of docs/thesis.md: the early return sets
 /// the *rates* to zero; a belief at zero is not decreased; the winner's rate is corrected so
 /// the rates sum to zero. Writes into `rates`. At most one rate is positive.
 pub fn winner_take_all(b: &[f64], bhat: &[f64], rates: &mut [f64]) {
@@ -71,7 +71,7 @@ impl Beliefs {
     }
 
     /// One update with desired rates `bhat` over `dt`: Algorithm 1, explicit Euler, then each
-    /// belief clamped to [0, 1] and the vector renormalised to sum 1 (ERRATA on (4.35)).
+    /// belief clamped to [0, 1] and the vector renormalised to sum 1 (docs/thesis.md on (4.35)).
     pub fn update(&mut self, dt: f64, bhat: &[f64]) {
         winner_take_all(&self.b, bhat, &mut self.rates);
         for (b, r) in self.b.iter_mut().zip(&self.rates) {

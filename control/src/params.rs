@@ -72,7 +72,7 @@ impl Impedance {
 }
 
 /// How the per-path translational and rotational weights combine into `mu_i` for coupled
-/// snapping (4.11). The thesis's (5.1) says `max`; the ERRATA settles on `min`.
+/// snapping (4.11). The thesis's (5.1) says `max`; pathsnap uses `min` (docs/thesis.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WeightCombination {
@@ -311,7 +311,7 @@ pub struct PathSwitchParams {
     /// Duration parameters `c_t` [s/m] and `c_r` [s] (4.71)-(4.72).
     pub c_t: f64,
     pub c_r: f64,
-    /// Shortest transition [s] ((4.74) goes to zero for a close target; ERRATA).
+    /// Shortest transition [s] ((4.74) goes to zero for a close target; docs/thesis.md).
     pub duration_floor: f64,
     /// Check by inverse kinematics that the target pose is reachable within the joint limits
     /// before starting a transition.

@@ -1,5 +1,5 @@
 //! Snap-In weighting factors: the sigmoid (4.5), the damping weight (4.10) and the per-path
-//! combination of translational and rotational weights (ERRATA on (5.1)).
+//! combination of translational and rotational weights (docs/thesis.md on (5.1)).
 
 use crate::params::WeightCombination;
 
@@ -51,7 +51,7 @@ mod tests {
         assert!(sigmoid_weight(0.0, 0.04, 2.5) > 0.99);
         assert!(sigmoid_weight(1.0, 0.04, 2.5) < 1e-20);
         assert_eq!(sigmoid_weight(f64::INFINITY, 0.04, 2.5), 0.0);
-        // ERRATA: mu = 0.95 at d/d0 = 1 - ln 19 / (2c): 0.041 for d0_r = 0.1, c = 2.5.
+        // docs/thesis.md: mu = 0.95 at d/d0 = 1 - ln 19 / (2c): 0.041 for d0_r = 0.1, c = 2.5.
         let d = distance_at_weight(0.95, 0.1, 2.5);
         assert!((d - 0.041).abs() < 5e-4, "{d}");
         assert!((sigmoid_weight(d, 0.1, 2.5) - 0.95).abs() < 1e-12);

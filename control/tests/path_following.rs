@@ -93,7 +93,7 @@ fn without_feedback_the_deflection_follows_the_apparent_inertia() {
     for _ in 0..4000 {
         l.step(w);
     }
-    // ERRATA: K e = M^d Lambda^-1 F at rest, i.e. e_perp = (M/K) e_perp . (J M^-1 J^T W)_t.
+    // docs/thesis.md: K e = M^d Lambda^-1 F at rest, i.e. e_perp = (M/K) e_perp . (J M^-1 J^T W)_t.
     let d = l.ctrl.data();
     let acc = pathsnap_control::controller::tcp_acceleration_of(d, &(d.jacobian.transpose() * w));
     let acc_t = Vector3::new(acc[0], acc[1], acc[2]);

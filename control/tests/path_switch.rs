@@ -173,7 +173,7 @@ fn parallel_paths() -> (Vec<Path>, Vector3<f64>, V7) {
 fn a_35_n_push_does_not_switch_and_60_n_switches_after_the_predicted_delay() {
     // With external-torque feedback the path impedance decouples the directions, so a sideways
     // push neither slides the TCP along its path nor needs a grip: the net force on the TCP is
-    // the push, as the ERRATA's prediction assumes. (Without feedback the apparent inertia
+    // the push, as the prediction of docs/thesis.md assumes. (Without feedback the apparent inertia
     // couples a sideways push into sliding along the path, and the operator's grip adds to the
     // force the observer sees; the scenarios model that with the operator's hand.)
     let (paths, side, q0) = parallel_paths();
@@ -188,7 +188,7 @@ fn a_35_n_push_does_not_switch_and_60_n_switches_after_the_predicted_delay() {
     let sw = l.ctrl.params().switch;
     let k_o = l.ctrl.params().observer.gain;
     let (delay, event) = push(&mut l, 3.0, |_| 60.0 * side).expect("60 N must switch");
-    // Prediction (ERRATA): bdot_w = eps_f (2 F_est(t) - S) / 2 while F_est > S/2, with the
+    // Prediction (docs/thesis.md): bdot_w = eps_f (2 F_est(t) - S) / 2 while F_est > S/2, with the
     // observer's estimate F_est(t) = F (1 - exp(-K_O (t - dt))) (one period of sampling delay).
     let (f, s) = (60.0, sw.f_h_t);
     let (mut b, mut t) = (0.0, 0.0);

@@ -115,7 +115,7 @@ pub fn params(preset: Preset, feedback: bool) -> ControllerParams {
     }
 }
 
-/// The reference drilling cell (`shared/reference/drilling_cell.md`): hole position, Euler
+/// The reference drilling cell (docs/cell.md): hole position, Euler
 /// angles (phi, theta, psi) [deg] of the drill orientation, and the joints 4 cm before the hole
 /// [deg].
 pub const CELL: [([f64; 3], [f64; 3], [f64; 7]); 3] = [
