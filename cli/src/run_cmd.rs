@@ -216,12 +216,22 @@ fn progress_bar() -> Option<pathsnap_scripting::ProgressFn> {
             b
         });
         b.set_message(format!(
-            "simulated {:.1} s in {:.1} s ({:.0}x real time)",
+            "simulated {:.1} s in {:.1} s ({}x real time)",
             p.sim_time_s,
             p.wall_time_s,
-            p.sim_time_s / p.wall_time_s
+            real_time_factor(p.sim_time_s / p.wall_time_s)
         ));
     }))
+}
+
+/// A real-time factor for people: whole numbers from 10x, two digits below (a paced live run
+/// at `--speed 0.25` is "0.25x", not "0x").
+fn real_time_factor(x: f64) -> String {
+    if x >= 10.0 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.2}")
+    }
 }
 
 fn default_out(scenario: &Path) -> PathBuf {
@@ -234,11 +244,11 @@ fn default_out(scenario: &Path) -> PathBuf {
 fn print_summary(r: &RunReport) {
     let s = &r.summary;
     outln!(
-        "{}: {:.2} s simulated in {:.2} s ({:.0}x real time), {} steps",
+        "{}: {:.2} s simulated in {:.2} s ({}x real time), {} steps",
         s.scenario,
         s.sim_time_s,
         s.wall_time_s,
-        s.real_time_factor,
+        real_time_factor(s.real_time_factor),
         s.steps
     );
     for p in &s.paths {
