@@ -7,21 +7,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Rotation3, SVector, Unit, Vector3};
 use pathsnap_models::urdf::{frames, iiwa14_urdf, iiwa14_visuals, link_radii, Geometry};
-use pathsnap_models::{forward_kinematics, iiwa14, Data, InertiaSet, ToolKind};
-
-/// SplitMix64: a small, seeded generator for the random joint angles.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use pathsnap_models::{forward_kinematics, iiwa14, Data, InertiaSet, ToolKind, UniformStream};
 
 type Pose = (Rotation3<f64>, Vector3<f64>);
 
@@ -72,7 +58,7 @@ fn urdf_fk(robot: &urdf_rs::Robot, q: &HashMap<String, f64>) -> HashMap<String, 
 
 #[test]
 fn urdf_forward_kinematics_matches_the_model_at_random_joint_angles() {
-    let mut rng = SplitMix(0x5eed);
+    let mut rng = UniformStream::new(0x5eed);
     let mut worst: f64 = 0.0;
     let mut worst_rot: f64 = 0.0;
     for tool in ToolKind::ALL {
