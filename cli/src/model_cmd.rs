@@ -12,7 +12,7 @@ type Joints = SVector<f64, IIWA_DOF>;
 
 #[derive(Args, Debug)]
 pub struct ModelArgs {
-    /// Joint positions [rad], 7 comma-separated numbers (`--q=-0.1,0.2,...` or `--q -0.1,0.2,...`).
+    /// Joint positions (rad), 7 comma-separated numbers (`--q=-0.1,0.2,...` or `--q -0.1,0.2,...`).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_joints, value_name = "Q1,..,Q7")]
     q: Joints,
     /// Joint velocities [rad/s] (default zero).

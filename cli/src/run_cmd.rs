@@ -23,7 +23,7 @@ use pathsnap_sim::recording::Precision;
 pub struct RunArgs {
     /// The scenario script.
     scenario: PathBuf,
-    /// Output directory for run.mcap and summary.json (default: out/<scenario stem>).
+    /// Output directory for run.mcap and summary.json (default: `out/<scenario stem>`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Override a setting (dotted path, e.g. switch.b_th=0.7, snap.c_t=4,
@@ -80,9 +80,9 @@ pub struct RunArgs {
     wait_for_client: bool,
 }
 
-/// Default `--max-sim-time` [s]: an hour of robot time (the thesis experiments take about a minute).
+/// Default `--max-sim-time` in seconds: an hour of robot time (the thesis experiments take about a minute).
 pub const DEFAULT_MAX_SIM_TIME: f64 = 3600.0;
-/// Default `--max-wall-time` [s]: ten minutes (the longest bundled scenario takes seconds).
+/// Default `--max-wall-time` in seconds: ten minutes (the longest bundled scenario takes seconds).
 pub const DEFAULT_MAX_WALL_TIME: f64 = 600.0;
 /// Default `--max-recording-mb`: 2 GB (an hour at every step is about 2.6 GB; use
 /// `--record-every`).

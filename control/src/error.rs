@@ -6,8 +6,11 @@ pub enum ControlError {
     /// A value outside its allowed range.
     #[error("invalid {field}: {value} (allowed: {allowed})")]
     Invalid {
+        /// The parameter's name (a dotted path such as `impedance.stiffness[1]`).
         field: String,
+        /// The value given.
         value: String,
+        /// What is allowed (a range or a set).
         allowed: String,
     },
     /// A tasks file could not be read as JSON.
@@ -19,6 +22,7 @@ pub enum ControlError {
 }
 
 impl ControlError {
+    /// An [`ControlError::Invalid`] naming `field`, its `value` and the `allowed` range or set.
     pub fn invalid(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
         Self::Invalid {
             field: field.into(),

@@ -57,10 +57,11 @@ pub struct JointLimitParams {
     pub speed_fraction: f64,
     /// Damping `c_v` of the speed brake [1/s] (times `M_ii`).
     pub speed_damping: f64,
-    /// Largest spring stiffness [Nm/rad] and damping [Nms/rad] of any joint: the guard's torque
+    /// Largest spring stiffness [Nm/rad] of any joint: the guard's torque
     /// changes by `k qd dt` and `d qdd dt` per step, so these caps keep it below about 1 Nm per
     /// 1 ms step up to the iiwa's joint speeds (1.5-2.4 rad/s) and accelerations of 25 rad/s^2.
     pub max_stiffness: f64,
+    /// Largest damping of any joint [Nms/rad] (see `max_stiffness`).
     pub max_damping: f64,
 }
 

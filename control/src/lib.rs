@@ -19,6 +19,7 @@
 //!   the modes: [`mode`]; what a step reports: [`signals`]; what it carries: [`state`].
 //!
 //! No I/O; no allocation in [`Controller::step`].
+#![deny(missing_docs)]
 
 /// `Clone` for a struct with a `clone_from` that reuses the fields' allocations (the derived
 /// one does not); the destructuring makes the compiler insist on every field.

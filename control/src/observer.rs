@@ -18,8 +18,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct ObserverState<const N: usize> {
-    /// Momentum and drift of the previous step (None before the first step).
+    /// Momentum `M q_dot` of the previous step [Nms] (None before the first step).
     pub p_prev: Option<SVector<f64, N>>,
+    /// The drift term `C^T q_dot - g + tau` of the previous step [Nm] (4.24).
     pub drift_prev: SVector<f64, N>,
     /// The estimate `tau_e_est`.
     pub tau_est: SVector<f64, N>,
@@ -79,6 +80,7 @@ impl<const N: usize> Default for ObserverState<N> {
 pub struct MomentumObserver<const N: usize> {
     /// Observer gain `K_O = k I` [1/s].
     pub gain: f64,
+    /// Its state (momentum, drift, estimate, bias).
     pub state: ObserverState<N>,
 }
 
@@ -113,6 +115,7 @@ impl<const N: usize> MomentumObserver<N> {
         self.state.bias = self.state.tau_est;
     }
 
+    /// Back to the state before the first step, keeping the gain (bias and estimate zero).
     pub fn reset(&mut self) {
         *self = Self::new(self.gain);
     }

@@ -76,9 +76,12 @@ impl Impedance {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WeightCombination {
+    /// `mu_i = min(mu_t, mu_r)`: a path snaps only when both the position and the orientation are close (the default).
     #[default]
     Min,
+    /// `mu_i = max(mu_t, mu_r)`: either closeness snaps (the thesis's (5.1)).
     Max,
+    /// `mu_i = mu_t mu_r`.
     Product,
 }
 
@@ -86,8 +89,10 @@ pub enum WeightCombination {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Coupling {
+    /// Translation and rotation snap together with one weight `mu_i` (4.11).
     #[default]
     Coupled,
+    /// Translation snaps with `mu_t`, rotation with `mu_r` (4.12).
     Decoupled,
 }
 
@@ -97,16 +102,20 @@ pub enum Coupling {
 pub struct SnapParams {
     /// `d_0,t` [m] and slope `c_t`.
     pub d0_t: f64,
+    /// Slope `c_t` of the translational sigmoid (4.5), dimensionless (it multiplies `d / d0`).
     pub c_t: f64,
     /// `d_0,r` (dimensionless, a quaternion-vector norm) and slope `c_r`.
     pub d0_r: f64,
+    /// Slope `c_r` of the rotational sigmoid (4.5), dimensionless.
     pub c_r: f64,
     /// `D_dam,t` [1/s], `c_dam,t`: the damping (4.9) is a virtual input, an acceleration
     /// `-nu D_dam v` (Table A.4's "Ns/m" is per unit virtual mass).
     pub d_dam_t: [f64; 3],
+    /// Slope `c_dam,t` of the translational damping weight (4.10), dimensionless (it acts on `mu`).
     pub c_dam_t: f64,
     /// `D_dam,r` [1/s], `c_dam,r` (an angular acceleration `-nu D_dam,r omega`).
     pub d_dam_r: [f64; 3],
+    /// Slope `c_dam,r` of the rotational damping weight (4.10), dimensionless.
     pub c_dam_r: f64,
     /// Largest admissible human force `f_h,t` [N] (Table A.5: 80 N).
     pub f_h_t: f64,
@@ -114,17 +123,21 @@ pub struct SnapParams {
     /// gives no value; 80 (numerically equal to `f_h,t`) admits its presets (Table A.4 needs
     /// > 50, Table A.3 > 20).
     pub f_h_r: f64,
+    /// Coupled (4.11) or decoupled (4.12) snapping.
     pub coupling: Coupling,
+    /// How `mu_t` and `mu_r` combine into `mu_i` when coupled.
     pub combination: WeightCombination,
     /// With external-torque feedback on, the free (nu-weighted) motion is
     /// `nu (f_ext / m_free - D_dam v)`: the virtual mass [kg] and rotational inertia [kg m^2]
     /// of the free TCP. (Without feedback the robot's own inertia plays this role, as in the
     /// thesis.) Defaults: about the iiwa's apparent TCP mass and wrist inertia with the drill.
     pub free_mass_t: f64,
+    /// The free TCP's rotational inertia [kg m^2] (see `free_mass_t`).
     pub free_inertia_r: f64,
 }
 
 impl SnapParams {
+    /// Checks every value (finite, positive) and the safety bound (4.20) against the impedance `imp`; `translation` is false when every path is a fixed orientation.
     pub fn validate(&self, imp: &Impedance, translation: bool) -> Result<(), ControlError> {
         for (name, v) in [
             ("snap.d0_t", self.d0_t),
@@ -188,9 +201,11 @@ pub enum NullspaceKind {
     PdAndBarrier,
 }
 
+/// Nullspace stabilisation gains (3.41)-(3.45), accelerations as in (3.41).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NullspaceParams {
+    /// Which nullspace law.
     pub kind: NullspaceKind,
     /// `K_n = k_pd I` [1/s^2] (the thesis's "N/m": (3.43) is an acceleration, `v_n`).
     pub k_pd: f64,
@@ -203,6 +218,7 @@ pub struct NullspaceParams {
 }
 
 impl NullspaceParams {
+    /// Checks that every gain is finite and non-negative and the barrier fraction in (0, 0.5).
     pub fn validate(&self) -> Result<(), ControlError> {
         for (name, v) in [
             ("nullspace.k_pd", self.k_pd),
@@ -240,6 +256,7 @@ pub struct PseudoinverseParams {
 }
 
 impl PseudoinverseParams {
+    /// Checks that both values are finite and positive.
     pub fn validate(&self) -> Result<(), ControlError> {
         for (name, v) in [
             ("pseudoinverse.manipulability_threshold", self.manipulability_threshold),
@@ -267,6 +284,7 @@ pub struct GravityCompParams {
 }
 
 impl GravityCompParams {
+    /// Checks that the dampings are finite and non-negative.
     pub fn validate(&self) -> Result<(), ControlError> {
         for (name, v) in [
             ("gravity_comp.d_t", self.d_t),
@@ -286,8 +304,11 @@ impl GravityCompParams {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathSetpoint {
+    /// `xi^d` [m].
     pub xi: [f64; 3],
+    /// `xi_dot^d` [m/s].
     pub xi_dot: [f64; 3],
+    /// `xi_ddot^d` [m/s^2].
     pub xi_ddot: [f64; 3],
 }
 
@@ -310,6 +331,7 @@ pub struct PathSwitchParams {
     pub phi_deg: f64,
     /// Duration parameters `c_t` [s/m] and `c_r` [s] (4.71)-(4.72).
     pub c_t: f64,
+    /// Duration parameter `c_r` [s] (4.72).
     pub c_r: f64,
     /// Shortest transition [s] ((4.74) goes to zero for a close target; docs/thesis.md).
     pub duration_floor: f64,
@@ -322,6 +344,7 @@ pub struct PathSwitchParams {
 }
 
 impl PathSwitchParams {
+    /// Checks every value's range (named in the error) and the trajectory impedance.
     pub fn validate(&self) -> Result<(), ControlError> {
         self.trajectory.validate("switch.trajectory", true, true)?;
         if let Some(i) = self.trajectory.stiffness.iter().position(|k| *k <= 0.0) {
@@ -364,12 +387,19 @@ impl PathSwitchParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerParams {
+    /// The path impedance (3.38): `M`, `D`, `K` in path axes.
     pub impedance: Impedance,
+    /// Path Snap-In.
     pub snap: SnapParams,
+    /// Nullspace stabilisation.
     pub nullspace: NullspaceParams,
+    /// The damped pseudoinverse.
     pub pseudoinverse: PseudoinverseParams,
+    /// Gravity compensation mode's damping.
     pub gravity_comp: GravityCompParams,
+    /// The desired path coordinates.
     pub setpoint: PathSetpoint,
+    /// Path Switch.
     pub switch: PathSwitchParams,
     /// The momentum observer and the force estimate it hands to the belief system.
     pub observer: crate::observer::ObserverParams,
@@ -460,8 +490,10 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// The three presets, in the order the CLI lists them.
     pub const ALL: [Preset; 3] = [Preset::TeachIn, Preset::SnapIn, Preset::PathSwitch];
 
+    /// The preset's name (`teach_in`, `snap_in`, `path_switch`).
     pub fn name(self) -> &'static str {
         match self {
             Preset::TeachIn => "teach_in",

@@ -40,7 +40,9 @@ pub fn path_error(
 /// The TCP relative to one path at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathState {
+    /// The closest point's parameter and the projection's status.
     pub projection: Projection,
+    /// The path at that parameter.
     pub sample: PathSample,
     /// `xi = [xi_par, xi_perp, xi_bin]` (3.26) [m].
     pub xi: Vector3<f64>,
@@ -52,8 +54,9 @@ pub struct PathState {
     pub theta_dot: f64,
     /// `B_dot y_dot`.
     pub bdot_ydot: Vector3<f64>,
-    /// Desired orientation and its angular velocity (base frame).
+    /// Desired orientation `R_D(theta*)`.
     pub rot_d: UnitQuaternion<f64>,
+    /// Desired angular velocity `omega_D` [rad/s] (base frame).
     pub omega_d: Vector3<f64>,
     /// The desired angular acceleration is `omega_d_dot + omega_d_per_xi_ddot xi_par_ddot`:
     /// with `xi_par_dot = |sigma'| theta*_dot`, `theta*_ddot = (xi_par_ddot - (e_par . sigma'')
@@ -62,11 +65,13 @@ pub struct PathState {
     /// `w / |sigma'|` times the tangential path acceleration, which the control law commands
     /// ([`crate::impedance::virtual_input`] uses its own `v_xi`).
     pub omega_d_dot: Vector3<f64>,
+    /// The factor of the tangential path acceleration in the desired angular acceleration (see `omega_d_dot`).
     pub omega_d_per_xi_ddot: Vector3<f64>,
     /// Quaternion error vector `eps` between TCP and path orientation (3.36).
     pub eps: Vector3<f64>,
-    /// Translational distance `d_t` (to the closest path point) [m] and rotational `d_r` (4.7).
+    /// Translational distance `d_t` to the closest path point [m] (4.7).
     pub d_t: f64,
+    /// Rotational distance `d_r` (4.7).
     pub d_r: f64,
 }
 

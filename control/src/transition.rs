@@ -31,13 +31,21 @@ pub const BUMP_DURATION: f64 = 0.3;
 /// by [`Shape::JerkMatched`] only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Boundary {
+    /// Position [m].
     pub pos: Vector3<f64>,
+    /// Velocity [m/s].
     pub vel: Vector3<f64>,
+    /// Acceleration [m/s^2].
     pub acc: Vector3<f64>,
+    /// Orientation.
     pub rot: UnitQuaternion<f64>,
+    /// Angular velocity [rad/s] (base frame).
     pub omega: Vector3<f64>,
+    /// Angular acceleration [rad/s^2].
     pub omega_dot: Vector3<f64>,
+    /// Jerk [m/s^3].
     pub jerk: Vector3<f64>,
+    /// Angular jerk [rad/s^3].
     pub omega_ddot: Vector3<f64>,
 }
 
@@ -55,27 +63,37 @@ pub enum Shape {
 /// The trajectory at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrajectoryPoint {
+    /// Position [m].
     pub pos: Vector3<f64>,
+    /// Velocity [m/s].
     pub vel: Vector3<f64>,
+    /// Acceleration [m/s^2].
     pub acc: Vector3<f64>,
+    /// Orientation.
     pub rot: UnitQuaternion<f64>,
+    /// Angular velocity [rad/s] (base frame).
     pub omega: Vector3<f64>,
+    /// Angular acceleration [rad/s^2].
     pub omega_dot: Vector3<f64>,
 }
 
 /// A planned transition from `t0` over `duration` seconds.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Transition {
+    /// Start time [s].
     pub t0: f64,
+    /// Duration `T` [s] (4.71)-(4.74).
     pub duration: f64,
     /// Polynomial coefficients in normalised time `s = (t - t0) / T` (4.40); the last two are
     /// zero for the quintic.
     pub a_t: [Vector3<f64>; 8],
     /// Rotation-vector polynomial (4.41b).
     pub a_r: [Vector3<f64>; 8],
-    /// The jerk-matching bumps (translation, rotation vector) over `[t0, t0 + bump_duration]`.
+    /// The translational jerk-matching bump over `[t0, t0 + bump_duration]`.
     pub bump_t: [Vector3<f64>; 8],
+    /// The rotation-vector bump.
     pub bump_r: [Vector3<f64>; 8],
+    /// The bumps' length [s]: [`BUMP_DURATION`], or a third of the duration if that is shorter (0 for the quintic).
     pub bump_duration: f64,
     /// `R_k0` (4.41a).
     pub rot0: UnitQuaternion<f64>,
@@ -248,6 +266,7 @@ impl Transition {
         (p, r)
     }
 
+    /// End time `t0 + T` [s].
     pub fn t1(&self) -> f64 {
         self.t0 + self.duration
     }

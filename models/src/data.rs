@@ -18,9 +18,11 @@ pub struct Data<const N: usize> {
     pub link_pos: [Vector3<f64>; N],
     /// Flange frame E in the world. [forward kinematics]
     pub flange_rot: Matrix3<f64>,
+    /// Flange position in the world [m]. [forward kinematics]
     pub flange_pos: Vector3<f64>,
     /// TCP frame T in the world. [forward kinematics]
     pub tcp_rot: Matrix3<f64>,
+    /// TCP position in the world [m]. [forward kinematics]
     pub tcp_pos: Vector3<f64>,
     /// Joint motion axes as world-origin Plücker vectors `[p_i x z_i; z_i]`. [forward kinematics]
     pub joint_motion: [Vector6<f64>; N],

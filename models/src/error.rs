@@ -13,6 +13,7 @@ pub struct ModelError {
 }
 
 impl ModelError {
+    /// An error naming the invalid `field`, its `value` and the `allowed` range or set.
     pub fn new(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
         Self {
             field: field.into(),

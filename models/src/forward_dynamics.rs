@@ -12,6 +12,7 @@ use crate::robot::RobotModel;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("matrix not positive definite at pivot {pivot} (non-finite state?)")]
 pub struct NotPositiveDefinite {
+    /// Index of the first pivot of the Cholesky factorisation that was not positive.
     pub pivot: usize,
 }
 

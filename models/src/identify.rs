@@ -25,18 +25,36 @@ pub struct StaticSample<const N: usize> {
 /// Why a fit failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IdentificationError {
+    /// Fewer poses than parameters: the least-squares problem is under-determined.
     #[error("{what}: {samples} poses give {rows} equations for {params} parameters; at least {need} poses are needed")]
     TooFewPoses {
+        /// What was being identified (names the fit in the message).
         what: &'static str,
+        /// Number of poses given.
         samples: usize,
+        /// Number of equations (rows of the stacked regressor) they give.
         rows: usize,
+        /// Number of unknown parameters.
         params: usize,
+        /// Minimum number of poses for this fit.
         need: usize,
     },
+    /// The stacked regressor is rank deficient: some parameter is not excited by the poses.
     #[error("{what}: the regressor of the poses is rank deficient (condition number {condition:e}); choose poses that excite every parameter")]
-    RankDeficient { what: &'static str, condition: f64 },
+    RankDeficient {
+        /// What was being identified.
+        what: &'static str,
+        /// Condition number of the stacked regressor.
+        condition: f64,
+    },
+    /// The fit gave a tool mass that is zero or negative (poses too noisy or too few).
     #[error("{what}: the identified tool mass {mass} kg is not positive")]
-    NoMass { what: &'static str, mass: f64 },
+    NoMass {
+        /// What was being identified.
+        what: &'static str,
+        /// The identified mass [kg].
+        mass: f64,
+    },
 }
 
 /// A linear least-squares estimate.
@@ -125,9 +143,11 @@ pub fn fit_base_parameters<const N: usize>(
 pub struct LoadData {
     /// [kg]
     pub mass: f64,
+    /// One standard deviation of `mass` [kg], from the residual and the regressor's covariance.
     pub mass_std: f64,
     /// Centre of mass in the flange frame [m].
     pub cog: Vector3<f64>,
+    /// One standard deviation of each coordinate of `cog` [m].
     pub cog_std: Vector3<f64>,
     /// The fit of `[m, m c]`.
     pub fit: LinearFit,

@@ -30,6 +30,7 @@ pub enum InertiaSet {
 }
 
 impl InertiaSet {
+    /// Both inertia sets, in the order the CLI lists them.
     pub const ALL: [InertiaSet; 2] = [InertiaSet::LbrstackCad, InertiaSet::DrakeMenagerie];
 
     /// The name used on the command line, in FMU parameters and scripts.
@@ -68,8 +69,10 @@ pub enum ToolKind {
 }
 
 impl ToolKind {
+    /// Both tool choices, in the order the CLI lists them.
     pub const ALL: [ToolKind; 2] = [ToolKind::Drill, ToolKind::None];
 
+    /// The name the CLI and settings use for this tool (`drill`, `none`).
     pub fn name(self) -> &'static str {
         match self {
             ToolKind::Drill => "drill",

@@ -13,8 +13,11 @@ use crate::spatial::{ang, lin, skew_skew, stack};
 /// about the centre of mass, in body-frame axes [kg m^2].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RigidBodyInertia {
+    /// Mass [kg].
     pub mass: f64,
+    /// Centre of mass in the body frame [m].
     pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, in the body frame's axes [kg m^2].
     pub inertia_com: Matrix3<f64>,
 }
 
@@ -122,12 +125,16 @@ impl RigidBodyInertia {
 /// `[[m I, -[h]x], [[h]x, I_O]]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpatialInertia {
+    /// Mass `m` [kg].
     pub mass: f64,
+    /// First moment `h = m c` about the world origin [kg m].
     pub h: Vector3<f64>,
+    /// Rotational inertia about the world origin [kg m^2].
     pub i_o: Matrix3<f64>,
 }
 
 impl SpatialInertia {
+    /// No mass: the neutral element of [`SpatialInertia::add`].
     pub const ZERO: Self = Self {
         mass: 0.0,
         h: Vector3::new(0.0, 0.0, 0.0),
@@ -159,6 +166,7 @@ impl SpatialInertia {
         stack(&(self.mass * v - self.h.cross(&w)), &(self.h.cross(&v) + self.i_o * w))
     }
 
+    /// Adds `other` to `self` (the inertia of two bodies rigidly joined, both at the origin).
     #[inline]
     pub fn add(&mut self, other: &Self) {
         self.mass += other.mass;

@@ -21,6 +21,7 @@
 //! `[force; torque]`, all in the base frame; SI units and radians.
 //!
 //! The model is immutable after validation ([`RobotModel::new`]); [`Data`] is allocated once.
+#![deny(missing_docs)]
 
 pub mod bundle;
 pub mod coriolis;

@@ -117,7 +117,9 @@ impl<const N: usize> GravityParams<N> {
 /// `Y_g(q)`, one `N x 4` block per body: `g(q) = sum_b links[b] * pi_b + tool * pi_tool`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GravityRegressor<const N: usize> {
+    /// The block of each link `b`: its column `k` is `dg/dpi_b[k]` (`pi_b = [m, m c]`).
     pub links: [SMatrix<f64, N, PARAMS_PER_BODY>; N],
+    /// The block of the tool's load data, in the flange frame.
     pub tool: SMatrix<f64, N, PARAMS_PER_BODY>,
 }
 
@@ -203,10 +205,12 @@ pub fn gravity_regressor<const N: usize>(
 pub struct UniformStream(u64);
 
 impl UniformStream {
+    /// A stream started from `seed`; the same seed gives the same sequence on every platform.
     pub fn new(seed: u64) -> Self {
         Self(seed)
     }
 
+    /// The next number, uniform in `[0, 1)`.
     pub fn next_f64(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -313,6 +317,7 @@ impl<const N: usize> BaseParameters<N> {
         self.independent.len()
     }
 
+    /// `true` when no parameter is identifiable (never for a model with a moving joint).
     pub fn is_empty(&self) -> bool {
         self.independent.is_empty()
     }

@@ -35,6 +35,7 @@ pub struct JointLimits {
 /// in the flange frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tool {
+    /// The tool's name (`drill`, `none`, or a user's).
     pub name: String,
     /// Mass properties in the flange frame E; `None` for a massless tool ("no tool").
     pub inertia: Option<RigidBodyInertia>,
@@ -60,15 +61,20 @@ impl Tool {
 /// data. Link `i`'s inertia is expressed in the frame after `Rot_z(q_i)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotSpec<const N: usize> {
+    /// The arm's name.
     pub name: String,
+    /// Each joint's geometry (the fixed transform before it).
     #[serde(with = "serde_arrays")]
     pub joints: [JointGeometry; N],
+    /// Each joint's position, velocity and torque limits.
     #[serde(with = "serde_arrays")]
     pub limits: [JointLimits; N],
+    /// Each link's mass properties, in the frame after `Rot_z(q_i)`.
     #[serde(with = "serde_arrays")]
     pub links: [RigidBodyInertia; N],
     /// Flange frame E relative to the last joint frame: `Trans_z(flange_d_z)` [m].
     pub flange_d_z: f64,
+    /// The tool on the flange.
     pub tool: Tool,
     /// Gravity in the base frame [m/s^2].
     pub gravity: Vector3<f64>,
@@ -191,12 +197,15 @@ impl<const N: usize> RobotModel<N> {
     pub fn spec(&self) -> &RobotSpec<N> {
         &self.spec
     }
+    /// The arm's name.
     pub fn name(&self) -> &str {
         &self.spec.name
     }
+    /// The tool on the flange.
     pub fn tool(&self) -> &Tool {
         &self.spec.tool
     }
+    /// Gravity in the base frame [m/s^2].
     pub fn gravity(&self) -> &Vector3<f64> {
         &self.spec.gravity
     }

@@ -69,14 +69,19 @@ pub mod frames {
 pub enum Geometry {
     /// Edge lengths [m].
     Box {
+        /// Edge lengths along x, y, z [m].
         size: [f64; 3],
     },
     /// Radius and length [m], axis along local z.
     Cylinder {
+        /// Radius [m].
         radius: f64,
+        /// Length along local z [m].
         length: f64,
     },
+    /// A sphere.
     Sphere {
+        /// Radius [m].
         radius: f64,
     },
 }
@@ -84,6 +89,7 @@ pub enum Geometry {
 /// One visual primitive in its link's frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shape {
+    /// The primitive's shape.
     pub geometry: Geometry,
     /// Centre [m] in the link frame.
     pub position: Vector3<f64>,
@@ -91,13 +97,16 @@ pub struct Shape {
     pub rotation: Rotation3<f64>,
     /// Linear RGBA in [0, 1], and the URDF material name of that colour.
     pub color: [f64; 4],
+    /// The URDF material name of `color`.
     pub material: &'static str,
 }
 
 /// The visual primitives of one frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinkVisual {
+    /// The frame the shapes are attached to (a URDF link name).
     pub frame: &'static str,
+    /// The primitives, in the frame's coordinates.
     pub shapes: Vec<Shape>,
 }
 

@@ -20,6 +20,7 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// The name settings and summaries use (`semi_implicit_euler`, `rk4`).
     pub fn name(self) -> &'static str {
         match self {
             Integrator::SemiImplicitEuler => "semi_implicit_euler",
@@ -47,6 +48,7 @@ impl std::str::FromStr for Integrator {
 /// integrated implicitly so that it is stable for any stiffness and never lets a joint tunnel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EndStops {
+    /// Whether the end stops act (default true).
     pub enabled: bool,
     /// [Nm/rad]. The default 1e6 Nm/rad lets the strongest joint (320 Nm) penetrate 0.02 deg.
     pub stiffness: f64,
@@ -70,6 +72,7 @@ impl Default for EndStops {
 /// deviations zero (the default) switch noise off.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SensorNoise {
+    /// Seed of the noise streams; the same seed gives the same noise on every platform.
     pub seed: u64,
     /// Joint position noise [rad].
     pub q_std: f64,
@@ -112,6 +115,7 @@ pub const TOOL_COG_ERROR_MAX: f64 = 0.2;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "", deny_unknown_fields, default)]
 pub struct PlantConfig<const N: usize> {
+    /// The time integration scheme (default RK4).
     pub integrator: Integrator,
     /// Integration sub-steps per `step(dt)` call (>= 1).
     pub substeps: u32,
@@ -121,9 +125,11 @@ pub struct PlantConfig<const N: usize> {
     /// integration stage, and the commanded torque is added on top (as the KUKA controller
     /// does in FRI torque mode). Off by default: the thesis controller computes g itself (3.32).
     pub internal_gravity_compensation: bool,
+    /// The joints' end stops beyond their position limits.
     pub end_stops: EndStops,
     /// Viscous joint friction coefficients [Nms/rad], zero = off (the default).
     pub viscous_friction: SVector<f64, N>,
+    /// Measurement noise on the outputs (default off).
     pub sensor_noise: SensorNoise,
     /// The plant's tool is this much heavier than the model it is built from says (relative:
     /// 0.25 = 25 % heavier; its rotational inertia scales with it). -0.9 ..= 4; needs a tool

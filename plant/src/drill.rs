@@ -241,6 +241,7 @@ pub struct Panel {
     pub height: f64,
     /// [m], 1 mm ..= 100 mm (plywood sheets are 3-40 mm; the drilling cell uses 15-18 mm).
     pub thickness: f64,
+    /// The plywood's parameters (default: [`PlywoodParams::default`]).
     #[serde(default)]
     pub material: PlywoodParams,
 }
@@ -480,7 +481,9 @@ impl DrillParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrillConfig {
+    /// The bit and the drill.
     pub drill: DrillParams,
+    /// The panels the bit may meet, in the base frame.
     pub panels: Vec<Panel>,
 }
 
@@ -525,6 +528,7 @@ pub struct ThrustModel {
 }
 
 impl ThrustModel {
+    /// The thrust and torque model of `drill` in `material`.
     pub fn new(drill: &DrillParams, material: &PlywoodParams) -> Self {
         Self {
             thrust_coefficient: material.thrust_coefficient,
@@ -710,6 +714,7 @@ impl DrillInput {
 /// Diagnostics of one step, for the panel the bit interacts with (the most engaged one).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct DrillState {
+    /// What the bit does (free, contact, drilling, breakthrough, retracting).
     pub phase: DrillPhase,
     /// Index of the panel the bit interacts with.
     pub panel: Option<usize>,
@@ -750,6 +755,7 @@ pub struct DrillOutput {
     /// `[force; torque]` the workpiece exerts on the bit, base frame, about the TCP [N; Nm]
     /// (add it to the plant's `tcp_wrench`).
     pub wrench: Vector6<f64>,
+    /// Diagnostics of the step.
     pub state: DrillState,
 }
 
@@ -838,14 +844,17 @@ impl DrillModel {
         })
     }
 
+    /// The drill's parameters.
     pub fn params(&self) -> &DrillParams {
         &self.params
     }
 
+    /// Number of panels.
     pub fn num_panels(&self) -> usize {
         self.panels.len()
     }
 
+    /// Panel `i`, if there is one.
     pub fn panel(&self, i: usize) -> Option<&Panel> {
         self.panels.get(i).map(|p| &p.panel)
     }

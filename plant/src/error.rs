@@ -6,8 +6,11 @@ pub enum PlantError {
     /// A configuration or state value outside its allowed range.
     #[error("invalid {field}: {value} (allowed: {allowed})")]
     Invalid {
+        /// The field's name (a dotted path such as `sensor_noise.q_std`).
         field: String,
+        /// The value given.
         value: String,
+        /// What is allowed (a range or a set).
         allowed: String,
     },
     /// The robot model was rejected.
@@ -15,7 +18,12 @@ pub enum PlantError {
     Model(#[from] pathsnap_models::ModelError),
     /// The integration produced a non-finite or singular state; the step was not applied.
     #[error("integration failed at t = {t} s: {reason}; the state was left unchanged")]
-    Diverged { t: f64, reason: String },
+    Diverged {
+        /// Simulation time of the failed step [s].
+        t: f64,
+        /// What was not finite or not positive definite.
+        reason: String,
+    },
 }
 
 impl PlantError {

@@ -4,6 +4,7 @@
 //! [`pathsnap_models::RobotModel`] (so the controller's model and the plant's may differ) under
 //! commanded torques and external wrenches, with torque saturation, stiff damped joint end
 //! stops, optional viscous friction and seeded sensor noise. No I/O.
+#![deny(missing_docs)]
 
 pub mod config;
 pub mod drill;

@@ -15,14 +15,17 @@ use crate::error::{check_finite, PlantError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HandParams {
-    /// Translational grip stiffness [N/m] and damping [Ns/m].
+    /// Translational grip stiffness [N/m].
     pub stiffness: f64,
+    /// Translational grip damping [Ns/m].
     pub damping: f64,
-    /// Rotational grip stiffness [Nm/rad] and damping [Nms/rad].
+    /// Rotational grip stiffness [Nm/rad].
     pub rot_stiffness: f64,
+    /// Rotational grip damping [Nms/rad].
     pub rot_damping: f64,
-    /// Largest force [N] and torque [Nm] the hand exerts.
+    /// Largest force [N] the hand exerts.
     pub max_force: f64,
+    /// Largest torque [Nm] the hand exerts.
     pub max_torque: f64,
 }
 
@@ -40,6 +43,7 @@ impl Default for HandParams {
 }
 
 impl HandParams {
+    /// Checks that every value is finite and non-negative (naming the field).
     pub fn validate(&self) -> Result<(), PlantError> {
         for (name, v) in [
             ("hand.stiffness", self.stiffness),
@@ -62,11 +66,17 @@ impl HandParams {
 /// `s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MinJerk {
+    /// Start time [s].
     pub t0: f64,
+    /// Duration [s]; zero or less jumps to the end.
     pub duration: f64,
+    /// Start position [m].
     pub from_pos: Vector3<f64>,
+    /// End position [m].
     pub to_pos: Vector3<f64>,
+    /// Start orientation.
     pub from_rot: UnitQuaternion<f64>,
+    /// End orientation.
     pub to_rot: UnitQuaternion<f64>,
 }
 
@@ -98,6 +108,7 @@ impl MinJerk {
         )
     }
 
+    /// Whether the move has ended at time `t`.
     pub fn done(&self, t: f64) -> bool {
         t >= self.t0 + self.duration
     }
@@ -106,15 +117,18 @@ impl MinJerk {
 /// The hand: grasping (holding the TCP through its grip impedance) or released.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Hand {
+    /// The grip's impedance and limits.
     pub params: HandParams,
     /// The current move (the grip holds the final pose after it ends); `None` = let go.
     pub motion: Option<MinJerk>,
-    /// Translational / rotational grip enabled (a hand can push without constraining rotation).
+    /// Translational grip enabled (a hand can push without constraining rotation).
     pub hold_position: bool,
+    /// Rotational grip enabled.
     pub hold_orientation: bool,
 }
 
 impl Hand {
+    /// A hand with `params` (validated), holding both position and orientation, not moving.
     pub fn new(params: HandParams) -> Result<Self, PlantError> {
         params.validate()?;
         Ok(Self {
@@ -165,6 +179,7 @@ impl Hand {
         self.motion = None;
     }
 
+    /// Whether the hand grasps the TCP (a move is set).
     pub fn is_holding(&self) -> bool {
         self.motion.is_some()
     }

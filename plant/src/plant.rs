@@ -128,6 +128,7 @@ impl<const N: usize> PlantInput<N> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct PlantOutput<const N: usize> {
+    /// Simulation time at the end of the step [s].
     pub t: f64,
     /// Measured joint positions [rad].
     pub q: SVector<f64, N>,
@@ -205,15 +206,19 @@ impl<const N: usize> Plant<N> {
         check_finite("state.qd", s.qd.as_slice())
     }
 
+    /// The robot model the plant integrates.
     pub fn model(&self) -> &RobotModel<N> {
         &self.model
     }
+    /// Its configuration.
     pub fn config(&self) -> &PlantConfig<N> {
         &self.config
     }
+    /// The true state (no noise).
     pub fn state(&self) -> &PlantState<N> {
         &self.state
     }
+    /// The output of the last step (with noise).
     pub fn output(&self) -> &PlantOutput<N> {
         &self.output
     }

@@ -5,15 +5,18 @@
 pub struct PanelLayout {
     /// What the panel shows, e.g. `"xz"` for the xz projection or the y-axis label.
     pub name: String,
-    /// The data ranges of the horizontal and vertical axis (`x_range.0` is at the left,
-    /// `y_range.0` at the bottom).
+    /// The data range of the horizontal axis (`x_range.0` is at the left; `y_range.0` is at the
+    /// bottom).
     pub x_range: (f64, f64),
+    /// The data range of the vertical axis.
     pub y_range: (f64, f64),
-    /// Pixel column of `x_range.0` and `x_range.1`, pixel row of `y_range.0` (bottom) and
-    /// `y_range.1` (top), in image pixels.
+    /// Pixel column of `x_range.0` (image pixels).
     pub px_left: f64,
+    /// Pixel column of `x_range.1`.
     pub px_right: f64,
+    /// Pixel row of `y_range.0` (bottom).
     pub px_bottom: f64,
+    /// Pixel row of `y_range.1` (top).
     pub px_top: f64,
 }
 
@@ -40,10 +43,15 @@ impl PanelLayout {
 /// The layout of one written figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureLayout {
+    /// Which figure.
     pub figure: crate::Figure,
+    /// The file it was written to.
     pub path: std::path::PathBuf,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Its panels, in drawing order.
     pub panels: Vec<PanelLayout>,
 }
 

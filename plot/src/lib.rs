@@ -27,6 +27,7 @@
 //!
 //! Text uses the embedded DejaVu Sans (Bitstream Vera licence, `assets/LICENSE-DejaVu.txt`)
 //! through plotters' `ab_glyph` backend: no system font or fontconfig is needed.
+#![deny(missing_docs)]
 
 mod canvas;
 mod figures;
@@ -48,22 +49,50 @@ pub use record::DecodeErrors;
 pub enum PlotError {
     /// The recording could not be read.
     #[error("cannot read recording {}: {source}", path.display())]
-    Read { path: PathBuf, source: std::io::Error },
+    Read {
+        /// The recording.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// The file does not start with the MCAP magic.
     #[error("{} is not an MCAP recording (it does not start with the MCAP magic bytes)", path.display())]
-    NotMcap { path: PathBuf },
+    NotMcap {
+        /// The file.
+        path: PathBuf,
+    },
     /// The file is MCAP but not a single message could be read from it.
     #[error("{}: no message could be read from the recording: {reason}", path.display())]
-    NoMessages { path: PathBuf, reason: String },
+    NoMessages {
+        /// The recording.
+        path: PathBuf,
+        /// Why no message could be read.
+        reason: String,
+    },
     /// The output directory could not be created.
     #[error("cannot create output directory {}: {source}", path.display())]
-    CreateDir { path: PathBuf, source: std::io::Error },
+    CreateDir {
+        /// The directory.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// A figure could not be written.
     #[error("cannot write figure {}: {source}", path.display())]
-    Write { path: PathBuf, source: std::io::Error },
+    Write {
+        /// The figure file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// A figure could not be drawn.
     #[error("cannot draw figure {}: {message}", path.display())]
-    Draw { path: PathBuf, message: String },
+    Draw {
+        /// The figure file.
+        path: PathBuf,
+        /// The drawing backend's message.
+        message: String,
+    },
     /// The options are unusable.
     #[error("invalid plot options: {0}")]
     InvalidOptions(String),
@@ -180,8 +209,9 @@ impl std::str::FromStr for Format {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct PlotOptions {
-    /// Image width and height in pixels (every figure; default 1600 x 1200).
+    /// Image width in pixels (every figure; default 1600 x 1200).
     pub width: u32,
+    /// Image height in pixels (see `width`).
     pub height: u32,
     /// The figures to draw, if the recording has what they need (default: all).
     pub figures: Vec<Figure>,
@@ -253,7 +283,9 @@ impl PlotOptions {
 /// A figure that was not drawn, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SkippedFigure {
+    /// The figure.
     pub figure: Figure,
+    /// Why it was not drawn (what the recording lacks).
     pub reason: String,
 }
 

@@ -3,6 +3,7 @@
 //! recording into columns. The Python wrapper (`python/pathsnap/__init__.py`) makes numpy arrays
 //! of them. The functions here are plain Rust (tested with `cargo test`); the bindings are
 //! behind the `python` feature, which maturin turns on.
+#![deny(missing_docs)]
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,12 +31,17 @@ pub struct RunOutcome {
 pub struct RunRequest {
     /// `NAME=VALUE` texts, as `--set`.
     pub overrides: Vec<String>,
+    /// The run's random seed (`--seed`).
     pub seed: u64,
     /// Receives `run.mcap` (when `record`) and `summary.json`.
     pub out_dir: PathBuf,
+    /// Whether to write `run.mcap` (`--no-record` is false).
     pub record: bool,
+    /// Record every n-th control step (`--record-every`).
     pub record_every: u64,
+    /// Stop after this much simulated time, in seconds (`--max-sim-time`).
     pub max_sim_time: Option<f64>,
+    /// Stop after this much wall time, in seconds (`--max-wall-time`).
     pub max_wall_time: Option<f64>,
 }
 
@@ -121,9 +127,19 @@ pub fn record_replay(scenario: &Path, set: &str, seed: u64, dir: &Path) -> Resul
 #[derive(Debug, Clone, PartialEq)]
 pub enum Column {
     /// Numbers (`null` = NaN), row-major, `shape` per message.
-    F64 { values: Vec<f64>, shape: Vec<usize> },
+    F64 {
+        /// The numbers of every message, concatenated.
+        values: Vec<f64>,
+        /// The shape of one message's value (empty for a scalar).
+        shape: Vec<usize>,
+    },
     /// Flags, row-major, `shape` per message.
-    Bool { values: Vec<bool>, shape: Vec<usize> },
+    Bool {
+        /// The flags of every message, concatenated.
+        values: Vec<bool>,
+        /// The shape of one message's value (empty for a scalar).
+        shape: Vec<usize>,
+    },
     /// One string per message.
     Str(Vec<String>),
     /// Anything else (objects, ragged arrays): one JSON text per message.
@@ -218,10 +234,14 @@ pub fn column(values: &[&Value]) -> Column {
 /// (the MCAP log time in seconds). Messages are read up to where the file ends or is damaged:
 /// `truncated` says whether that happened before the end.
 pub struct Channels {
+    /// Topic -> its fields as `(name, column)`, in the messages' field order.
     pub channels: BTreeMap<String, Vec<(String, Column)>>,
+    /// Why reading stopped before the end of the file, if it did.
     pub truncated: Option<String>,
 }
 
+/// Reads every JSON channel of the recording at `path` into columns; a damaged or truncated
+/// file gives what was read before the damage, with `truncated` set.
 pub fn read_mcap(path: &Path) -> Result<Channels, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let stream = mcap::MessageStream::new(&bytes).map_err(|e| format!("{}: not an MCAP file: {e}", path.display()))?;

@@ -34,6 +34,7 @@
 //! even a killed process leaves a file that a streaming reader (`mcap::MessageStream`,
 //! `mcap::io::MessageReader`, Python `mcap.stream_reader.StreamReader`) reads up to the last
 //! flush. [`Recorder::sync`] additionally fsyncs.
+#![deny(missing_docs)]
 
 mod error;
 pub mod foxglove;

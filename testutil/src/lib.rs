@@ -10,6 +10,7 @@
 //! let n = pathsnap_testutil::allocations_during(|| hot_path());
 //! assert_eq!(n, 0);
 //! ```
+#![deny(missing_docs)]
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -7,6 +7,7 @@ use std::f64::consts::TAU;
 use super::{vec3, ArcOrientation, PathSample};
 use crate::error::ControlError;
 
+/// A circular arc parametrised by arc length, with an exact parallel-transport frame.
 #[derive(Debug, Clone)]
 pub struct Arc {
     center: Vector3<f64>,
@@ -21,6 +22,7 @@ pub struct Arc {
 }
 
 impl Arc {
+    /// An arc about `center` and the unit `axis` from `start` through `sweep_deg` degrees; refused, naming the field, when the axis is not a unit vector, `start` is off the arc plane, the radius is below 1 mm or the sweep is outside (0, 360].
     pub fn new(
         center: &[f64; 3],
         axis: &[f64; 3],
@@ -74,10 +76,12 @@ impl Arc {
         })
     }
 
+    /// Whether the arc is a full circle (sweep 360 deg).
     pub fn closed(&self) -> bool {
         (self.sweep - TAU).abs() < 1e-12
     }
 
+    /// Arc length [m].
     pub fn length(&self) -> f64 {
         self.radius * self.sweep
     }
@@ -103,6 +107,7 @@ impl Arc {
         }
     }
 
+    /// The sample at arc length `theta` (wrapped for a closed arc, extended along the tangent beyond an open end).
     pub fn sample(&self, theta: f64) -> PathSample {
         let r = self.radius;
         let phi = theta / r;

@@ -8,6 +8,7 @@ use crate::error::ControlError;
 /// Minimum length of a line [m].
 pub const MIN_LENGTH: f64 = 1e-4;
 
+/// A straight line with constant orientation, parametrised by arc length.
 #[derive(Debug, Clone)]
 pub struct Line {
     start: Vector3<f64>,
@@ -18,6 +19,7 @@ pub struct Line {
 }
 
 impl Line {
+    /// A line from `start` to `end`, refused when shorter than [`MIN_LENGTH`] or not finite.
     pub fn new(start: &[f64; 3], end: &[f64; 3], rot: UnitQuaternion<f64>) -> Result<Self, ControlError> {
         let (a, b) = (vec3("start", start)?, vec3("end", end)?);
         let length = (b - a).norm();
@@ -38,6 +40,7 @@ impl Line {
         })
     }
 
+    /// Length [m].
     pub fn length(&self) -> f64 {
         self.length
     }
@@ -47,6 +50,7 @@ impl Line {
         (y - self.start).dot(&self.dir).clamp(0.0, self.length)
     }
 
+    /// The sample at arc length `theta` (extended along the line beyond its ends).
     pub fn sample(&self, theta: f64) -> PathSample {
         let z = Vector3::zeros();
         PathSample {

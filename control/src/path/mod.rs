@@ -20,25 +20,34 @@ use crate::rotation::{euler_zyz, quat_from_wxyz, quat_to_wxyz};
 /// Everything the controller needs of a path at one parameter value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathSample {
+    /// The path parameter [m for lines and arcs, chord length for splines].
     pub theta: f64,
-    /// `sigma_t`, `sigma_t'`, `sigma_t''`, `sigma_t'''` (derivatives w.r.t. theta).
+    /// `sigma_t(theta)` [m] (base frame); `d1`-`d3` are its derivatives w.r.t. theta.
     pub pos: Vector3<f64>,
+    /// `sigma_t'`.
     pub d1: Vector3<f64>,
+    /// `sigma_t''`.
     pub d2: Vector3<f64>,
+    /// `sigma_t'''`.
     pub d3: Vector3<f64>,
-    /// Parallel transport frame: tangent, normal, binormal (3.5)-(3.7).
+    /// The parallel transport frame's tangent (3.5)-(3.7).
     pub e_par: Vector3<f64>,
+    /// The transported normal.
     pub e_perp: Vector3<f64>,
+    /// The binormal `e_par x e_perp`.
     pub e_bin: Vector3<f64>,
-    /// Their derivatives w.r.t. theta.
+    /// Derivative of `e_par` w.r.t. theta.
     pub de_par: Vector3<f64>,
+    /// Derivative of `e_perp` w.r.t. theta.
     pub de_perp: Vector3<f64>,
+    /// Derivative of `e_bin` w.r.t. theta.
     pub de_bin: Vector3<f64>,
     /// Desired orientation `R_D(theta)`.
     pub rot: UnitQuaternion<f64>,
-    /// `omega_D = w theta_dot` (base frame) and `dw/dtheta`, so
+    /// `w` with `omega_D = w theta_dot` (base frame), so
     /// `omega_D_dot = dw theta_dot^2 + w theta_ddot`.
     pub w: Vector3<f64>,
+    /// `dw/dtheta`.
     pub dw: Vector3<f64>,
     /// Arc length from the start of the path to theta [m].
     pub arc_length: f64,
@@ -70,8 +79,11 @@ impl Projection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum OrientationSpec {
+    /// A unit quaternion `(w, x, y, z)` (norm within 1e-6 of 1).
     QuatWxyz([f64; 4]),
+    /// Euler angles `(phi, theta, psi)` of `R_z R_y R_z` [deg].
     EulerZyzDeg([f64; 3]),
+    /// A rotation matrix, rows (orthonormal within 1e-6, determinant +1).
     Matrix([[f64; 3]; 3]),
 }
 
@@ -113,6 +125,7 @@ impl OrientationSpec {
         }
     }
 
+    /// The quaternion form of `q`.
     pub fn from_quat(q: &UnitQuaternion<f64>) -> Self {
         OrientationSpec::QuatWxyz(quat_to_wxyz(q))
     }
@@ -133,7 +146,9 @@ pub enum ArcOrientation {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
+    /// Position [m] (base frame).
     pub pos: [f64; 3],
+    /// Orientation of the tool at the waypoint.
     pub orientation: OrientationSpec,
 }
 
@@ -143,20 +158,31 @@ pub struct Waypoint {
 pub enum PathSpec {
     /// A straight line from `start` to `end` with constant orientation.
     Line {
+        /// The path's name (unique in a tasks file).
         name: String,
+        /// Start point [m] (base frame).
         start: [f64; 3],
+        /// End point [m] (base frame).
         end: [f64; 3],
+        /// The tool's orientation along the line.
         orientation: OrientationSpec,
     },
     /// A circular arc about `center` and the unit `axis`, from `start` through `sweep_deg`
     /// degrees (right-handed about the axis); 360 makes it closed.
     Arc {
+        /// The path's name (unique in a tasks file).
         name: String,
+        /// Centre of the circle [m] (base frame).
         center: [f64; 3],
+        /// The arc's axis (normalised on load).
         axis: [f64; 3],
+        /// Start point [m]; its distance from the axis is the radius.
         start: [f64; 3],
+        /// Swept angle [deg], in (0, 360].
         sweep_deg: f64,
+        /// The tool's orientation at the start.
         orientation: OrientationSpec,
+        /// Whether the orientation stays fixed or turns with the arc.
         #[serde(default)]
         orientation_mode: ArcOrientation,
     },
@@ -164,16 +190,25 @@ pub enum PathSpec {
     /// orientation interpolated by a C2 spline of rotation vectors. `closed` joins the last
     /// waypoint back to the first.
     Spline {
+        /// The path's name (unique in a tasks file).
         name: String,
+        /// The waypoints, at least two (three when closed).
         waypoints: Vec<Waypoint>,
+        /// Whether the spline closes from the last waypoint back to the first.
         #[serde(default)]
         closed: bool,
     },
     /// A fixed orientation without position (an Orientation Snap target).
-    Orientation { name: String, orientation: OrientationSpec },
+    Orientation {
+        /// The target's name (unique in a tasks file).
+        name: String,
+        /// The orientation.
+        orientation: OrientationSpec,
+    },
 }
 
 impl PathSpec {
+    /// The path's name.
     pub fn name(&self) -> &str {
         match self {
             PathSpec::Line { name, .. }
@@ -188,6 +223,7 @@ impl PathSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskFile {
+    /// The paths, in the order the controller numbers them.
     pub paths: Vec<PathSpec>,
 }
 
@@ -298,9 +334,11 @@ impl Path {
         })
     }
 
+    /// The path's name.
     pub fn name(&self) -> &str {
         self.spec.name()
     }
+    /// The serde form the path was built from.
     pub fn spec(&self) -> &PathSpec {
         &self.spec
     }
@@ -308,6 +346,7 @@ impl Path {
     pub fn has_position(&self) -> bool {
         !matches!(self.shape, Shape::Orientation(_))
     }
+    /// Whether the path is closed (a full circle or a closed spline); false for a fixed orientation.
     pub fn is_closed(&self) -> bool {
         match &self.shape {
             Shape::Line(_) | Shape::Orientation(_) => false,

@@ -44,6 +44,7 @@ impl Cubic {
     }
 }
 
+/// A C2 cubic spline through waypoints (chord-length parameter), its orientation a C2 spline of rotation vectors, with a precomputed parallel-transport frame.
 #[derive(Debug, Clone)]
 pub struct Spline {
     closed: bool,
@@ -177,6 +178,7 @@ const GL5: [(f64, f64); 5] = [
 ];
 
 impl Spline {
+    /// A spline through `waypoints`; refused, naming the waypoint, when there are too few, two consecutive ones nearly coincide or an orientation turns too far from the first.
     pub fn new(waypoints: &[Waypoint], closed: bool) -> Result<Self, ControlError> {
         let need = if closed { 3 } else { 2 };
         if waypoints.len() < need {
@@ -304,12 +306,15 @@ impl Spline {
         Ok(s)
     }
 
+    /// Whether the spline closes back to its first waypoint.
     pub fn closed(&self) -> bool {
         self.closed
     }
+    /// The parameter's range `[0, total chord length]`.
     pub fn domain(&self) -> (f64, f64) {
         (0.0, self.knots[self.knots.len() - 1])
     }
+    /// Arc length [m] (integrated along the spline).
     pub fn length(&self) -> f64 {
         self.length
     }
@@ -423,6 +428,7 @@ impl Spline {
         (q, q * (right_jacobian(&r) * dr))
     }
 
+    /// The sample at parameter `theta` (wrapped when closed, extended along the tangent beyond an open end).
     pub fn sample(&self, theta: f64) -> PathSample {
         let [pos, d1, d2, d3] = self.curve(theta);
         let n = d1.norm();
