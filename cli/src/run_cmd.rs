@@ -120,7 +120,7 @@ pub struct PlotArgs {
     format: pathsnap_plot::Format,
 }
 
-fn parse_format(s: &str) -> Result<pathsnap_plot::Format, String> {
+fn parse_format(s: &str) -> Result<pathsnap_plot::Format, pathsnap_plot::UnknownFormat> {
     s.parse()
 }
 

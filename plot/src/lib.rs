@@ -194,13 +194,18 @@ impl Format {
     }
 }
 
+/// A figure format name that is neither `png` nor `svg`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown figure format {0:?} (allowed: png, svg)")]
+pub struct UnknownFormat(pub String);
+
 impl std::str::FromStr for Format {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownFormat;
+    fn from_str(s: &str) -> Result<Self, UnknownFormat> {
         match s.trim().to_ascii_lowercase().as_str() {
             "png" => Ok(Format::Png),
             "svg" => Ok(Format::Svg),
-            _ => Err(format!("unknown figure format {s:?} (allowed: png, svg)")),
+            _ => Err(UnknownFormat(s.to_string())),
         }
     }
 }

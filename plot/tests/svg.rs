@@ -131,5 +131,5 @@ fn figure_names_and_formats() {
     assert_eq!(Figure::from_name("beliefs.svg"), Some(Figure::Beliefs));
     assert_eq!("SVG".parse::<Format>(), Ok(Format::Svg));
     let e = "pdf".parse::<Format>().expect_err("pdf");
-    assert!(e.contains("png, svg"), "{e}");
+    assert!(e.to_string().contains("png, svg"), "{e}");
 }
