@@ -17,11 +17,9 @@
 //! step ([`crate::reachability`]); the active path controller runs meanwhile.
 
 use nalgebra::{SVector, Vector3, Vector6};
-use serde::{Deserialize, Serialize};
 
-use crate::belief::Beliefs;
 use crate::boundary::{end_boundary, matched_start, start_boundary, tracking_input};
-use crate::candidates::{constrained_closest, Candidate};
+use crate::candidates::constrained_closest;
 use crate::impedance::{stack, virtual_input, Tcp};
 use crate::mode::Mode;
 use crate::params::ControllerParams;
@@ -29,6 +27,7 @@ use crate::path::Path;
 use crate::reachability::{IkSearch, Reach, IK_ITERATIONS_PER_STEP};
 pub use crate::signals::SwitchEvent;
 use crate::state::{update_path, ControllerState, StepContext, Workspace};
+pub use crate::switch_state::{Start, SwitchState};
 use crate::transition::{duration, Transition};
 
 /// Farthest distance [m] and rotation error (`||eps||`) from the path at which a controller
@@ -37,108 +36,6 @@ use crate::transition::{duration, Transition};
 pub const DIRECT_START_DISTANCE: f64 = 0.01;
 /// See [`DIRECT_START_DISTANCE`].
 pub const DIRECT_START_ROTATION: f64 = 0.05;
-
-/// How a path-holding mode begins at its next step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Start {
-    /// Start the path controller at once (a controller constructed in this mode).
-    Direct,
-    /// Enter the path with a transition, unless its controller already runs (a mode change).
-    Enter,
-}
-
-/// The state of the path-holding modes (the Path Switch's beliefs and transitions; the
-/// transitions that enter a path).
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-pub struct SwitchState {
-    /// The active path.
-    pub active: usize,
-    /// The beliefs (4.35).
-    pub beliefs: Beliefs,
-    /// The running transition and its target path.
-    pub transition: Option<(Transition, usize)>,
-    /// The running transition enters a path from off the paths (a mode change) rather than
-    /// switching between two paths.
-    pub entering: bool,
-    /// Desired belief rates (4.34)/(4.38).
-    pub(crate) bhat: Vec<f64>,
-    /// Candidates (4.30) of the last step.
-    pub(crate) candidates: Vec<Option<Candidate>>,
-    /// Switching forces (4.37).
-    pub(crate) switching_force: Vec<Vector3<f64>>,
-    /// Force mismatches (4.38).
-    pub(crate) mismatch: Vec<f64>,
-    /// Events so far.
-    pub event_count: u64,
-    /// The latest event.
-    pub last_event: Option<SwitchEvent>,
-    /// Set by construction or a mode change: how to begin at the next step.
-    pub(crate) start: Option<Start>,
-    /// A target whose transition was refused: not planned again until its belief falls below
-    /// the threshold.
-    pub refused: Option<usize>,
-    /// The path whose controller produced the last step's torque (no transition running).
-    pub following: Option<usize>,
-    /// A switch whose target's reachability is being checked: the target path and theta-bar*.
-    pub planning: Option<(usize, f64)>,
-}
-
-crate::clone_reusing!(SwitchState {
-    active,
-    beliefs,
-    transition,
-    entering,
-    bhat,
-    candidates,
-    switching_force,
-    mismatch,
-    event_count,
-    last_event,
-    start,
-    refused,
-    following,
-    planning,
-});
-
-impl SwitchState {
-    /// The state for `n` paths, beginning directly at the next step.
-    pub fn new(n: usize) -> Self {
-        Self {
-            active: 0,
-            beliefs: Beliefs::one_hot(n, 0),
-            transition: None,
-            entering: false,
-            bhat: vec![0.0; n],
-            candidates: vec![None; n],
-            switching_force: vec![Vector3::zeros(); n],
-            mismatch: vec![0.0; n],
-            event_count: 0,
-            last_event: None,
-            start: Some(Start::Direct),
-            refused: None,
-            following: None,
-            planning: None,
-        }
-    }
-
-    /// The length of every per-path vector, named (a restored snapshot must match).
-    pub fn lengths(&self) -> [(&'static str, usize); 6] {
-        [
-            ("switch.beliefs", self.beliefs.b.len()),
-            ("switch.belief_rates", self.beliefs.rates.len()),
-            ("switch.bhat", self.bhat.len()),
-            ("switch.candidates", self.candidates.len()),
-            ("switch.switching_force", self.switching_force.len()),
-            ("switch.mismatch", self.mismatch.len()),
-        ]
-    }
-
-    pub(crate) fn push_event(&mut self, e: SwitchEvent) {
-        self.event_count += 1;
-        self.last_event = Some(e);
-    }
-}
 
 /// The belief update of one step (4.32)-(4.38). `f_t` is the estimated TCP force, `valid`
 /// whether it passed the threshold; `distances` the unconstrained distances to every path.

@@ -19,7 +19,7 @@ use crate::observer::ObserverState;
 use crate::params::ControllerParams;
 use crate::path::Path;
 use crate::path_coordinates::{path_state, PathState};
-use crate::path_switch::SwitchState;
+use crate::switch_state::SwitchState;
 use crate::reachability::IkSearch;
 use crate::signals::Signals;
 
