@@ -19,9 +19,9 @@ use crate::observer::ObserverState;
 use crate::params::ControllerParams;
 use crate::path::Path;
 use crate::path_coordinates::{path_state, PathState};
-use crate::switch_state::SwitchState;
 use crate::reachability::IkSearch;
 use crate::signals::Signals;
+use crate::switch_state::SwitchState;
 
 /// The read-only inputs of one step besides the measurement.
 pub(crate) struct StepContext<'a, const N: usize> {

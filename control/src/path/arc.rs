@@ -4,7 +4,8 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::TAU;
 
-use super::{vec3, ArcOrientation, PathSample};
+use super::sample::{vec3, PathSample};
+use super::spec::ArcOrientation;
 use crate::error::ControlError;
 
 /// A circular arc parametrised by arc length, with an exact parallel-transport frame.

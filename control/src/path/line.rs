@@ -2,7 +2,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::{orthogonal_unit, vec3, PathSample};
+use super::sample::{orthogonal_unit, vec3, PathSample};
 use crate::error::ControlError;
 
 /// Minimum length of a line [m].

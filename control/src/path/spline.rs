@@ -9,7 +9,8 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::{orthogonal_unit, vec3, PathSample, Waypoint};
+use super::sample::{orthogonal_unit, vec3, PathSample};
+use super::spec::Waypoint;
 use crate::error::ControlError;
 use crate::rotation::right_jacobian;
 
