@@ -66,6 +66,7 @@ pub mod rotation;
 pub mod signals;
 pub mod snap_in;
 pub mod state;
+mod step;
 pub mod switch_state;
 pub mod transition;
 pub mod weights;
