@@ -4,8 +4,11 @@ use std::{fs::File, io::BufWriter, path::Path};
 
 use plotters::{
     coord::Shift,
-    prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend},
-    style::{Color, IntoFont, TextStyle, WHITE},
+    prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend, Text},
+    style::{
+        text_anchor::{HPos, Pos, VPos},
+        Color, IntoFont, TextStyle, WHITE,
+    },
 };
 
 use crate::{layout::PanelLayout, style, Format, PlotError};
@@ -35,6 +38,19 @@ impl<T, E: std::fmt::Display> OrText<T> for Result<T, E> {
 /// Text in the embedded font, `size` pixels high.
 pub(crate) fn text(size: f64) -> TextStyle<'static> {
     (style::FAMILY, size).into_font().color(&plotters::style::BLACK)
+}
+
+/// Draws a figure's `title` centred across the top of `area` and returns the area below it.
+pub(crate) fn titled<DB: DrawingBackend>(area: &Area<DB>, title: &str, sizes: style::Sizes) -> DrawResult<Area<DB>> {
+    let (w, _) = area.dim_in_pixel();
+    let title_h = (sizes.title * 1.9) as u32;
+    area.draw(&Text::new(
+        title.to_string(),
+        ((w / 2) as i32, (title_h / 2) as i32),
+        text(sizes.title).pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .or_text()?;
+    Ok(area.split_vertically(title_h).1)
 }
 
 /// Draws a `width` x `height` figure with `figure` and writes it to `path`: an 8-bit RGB PNG

@@ -9,7 +9,7 @@ use plotters::{
 };
 
 use crate::{
-    canvas::{fill, text, Area, DrawResult, OrText},
+    canvas::{fill, text, titled, Area, DrawResult, OrText},
     layout::PanelLayout,
     series::{clipped_segments, decimate, finite_range, smooth, Segment},
     style::Sizes,
@@ -200,20 +200,13 @@ pub(crate) fn draw<DB: DrawingBackend>(
     fig: &TimeFigure,
     sizes: Sizes,
 ) -> DrawResult<Vec<PanelLayout>> {
-    let (w, h) = area.dim_in_pixel();
-    let title_h = (sizes.title * 1.9) as u32;
-    area.draw(&Text::new(
-        fig.title.clone(),
-        ((w / 2) as i32, (title_h / 2) as i32),
-        text(sizes.title).pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .or_text()?;
-    let (_, body) = area.split_vertically(title_h);
+    let w = area.dim_in_pixel().0;
+    let body = titled(area, &fig.title, sizes)?;
     let legend_w = (f64::from(w) * 0.19) as u32;
     let (plots, legends) = body.split_horizontally(w - legend_w);
     let x_label_h = (sizes.tick * 1.8 + sizes.label * 1.9) as u32;
     let n = fig.panels.len().max(1) as u32;
-    let body_h = h - title_h;
+    let body_h = body.dim_in_pixel().1;
     let panel_h = body_h.saturating_sub(x_label_h) / n;
     let breaks: Vec<u32> = (1..n).map(|i| i * panel_h).collect();
     let plot_areas = plots.split_by_breakpoints([] as [u32; 0], &breaks);

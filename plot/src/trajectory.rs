@@ -10,7 +10,7 @@ use plotters::{
 };
 
 use crate::{
-    canvas::{fill, text, Area, DrawResult, OrText},
+    canvas::{fill, text, titled, Area, DrawResult, OrText},
     layout::PanelLayout,
     record::{norm3, Mode, Recording},
     series::{finite_range, Holder},
@@ -232,14 +232,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
     sizes: Sizes,
 ) -> DrawResult<Vec<PanelLayout>> {
     let (w, _) = area.dim_in_pixel();
-    let title_h = (sizes.title * 1.9) as u32;
-    area.draw(&Text::new(
-        traj.title.clone(),
-        ((w / 2) as i32, (title_h / 2) as i32),
-        text(sizes.title).pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .or_text()?;
-    let (_, body) = area.split_vertically(title_h);
+    let body = titled(area, &traj.title, sizes)?;
     let legend_w = (f64::from(w) * 0.2) as u32;
     let (grid, legend) = body.split_horizontally(w - legend_w);
     let cells = grid.split_evenly((2, 2));
@@ -442,39 +435,7 @@ fn draw_projection<DB: DrawingBackend>(
         .draw()
         .or_text()?;
     let pr = |p: &[f64; 3]| (p[a], p[b]);
-    for corners in &traj.panels {
-        let poly: Vec<(f64, f64)> = corners.iter().map(pr).collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                poly.clone(),
-                fill(style::PANEL_FILL, 0.45),
-            )))
-            .or_text()?;
-        let mut outline = poly;
-        outline.push(outline[0]);
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                outline,
-                style::PANEL_EDGE.stroke_width(1),
-            )))
-            .or_text()?;
-    }
-    for (_, color, pts) in &traj.paths {
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                pts.iter().map(pr).collect::<Vec<_>>(),
-                color.stroke_width(sizes.thick),
-            )))
-            .or_text()?;
-    }
-    for (color, run) in runs {
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                run.iter().map(pr).collect::<Vec<_>>(),
-                color.stroke_width(sizes.line),
-            )))
-            .or_text()?;
-    }
+    draw_scene(&mut chart, traj, runs, sizes, pr)?;
     let arrow_style: ShapeStyle = style::FORCE_COLOR.stroke_width(sizes.line);
     for (p, f) in &traj.arrows {
         if let Some(parts) = arrow_2d((p[a], p[b]), (f[a], f[b]), scale) {
@@ -495,6 +456,56 @@ fn draw_projection<DB: DrawingBackend>(
         px_bottom: f64::from(px_bottom),
         px_top: f64::from(px_top),
     })
+}
+
+/// The panels (filled, outlined), the paths and the trajectory's runs, in the chart's
+/// coordinates `at(p)` of a base-frame point `p` (a projection or the 3D view).
+fn draw_scene<DB, CT, P>(
+    chart: &mut ChartContext<'_, DB, CT>,
+    traj: &Trajectory,
+    runs: &[(RGBColor, Vec<[f64; 3]>)],
+    sizes: Sizes,
+    at: impl Fn(&[f64; 3]) -> P,
+) -> DrawResult<()>
+where
+    DB: DrawingBackend,
+    CT: CoordTranslate<From = P>,
+    P: Clone + 'static,
+{
+    for corners in &traj.panels {
+        let poly: Vec<P> = corners.iter().map(&at).collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                poly.clone(),
+                fill(style::PANEL_FILL, 0.45),
+            )))
+            .or_text()?;
+        let mut outline = poly;
+        outline.push(outline[0].clone());
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                outline,
+                style::PANEL_EDGE.stroke_width(1),
+            )))
+            .or_text()?;
+    }
+    for (_, color, pts) in &traj.paths {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                pts.iter().map(&at).collect::<Vec<_>>(),
+                color.stroke_width(sizes.thick),
+            )))
+            .or_text()?;
+    }
+    for (color, run) in runs {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                run.iter().map(&at).collect::<Vec<_>>(),
+                color.stroke_width(sizes.line),
+            )))
+            .or_text()?;
+    }
+    Ok(())
 }
 
 fn draw_ends<DB: DrawingBackend>(
@@ -576,39 +587,7 @@ fn draw_3d<DB: DrawingBackend>(
         .draw()
         .or_text()?;
     let p3 = |p: &[f64; 3]| (p[1], p[2], p[0]);
-    for corners in &traj.panels {
-        let poly: Vec<(f64, f64, f64)> = corners.iter().map(p3).collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                poly.clone(),
-                fill(style::PANEL_FILL, 0.45),
-            )))
-            .or_text()?;
-        let mut outline = poly;
-        outline.push(outline[0]);
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                outline,
-                style::PANEL_EDGE.stroke_width(1),
-            )))
-            .or_text()?;
-    }
-    for (_, color, pts) in &traj.paths {
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                pts.iter().map(p3).collect::<Vec<_>>(),
-                color.stroke_width(sizes.thick),
-            )))
-            .or_text()?;
-    }
-    for (color, run) in runs {
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                run.iter().map(p3).collect::<Vec<_>>(),
-                color.stroke_width(sizes.line),
-            )))
-            .or_text()?;
-    }
+    draw_scene(&mut chart, traj, runs, sizes, p3)?;
     let arrow_style: ShapeStyle = style::FORCE_COLOR.stroke_width(sizes.line);
     for (p, f) in &traj.arrows {
         let tip = [0, 1, 2].map(|k| p[k] + scale * f[k]);
