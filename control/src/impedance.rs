@@ -56,11 +56,7 @@ impl Tcp {
     }
 }
 
-/// `[a; b]`.
-#[inline]
-pub fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
-    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
-}
+pub use pathsnap_models::spatial::stack;
 
 /// The rotational virtual input of (3.38):
 /// `omega_D_dot + (M_r)^-1 (f_r - D_r (w - w_D) - K_r eps)`, with the part of `omega_D_dot`

@@ -1,7 +1,7 @@
 //! Rotation helpers: unit-quaternion errors (3.36), SO(3) exp/log and the right Jacobian, Euler
 //! angles (4.21).
 
-use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// The vector part of the quaternion error between the TCP orientation `q_t` and a desired
 /// orientation `q_d`, with the scalar part made non-negative (shortest rotation).
@@ -59,22 +59,7 @@ pub fn euler_zyz(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
     *(z(phi) * y * z(psi)).matrix()
 }
 
-/// Unit quaternion from `(w, x, y, z)` without normalising (callers validate the norm).
-pub fn quat_from_wxyz(q: [f64; 4]) -> UnitQuaternion<f64> {
-    UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
-}
-
-/// The unit quaternion of a rotation matrix (closed form; nalgebra's `from_matrix` is an
-/// iterative projection that can stall far from the identity).
-pub fn quat_from_matrix(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r))
-}
-
-/// `(w, x, y, z)` with `w >= 0`.
-pub fn quat_to_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
-    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-    [s * q.w, s * q.i, s * q.j, s * q.k]
-}
+pub use pathsnap_models::spatial::{quat_from_matrix, quat_from_wxyz, quat_to_wxyz};
 
 #[cfg(test)]
 mod tests {

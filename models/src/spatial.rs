@@ -11,7 +11,7 @@
 //!   `rot`/`pos` are the rotation matrix and origin of a link frame in the world (base) frame.
 //! * SI units and radians throughout.
 
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3, Vector6};
 
 /// `[a]x`, the skew-symmetric cross-product matrix (thesis (2.8)).
 #[inline]
@@ -93,9 +93,24 @@ pub fn rot_z(c: f64, s: f64) -> Matrix3<f64> {
 
 /// Unit quaternion `(w, x, y, z)` of a rotation matrix, with `w >= 0`.
 pub fn quat_wxyz(rot: &Matrix3<f64>) -> [f64; 4] {
-    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*rot));
+    quat_to_wxyz(&quat_from_matrix(rot))
+}
+
+/// `(w, x, y, z)` of a unit quaternion, with `w >= 0` (the sign recordings and files use).
+pub fn quat_to_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
     let s = if q.w < 0.0 { -1.0 } else { 1.0 };
     [s * q.w, s * q.i, s * q.j, s * q.k]
+}
+
+/// Unit quaternion from `(w, x, y, z)` without normalising (callers validate the norm).
+pub fn quat_from_wxyz(q: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+/// The unit quaternion of a rotation matrix (closed form; nalgebra's `from_matrix` is an
+/// iterative projection that can stall far from the identity).
+pub fn quat_from_matrix(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r))
 }
 
 #[cfg(test)]
