@@ -16,13 +16,24 @@ pub fn compute_all_terms<const N: usize>(
     q: &SVector<f64, N>,
     qd: &SVector<f64, N>,
 ) {
+    kinematics_mass_gravity(model, data, q, qd);
+    update_jacobian(data);
+    update_jdot_qdot(data, qd);
+    crate::coriolis::coriolis_at_current(data);
+}
+
+/// FK, the body inertias, the mass matrix M, g and the bodies' velocities at `(q, qd)`: what
+/// every bundle of terms starts with.
+pub(crate) fn kinematics_mass_gravity<const N: usize>(
+    model: &RobotModel<N>,
+    data: &mut Data<N>,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+) {
     forward_kinematics(model, data, q);
     update_body_inertias(model, data);
     crate::crba::update_composites(data);
     crate::crba::crba_at_current(data);
     crate::gravity::gravity_at_current(model, data);
     update_velocities(data, qd);
-    update_jacobian(data);
-    update_jdot_qdot(data, qd);
-    crate::coriolis::coriolis_at_current(data);
 }

@@ -4,7 +4,6 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::data::Data;
-use crate::kinematics::{forward_kinematics, update_body_inertias, update_velocities};
 use crate::robot::RobotModel;
 
 /// The mass matrix (or a matrix derived from it) was not positive definite, which for a
@@ -81,12 +80,7 @@ pub fn dynamics_terms<const N: usize>(
     q: &SVector<f64, N>,
     qd: &SVector<f64, N>,
 ) {
-    forward_kinematics(model, data, q);
-    update_body_inertias(model, data);
-    crate::crba::update_composites(data);
-    crate::crba::crba_at_current(data);
-    crate::gravity::gravity_at_current(model, data);
-    update_velocities(data, qd);
+    crate::bundle::kinematics_mass_gravity(model, data, q, qd);
     crate::rnea::rnea_at_current(model, data, qd, &SVector::zeros(), true);
     data.bias = data.tau;
 }
