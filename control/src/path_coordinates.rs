@@ -76,6 +76,37 @@ pub struct PathState {
 }
 
 impl PathState {
+    /// A state whose desired pose does not move with the TCP (`theta*_dot = 0`, `beta = 1`,
+    /// `omega_D = 0`): a fixed orientation, or the straight tangent extension beyond an open end.
+    fn stationary(
+        projection: Projection,
+        sample: PathSample,
+        xi: Vector3<f64>,
+        xi_dot: Vector3<f64>,
+        rot_d: UnitQuaternion<f64>,
+        eps: Vector3<f64>,
+        d_t: f64,
+    ) -> Self {
+        Self {
+            projection,
+            sample,
+            xi,
+            xi_dot,
+            beta: 1.0,
+            theta_dot: 0.0,
+            bdot_ydot: Vector3::zeros(),
+            rot_d,
+            omega_d: Vector3::zeros(),
+            omega_d_dot: Vector3::zeros(),
+            omega_d_per_xi_ddot: Vector3::zeros(),
+            eps,
+            d_t,
+            d_r: eps.norm(),
+        }
+    }
+}
+
+impl PathState {
     /// `B^-1 x = e_par x_0 / beta + e_perp x_1 + e_bin x_2`.
     #[inline]
     pub fn b_inv(&self, x: &Vector3<f64>) -> Vector3<f64> {
@@ -110,22 +141,15 @@ pub fn path_state(
     let rot_d = s.rot;
     let eps = quat_error(q_t, &rot_d);
     if !path.has_position() {
-        return PathState {
+        return PathState::stationary(
             projection,
-            sample: s,
-            xi: Vector3::zeros(),
-            xi_dot: Vector3::zeros(),
-            beta: 1.0,
-            theta_dot: 0.0,
-            bdot_ydot: Vector3::zeros(),
+            s,
+            Vector3::zeros(),
+            Vector3::zeros(),
             rot_d,
-            omega_d: Vector3::zeros(),
-            omega_d_dot: Vector3::zeros(),
-            omega_d_per_xi_ddot: Vector3::zeros(),
             eps,
-            d_t: f64::INFINITY,
-            d_r: eps.norm(),
-        };
+            f64::INFINITY,
+        );
     }
     let dev = y - s.pos;
     let d_t = dev.norm();
@@ -134,25 +158,11 @@ pub fn path_state(
         let along = s.e_par.dot(&dev);
         let xi = Vector3::new(s.arc_length + along, s.e_perp.dot(&dev), s.e_bin.dot(&dev));
         let xi_dot = Vector3::new(s.e_par.dot(y_dot), s.e_perp.dot(y_dot), s.e_bin.dot(y_dot));
-        return PathState {
-            projection: Projection {
-                alpha: 0.0,
-                ..projection
-            },
-            sample: s,
-            xi,
-            xi_dot,
-            beta: 1.0,
-            theta_dot: 0.0,
-            bdot_ydot: Vector3::zeros(),
-            rot_d,
-            omega_d: Vector3::zeros(),
-            omega_d_dot: Vector3::zeros(),
-            omega_d_per_xi_ddot: Vector3::zeros(),
-            eps,
-            d_t,
-            d_r: eps.norm(),
+        let projection = Projection {
+            alpha: 0.0,
+            ..projection
         };
+        return PathState::stationary(projection, s, xi, xi_dot, rot_d, eps, d_t);
     }
     let speed = s.d1.norm();
     let alpha = projection.alpha.min(1.0 - 1.0 / BETA_MAX);
