@@ -244,14 +244,7 @@ fn begin<const N: usize>(
     let t = st.time;
     let start = matched_start(tcp, acc_prev, p);
     let end = end_boundary(&ctx.paths[target], ps.projection.theta, p);
-    let eps_to = crate::rotation::quat_error(&tcp.rot, &end.rot);
-    let dur = duration(
-        p.switch.c_t,
-        (end.pos - tcp.pos).norm(),
-        p.switch.c_r,
-        eps_to.norm(),
-        p.switch.duration_floor,
-    );
+    let dur = transition_duration(tcp, &end, p);
     let traj = Transition::plan(t, dur, &start, &end, p.switch.shape);
     set_kappa(st, &traj, t);
     let sw = &mut st.switch;
@@ -350,14 +343,7 @@ fn start_switch<const N: usize>(
         &tcp.f_r,
         st.xi_par_d[from],
     );
-    let eps_to = crate::rotation::quat_error(&tcp.rot, &end.rot);
-    let dur = duration(
-        p.switch.c_t,
-        (end.pos - tcp.pos).norm(),
-        p.switch.c_r,
-        eps_to.norm(),
-        p.switch.duration_floor,
-    );
+    let dur = transition_duration(tcp, end, p);
     let traj = Transition::plan(t, dur, &start, end, p.switch.shape);
     // The trajectory point of this (first) transition step, so that every step with
     // `in_transition` reports the point it tracks (at t0: the matched start pose).
@@ -372,6 +358,18 @@ fn start_switch<const N: usize>(
         from,
         to,
     });
+}
+
+/// The duration (4.71)-(4.74) of a transition from the TCP's pose to `end`.
+fn transition_duration(tcp: &Tcp, end: &crate::transition::Boundary, p: &ControllerParams) -> f64 {
+    let eps_to = crate::rotation::quat_error(&tcp.rot, &end.rot);
+    duration(
+        p.switch.c_t,
+        (end.pos - tcp.pos).norm(),
+        p.switch.c_r,
+        eps_to.norm(),
+        p.switch.duration_floor,
+    )
 }
 
 fn set_kappa<const N: usize>(st: &mut ControllerState<N>, traj: &Transition, t: f64) {
