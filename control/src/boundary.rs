@@ -26,7 +26,7 @@ pub fn start_boundary(
     p: &ControllerParams,
     y: &Vector3<f64>,
     y_dot: &Vector3<f64>,
-    q_t: &UnitQuaternion<f64>,
+    tcp_rot: &UnitQuaternion<f64>,
     omega: &Vector3<f64>,
     xdd: &Vector6<f64>,
     f_t: &Vector3<f64>,
@@ -57,7 +57,7 @@ pub fn start_boundary(
     let omega_dot_k = st.omega_d_dot
         + st.omega_d_per_xi_ddot * v_xi_par
         + Vector3::from_fn(|i, _| f_r[i] / m[3 + i] - f_r[i] / mk[3 + i]);
-    let rot = rotation_with_error(q_t, &eps_k);
+    let rot = rotation_with_error(tcp_rot, &eps_k);
     let mut b = Boundary {
         pos,
         vel,
@@ -77,7 +77,7 @@ pub fn start_boundary(
             let ys = y + dt * y_dot + 0.5 * dt * dt * ydd;
             let yds = y_dot + dt * ydd;
             let ws = omega + dt * wd;
-            let qs = UnitQuaternion::from_scaled_axis(dt * omega + 0.5 * dt * dt * wd) * q_t;
+            let qs = UnitQuaternion::from_scaled_axis(dt * omega + 0.5 * dt * dt * wd) * tcp_rot;
             let sts = crate::path_coordinates::path_state(path, &ys, &yds, &qs, Some(st.projection.theta));
             let (vt, vw) =
                 crate::impedance::virtual_input(&sts, p, &ws, f_t, f_r, path.is_closed(), path.length(), xi_d_par);
@@ -128,14 +128,14 @@ pub fn tracking_input(
     p: &ControllerParams,
     y: &Vector3<f64>,
     y_dot: &Vector3<f64>,
-    q_t: &UnitQuaternion<f64>,
+    tcp_rot: &UnitQuaternion<f64>,
     omega: &Vector3<f64>,
     f_t: &Vector3<f64>,
     f_r: &Vector3<f64>,
 ) -> (Vector6<f64>, crate::transition::TrajectoryPoint) {
     let k = traj.eval(t);
     let imp = &p.switch.trajectory;
-    let eps = quat_error(q_t, &k.rot);
+    let eps = quat_error(tcp_rot, &k.rot);
     let ep = y - k.pos;
     let ev = y_dot - k.vel;
     let ew = omega - k.omega;

@@ -17,14 +17,14 @@ pub fn barrier<const N: usize>(
     p: &NullspaceParams,
 ) -> SVector<f64, N> {
     SVector::from_fn(|i, _| {
-        let dq = p.barrier_fraction * (q_max[i] - q_min[i]);
+        let width = p.barrier_fraction * (q_max[i] - q_min[i]);
         let (lo, hi) = (q[i] - q_min[i], q_max[i] - q[i]);
-        if lo < dq {
+        if lo < width {
             let d = lo.max(BARRIER_MIN_DISTANCE);
-            p.k_barrier * (1.0 / (d * d) - 1.0 / (dq * dq))
-        } else if hi < dq {
+            p.k_barrier * (1.0 / (d * d) - 1.0 / (width * width))
+        } else if hi < width {
             let d = hi.max(BARRIER_MIN_DISTANCE);
-            p.k_barrier * (1.0 / (dq * dq) - 1.0 / (d * d))
+            p.k_barrier * (1.0 / (width * width) - 1.0 / (d * d))
         } else {
             0.0
         }

@@ -127,19 +127,19 @@ impl PathState {
 /// coordinates are singular; beta is limited and the limit reported through `projection.alpha`.
 pub const BETA_MAX: f64 = 100.0;
 
-/// The path state of the TCP at position `y`, velocity `y_dot`, orientation `q_t`, given the
+/// The path state of the TCP at position `y`, velocity `y_dot`, orientation `tcp_rot`, given the
 /// previous theta* as warm start.
 pub fn path_state(
     path: &Path,
     y: &Vector3<f64>,
     y_dot: &Vector3<f64>,
-    q_t: &UnitQuaternion<f64>,
+    tcp_rot: &UnitQuaternion<f64>,
     warm: Option<f64>,
 ) -> PathState {
     let projection = path.project(y, warm);
     let s = path.sample(projection.theta);
     let rot_d = s.rot;
-    let eps = quat_error(q_t, &rot_d);
+    let eps = quat_error(tcp_rot, &rot_d);
     if !path.has_position() {
         return PathState::stationary(
             projection,

@@ -63,9 +63,9 @@ impl<const N: usize> IkSearch<N> {
             self.iterations += 1;
             let q = self.q;
             forward_kinematics(model, data, &q);
-            let q_t = crate::rotation::quat_from_matrix(&data.tcp_rot);
+            let tcp_rot = crate::rotation::quat_from_matrix(&data.tcp_rot);
             let e_p = pos - data.tcp_pos;
-            let e_r = (rot * q_t.inverse()).scaled_axis();
+            let e_r = (rot * tcp_rot.inverse()).scaled_axis();
             if e_p.norm() < 1e-4 && e_r.norm() < 1e-3 {
                 return Reach::Reachable;
             }
@@ -75,17 +75,17 @@ impl<const N: usize> IkSearch<N> {
             let Some(chol) = jjt.cholesky() else {
                 return Reach::Unreachable;
             };
-            let mut dq = j.transpose() * chol.solve(&e);
+            let mut step = j.transpose() * chol.solve(&e);
             // Secondary task in the nullspace: stay near the middle of the joint ranges, so the
             // search does not get stuck at a limit when another elbow position reaches the pose.
             let mid = 0.5 * (lo + hi);
             let centre = (mid - q).component_div(&(hi - lo).map(|r| r * r)).scale(0.5);
-            dq += centre - j.transpose() * chol.solve(&(j * centre));
-            let n = dq.abs().max();
+            step += centre - j.transpose() * chol.solve(&(j * centre));
+            let n = step.abs().max();
             if n > 0.2 {
-                dq *= 0.2 / n;
+                step *= 0.2 / n;
             }
-            self.q = (q + dq).zip_zip_map(&lo, &hi, |x, l, h| x.clamp(l, h));
+            self.q = (q + step).zip_zip_map(&lo, &hi, |x, l, h| x.clamp(l, h));
         }
         if self.iterations >= IK_ITERATIONS {
             Reach::Unreachable

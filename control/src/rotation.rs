@@ -3,8 +3,8 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-/// The vector part of the quaternion error between the TCP orientation `q_t` and a desired
-/// orientation `q_d`, with the scalar part made non-negative (shortest rotation).
+/// The vector part of the quaternion error between the TCP orientation `tcp_rot` (`Q^T`) and a desired
+/// orientation `rot_d` (`Q^D`), with the scalar part made non-negative (shortest rotation).
 ///
 /// The thesis writes `{e, eps} = Q^D (x) (Q^T)^-1` (3.36). With Hamilton's product that is the
 /// rotation from T to D, under which the spring term `K eps` of (3.35) would push away from D.
@@ -13,8 +13,8 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 /// thesis's error figures, is the same either way. For a small rotation `delta` (base frame) of
 /// T away from D, `eps ~ delta / 2`.
 #[inline]
-pub fn quat_error(q_t: &UnitQuaternion<f64>, q_d: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let e = q_t.quaternion() * q_d.quaternion().conjugate();
+pub fn quat_error(tcp_rot: &UnitQuaternion<f64>, rot_d: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let e = tcp_rot.quaternion() * rot_d.quaternion().conjugate();
     if e.w < 0.0 {
         -e.imag()
     } else {

@@ -300,10 +300,10 @@ pub fn duration(c_t: f64, distance: f64, c_r: f64, rot_error: f64, floor: f64) -
 
 /// A unit quaternion whose error relative to the TCP is `eps` (vector part, our sign
 /// convention `eps = vec(Q_T Q_K^-1)`): `Q_K = E^-1 Q_T`, `E = (sqrt(1 - |eps|^2), eps)`.
-pub fn rotation_with_error(q_t: &UnitQuaternion<f64>, eps: &Vector3<f64>) -> UnitQuaternion<f64> {
+pub fn rotation_with_error(tcp_rot: &UnitQuaternion<f64>, eps: &Vector3<f64>) -> UnitQuaternion<f64> {
     let n2 = eps.norm_squared().min(1.0);
     let e = UnitQuaternion::new_normalize(nalgebra::Quaternion::new((1.0 - n2).sqrt(), eps.x, eps.y, eps.z));
-    e.inverse() * q_t
+    e.inverse() * tcp_rot
 }
 
 /// Closed-form orthonormal-matrix check used by tests: `max |R^T R - I|`.
