@@ -1,6 +1,6 @@
 //! Gravity compensation with Cartesian damping, the free mode:
 //!
-//! `tau = g(q) - J^T diag(d_t I, d_r I) [y_dot; omega] - d_q q_dot`.
+//! `tau = g(q) - J^T diag(damping_t I, damping_r I) [y_dot; omega] - damping_joint q_dot`.
 //!
 //! The robot carries itself and the tool; the operator moves it against light viscous damping
 //! at the TCP (so a released drill comes to rest) and in the joints (so the elbow does not
@@ -22,12 +22,12 @@ pub fn torque<const N: usize>(
 ) -> SVector<f64, N> {
     let (v, w) = (&tcp.vel, &tcp.omega);
     let damp = Vector6::new(
-        p.d_t * v.x,
-        p.d_t * v.y,
-        p.d_t * v.z,
-        p.d_r * w.x,
-        p.d_r * w.y,
-        p.d_r * w.z,
+        p.damping_t * v.x,
+        p.damping_t * v.y,
+        p.damping_t * v.z,
+        p.damping_r * w.x,
+        p.damping_r * w.y,
+        p.damping_r * w.z,
     );
-    data.gravity - data.jacobian.transpose() * damp - p.d_joint * qd
+    data.gravity - data.jacobian.transpose() * damp - p.damping_joint * qd
 }

@@ -272,25 +272,30 @@ impl PseudoinverseParams {
     }
 }
 
-/// Gravity compensation with Cartesian damping: `tau = g(q) - J^T diag(d_t, d_r) [v; w] - d_q qd`.
+/// Gravity compensation with Cartesian damping:
+/// `tau = g(q) - J^T diag(damping_t, damping_r) [v; w] - damping_joint qd`. The settings keep
+/// their short names (`gravity_comp.d_t`, `.d_r`, `.d_joint`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GravityCompParams {
-    /// Translational TCP damping [Ns/m].
-    pub d_t: f64,
-    /// Rotational TCP damping [Nms/rad].
-    pub d_r: f64,
-    /// Joint damping [Nms/rad] (keeps the elbow from drifting).
-    pub d_joint: f64,
+    /// Translational TCP damping [Ns/m] (setting `gravity_comp.d_t`).
+    #[serde(rename = "d_t")]
+    pub damping_t: f64,
+    /// Rotational TCP damping [Nms/rad] (setting `gravity_comp.d_r`).
+    #[serde(rename = "d_r")]
+    pub damping_r: f64,
+    /// Joint damping [Nms/rad] (setting `gravity_comp.d_joint`; keeps the elbow from drifting).
+    #[serde(rename = "d_joint")]
+    pub damping_joint: f64,
 }
 
 impl GravityCompParams {
     /// Checks that the dampings are finite and non-negative.
     pub fn validate(&self) -> Result<(), ControlError> {
         for (name, v) in [
-            ("gravity_comp.d_t", self.d_t),
-            ("gravity_comp.d_r", self.d_r),
-            ("gravity_comp.d_joint", self.d_joint),
+            ("gravity_comp.d_t", self.damping_t),
+            ("gravity_comp.d_r", self.damping_r),
+            ("gravity_comp.d_joint", self.damping_joint),
         ] {
             check_finite(name, &[v])?;
             if v < 0.0 {

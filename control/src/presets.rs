@@ -71,9 +71,9 @@ impl Preset {
                 lambda_max: 0.05,
             },
             gravity_comp: GravityCompParams {
-                d_t: 20.0,
-                d_r: 2.0,
-                d_joint: 1.0,
+                damping_t: 20.0,
+                damping_r: 2.0,
+                damping_joint: 1.0,
             },
             setpoint: PathSetpoint::default(),
             switch: PathSwitchParams {
