@@ -1,11 +1,13 @@
 //! Controller step cost: `controller_gravity_comp`, `controller_one_path`,
 //! `controller_snap_in_3`, `controller_snap_in_20`, `controller_orientation_snap_56`,
+//! `controller_spline_hairpin`, `spline_projection_hairpin` (the projection (3.8) alone),
 //! `path_switch_following`, `path_switch_accumulating`, `path_switch_transition`, and the
 //! one-off `path_switch_planning`. Each step includes the dynamics bundle (FK, J, Jdot qdot,
 //! M, C, g), the pseudoinverse and the momentum observer once.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{SVector, Vector3};
+use pathsnap_control::path::{OrientationSpec, PathSpec, Waypoint};
 use pathsnap_control::*;
 use pathsnap_models::{iiwa14, Data, InertiaSet, ToolKind};
 use std::hint::black_box;
@@ -60,6 +62,44 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(ctrl.step(black_box(&input)).map(|t| t[0]).unwrap_or(0.0)))
         });
     }
+    // A hairpin spline through the TCP whose legs are 3 cm apart (closer than the 4 cm tube):
+    // the projection's global search has the other leg to rule out at every step.
+    let side = rot * Vector3::y();
+    let hairpin = Path::new(PathSpec::Spline {
+        name: "hairpin".into(),
+        waypoints: [
+            (-0.1, 0.0),
+            (0.0, 0.0),
+            (0.1, 0.0),
+            (0.13, 0.015),
+            (0.1, 0.03),
+            (0.0, 0.03),
+            (-0.1, 0.03),
+        ]
+        .iter()
+        .map(|(a, s)| Waypoint {
+            pos: (p + *a * axis + *s * side).into(),
+            orientation: OrientationSpec::from_quat(&rot),
+        })
+        .collect(),
+        closed: false,
+    })
+    .expect("hairpin");
+    let y = p + 0.005 * side;
+    let warm = hairpin.project(&y, None).theta;
+    c.bench_function("spline_projection_hairpin", |b| {
+        b.iter(|| black_box(hairpin.project(black_box(&y), Some(black_box(warm))).theta))
+    });
+    let mut ctrl = Controller::new(
+        model.clone(),
+        Preset::SnapIn.params(),
+        vec![hairpin],
+        Mode::PathFollowing { path: 0 },
+    )
+    .expect("controller");
+    c.bench_function("controller_spline_hairpin", |b| {
+        b.iter(|| black_box(ctrl.step(black_box(&input)).map(|t| t[0]).unwrap_or(0.0)))
+    });
 }
 
 /// Path Switch on three parallel lines (0.3 m apart), in closed loop with the plant to reach

@@ -20,7 +20,7 @@ pub const MIN_WAYPOINT_DISTANCE: f64 = 1e-4;
 pub const MAX_RELATIVE_ROTATION: f64 = 0.9 * std::f64::consts::PI;
 /// Parallel-transport grid points per segment.
 const FRAME_GRID: usize = 32;
-/// Samples per segment for the global projection guess.
+/// Samples per segment of the table the global projection searches (3.8).
 const GUESS_SAMPLES: usize = 16;
 
 /// One cubic segment `a + b tau + c tau^2 + d tau^3`, `tau = theta - t0` in `[0, h]`.
@@ -62,6 +62,9 @@ pub struct Spline {
     holonomy: f64,
     guess_theta: Vec<f64>,
     guess_pos: Vec<Vector3<f64>>,
+    /// Arc length of the curve from each table sample to the next (closed: the last piece
+    /// runs to the end of the domain, i.e. back to the first sample).
+    guess_len: Vec<f64>,
 }
 
 /// Second derivatives of a natural (open) or periodic (closed) cubic spline through `y` at
@@ -264,6 +267,7 @@ impl Spline {
             holonomy: 0.0,
             guess_theta: vec![],
             guess_pos: vec![],
+            guess_len: vec![],
         };
         s.seg_len = (0..segs).map(|k| s.partial_length(k, h[k])).collect();
         s.cum_len = std::iter::once(0.0)
@@ -301,6 +305,26 @@ impl Spline {
             s.guess_theta.push(s.knots[segs]);
             s.guess_pos.push(s.pos[segs - 1].eval(h[segs - 1])[0]);
         }
+        // Each piece's length by Gauss-Legendre on the piece itself, with a relative margin of
+        // 1e-6 (far above the quadrature's error on a sixteenth of a segment) so that the
+        // ellipsoid bound of `project` holds.
+        let pieces = if closed {
+            s.guess_theta.len()
+        } else {
+            s.guess_theta.len() - 1
+        };
+        s.guess_len = (0..pieces)
+            .map(|j| {
+                let (k, t0) = s.segment(s.guess_theta[j]);
+                let half = 0.5 * h[k] / GUESS_SAMPLES as f64;
+                let l: f64 = GL5
+                    .iter()
+                    .map(|(x, w)| w * s.pos[k].eval(t0 + half * (1.0 + x))[1].norm())
+                    .sum::<f64>()
+                    * half;
+                l * (1.0 + 1e-6)
+            })
+            .collect();
         Ok(s)
     }
 
@@ -476,22 +500,86 @@ impl Spline {
         }
     }
 
-    /// Safeguarded Newton from the warm start; a global guess from the sample table when
-    /// there is none or Newton fails (no convergence, or a maximum with alpha >= 1).
+    /// The global argmin of (3.8). A local search (safeguarded Newton) from the warm start, or
+    /// without one from the nearest sample of the table, gives a candidate at distance `d`;
+    /// then every piece of the curve between consecutive table samples that could hold a
+    /// nearer point is searched as well, and the nearest point found wins (the warm start's on
+    /// a tie). A piece of arc length `l` between samples at distances `d_a`, `d_b` from `y`
+    /// lies in the ellipsoid `|x - p_a| + |x - p_b| <= l`, so no point of it is nearer than
+    /// `(d_a + d_b - l) / 2`; pieces with that bound at or above `d` are skipped. Near the path
+    /// only the piece holding the candidate and, where the curve comes back within `d`
+    /// (a hairpin, an S), the pieces of the other leg pass the test.
     pub fn project(&self, y: &Vector3<f64>, warm: Option<f64>) -> f64 {
-        if let Some(w) = warm {
-            if let Some(th) = self.newton(y, w) {
-                return th;
+        let dist = |th: f64| (y - self.curve(th)[0]).norm();
+        let mut best = match warm.and_then(|w| self.newton(y, w)) {
+            Some(th) => (dist(th), th),
+            None => {
+                let mut near = (f64::INFINITY, 0.0);
+                for (th, p) in self.guess_theta.iter().zip(&self.guess_pos) {
+                    let d = (y - p).norm();
+                    if d < near.0 {
+                        near = (d, *th);
+                    }
+                }
+                match self.newton(y, near.1) {
+                    Some(th) if dist(th) < near.0 => (dist(th), th),
+                    _ => near,
+                }
+            }
+        };
+        let m = self.guess_theta.len();
+        let pieces = self.guess_len.len();
+        let hi = self.domain().1;
+        let mut d_a = (y - self.guess_pos[0]).norm();
+        for j in 0..pieces {
+            let d_b = (y - self.guess_pos[(j + 1) % m]).norm();
+            let (a, b) = (
+                self.guess_theta[j],
+                if j + 1 < m { self.guess_theta[j + 1] } else { hi },
+            );
+            let bound = 0.5 * (d_a + d_b - self.guess_len[j]);
+            if bound < best.0 && !(best.1 > a && best.1 < b) {
+                let th = self.piece_min(y, a, b, if d_a <= d_b { a } else { b });
+                let d = dist(th);
+                if d < best.0 {
+                    best = (d, th);
+                }
+            }
+            d_a = d_b;
+        }
+        best.1
+    }
+
+    /// Minimises `g = |y - sigma|^2 / 2` over `[a, b]` (one piece of the sample table): Newton
+    /// steps where `g'' > 0`, Gauss-Newton steps otherwise, clamped to the piece and
+    /// backtracked until `g` does not increase.
+    fn piece_min(&self, y: &Vector3<f64>, a: f64, b: f64, start: f64) -> f64 {
+        let g = |th: f64| 0.5 * (y - self.curve(th)[0]).norm_squared();
+        let mut th = start;
+        for _ in 0..30 {
+            let [p, d1, d2, _] = self.curve(th);
+            let dev = y - p;
+            let g1 = -dev.dot(&d1);
+            let g2 = d1.norm_squared() - dev.dot(&d2);
+            let mut step = if g2 > 0.0 { -g1 / g2 } else { -g1 / d1.norm_squared() };
+            let g0 = g(th);
+            let mut next = (th + step).clamp(a, b);
+            let mut tries = 0;
+            while g(next) > g0 && tries < 20 {
+                step *= 0.5;
+                next = (th + step).clamp(a, b);
+                tries += 1;
+            }
+            if tries == 20 {
+                break;
+            }
+            let moved = (next - th).abs();
+            th = next;
+            if moved < 1e-13 * (1.0 + b) {
+                break;
             }
         }
-        let mut best = (f64::INFINITY, 0.0);
-        for (th, p) in self.guess_theta.iter().zip(&self.guess_pos) {
-            let d = (y - p).norm_squared();
-            if d < best.0 {
-                best = (d, *th);
-            }
-        }
-        self.newton(y, best.1).unwrap_or(best.1)
+        th
     }
 
     fn wrap(&self, theta: f64) -> f64 {
