@@ -211,3 +211,67 @@ fn non_finite_inputs_are_rejected_and_no_torque_is_non_finite() {
     assert!(Preset::ALL.iter().all(|p| p.name().parse::<Preset>().ok() == Some(*p)));
     assert!("fast".parse::<Preset>().is_err());
 }
+
+fn two_lines() -> Vec<Path> {
+    let other = Path::line(
+        "m",
+        Vector3::new(0.5, 0.3, 0.3),
+        Vector3::new(0.5, 0.3, 0.1),
+        UnitQuaternion::identity(),
+    )
+    .expect("line");
+    vec![a_line(), other]
+}
+
+fn invalid_field(e: ControlError) -> String {
+    match e {
+        ControlError::Invalid { field, .. } => field,
+        other => panic!("not an invalid-value error: {other}"),
+    }
+}
+
+#[test]
+fn a_non_finite_scalar_is_named_without_an_index_and_a_vector_entry_with_one() {
+    let mut p = Preset::PathSwitch.params();
+    p.switch.b_th = f64::NAN;
+    let e = Controller::new(model(), p, two_lines(), Mode::PathSwitch).expect_err("nan");
+    assert_eq!(invalid_field(e), "switch.b_th");
+    let mut p = Preset::PathSwitch.params();
+    p.setpoint.xi_dot[2] = f64::INFINITY;
+    let e = Controller::new(model(), p, two_lines(), Mode::PathSwitch).expect_err("inf");
+    assert_eq!(invalid_field(e), "setpoint.xi_dot[2]");
+}
+
+#[test]
+fn a_snapshot_with_a_signal_vector_of_the_wrong_length_is_refused_naming_it() {
+    let mut c =
+        Controller::new(model(), Preset::PathSwitch.params(), two_lines(), Mode::PathSwitch).expect("controller");
+    let input = ControllerInput {
+        q: q_start(),
+        qd: V7::zeros(),
+        tau_ext: V7::zeros(),
+    };
+    c.step(&input).expect("step");
+    let good = c.snapshot();
+    c.restore(&good).expect("the controller's own snapshot fits");
+    type Grow = fn(&mut pathsnap_control::signals::Signals);
+    let cases: [(&str, Grow); 11] = [
+        ("paths", |s| s.paths.push(Default::default())),
+        ("orientation_mu_r", |s| s.orientation_mu_r.push(0.0)),
+        ("orientation_d_r", |s| s.orientation_d_r.push(0.0)),
+        ("tau_n", |s| s.tau_n.push(0.0)),
+        ("beliefs", |s| s.beliefs.push(0.0)),
+        ("belief_rates", |s| s.belief_rates.push(0.0)),
+        ("candidate", |s| s.candidate.push(false)),
+        ("candidate_theta", |s| s.candidate_theta.push(0.0)),
+        ("switching_force", |s| s.switching_force.push([0.0; 3])),
+        ("force_mismatch", |s| s.force_mismatch.push(0.0)),
+        ("tau_limit", |s| s.tau_limit.push(0.0)),
+    ];
+    for (name, grow) in cases {
+        let mut bad = good.clone();
+        grow(&mut bad.state.signals);
+        let e = c.restore(&bad).expect_err(name);
+        assert_eq!(invalid_field(e), format!("snapshot.signals.{name}"));
+    }
+}

@@ -65,6 +65,8 @@ pub struct Spline {
     /// Arc length of the curve from each table sample to the next (closed: the last piece
     /// runs to the end of the domain, i.e. back to the first sample).
     guess_len: Vec<f64>,
+    /// Per segment a sphere (centre, radius) holding all of it.
+    seg_sphere: Vec<(Vector3<f64>, f64)>,
 }
 
 /// Second derivatives of a natural (open) or periodic (closed) cubic spline through `y` at
@@ -268,6 +270,7 @@ impl Spline {
             guess_theta: vec![],
             guess_pos: vec![],
             guess_len: vec![],
+            seg_sphere: vec![],
         };
         s.seg_len = (0..segs).map(|k| s.partial_length(k, h[k])).collect();
         s.cum_len = std::iter::once(0.0)
@@ -323,6 +326,24 @@ impl Spline {
                     .sum::<f64>()
                     * half;
                 l * (1.0 + 1e-6)
+            })
+            .collect();
+        // A point of a piece lies within l / 2 of one of its two samples, so a sphere about a
+        // segment's mean sample through its farthest sample, widened by half its longest
+        // piece, holds the whole segment.
+        let m = s.guess_theta.len();
+        s.seg_sphere = (0..segs)
+            .map(|k| {
+                let idx = |i: usize| (k * GUESS_SAMPLES + i) % m;
+                let c =
+                    (0..=GUESS_SAMPLES).map(|i| s.guess_pos[idx(i)]).sum::<Vector3<f64>>() / (GUESS_SAMPLES + 1) as f64;
+                let r = (0..=GUESS_SAMPLES)
+                    .map(|i| (s.guess_pos[idx(i)] - c).norm())
+                    .fold(0.0, f64::max);
+                let l = (0..GUESS_SAMPLES)
+                    .map(|i| s.guess_len[k * GUESS_SAMPLES + i])
+                    .fold(0.0, f64::max);
+                (c, r + 0.5 * l)
             })
             .collect();
         Ok(s)
@@ -506,7 +527,8 @@ impl Spline {
     /// nearer point is searched as well, and the nearest point found wins (the warm start's on
     /// a tie). A piece of arc length `l` between samples at distances `d_a`, `d_b` from `y`
     /// lies in the ellipsoid `|x - p_a| + |x - p_b| <= l`, so no point of it is nearer than
-    /// `(d_a + d_b - l) / 2`; pieces with that bound at or above `d` are skipped. Near the path
+    /// `(d_a + d_b - l) / 2`; pieces with that bound at or above `d` are skipped, and so are
+    /// whole segments whose bounding sphere lies at or beyond `d`. Near the path
     /// only the piece holding the candidate and, where the curve comes back within `d`
     /// (a hairpin, an S), the pieces of the other leg pass the test.
     pub fn project(&self, y: &Vector3<f64>, warm: Option<f64>) -> f64 {
@@ -528,24 +550,30 @@ impl Spline {
             }
         };
         let m = self.guess_theta.len();
-        let pieces = self.guess_len.len();
         let hi = self.domain().1;
-        let mut d_a = (y - self.guess_pos[0]).norm();
-        for j in 0..pieces {
-            let d_b = (y - self.guess_pos[(j + 1) % m]).norm();
-            let (a, b) = (
-                self.guess_theta[j],
-                if j + 1 < m { self.guess_theta[j + 1] } else { hi },
-            );
-            let bound = 0.5 * (d_a + d_b - self.guess_len[j]);
-            if bound < best.0 && !(best.1 > a && best.1 < b) {
-                let th = self.piece_min(y, a, b, if d_a <= d_b { a } else { b });
-                let d = dist(th);
-                if d < best.0 {
-                    best = (d, th);
-                }
+        for (k, (c, r)) in self.seg_sphere.iter().enumerate() {
+            // No point of segment k is nearer than |y - c| - r.
+            if (y - c).norm() - r >= best.0 {
+                continue;
             }
-            d_a = d_b;
+            let first = k * GUESS_SAMPLES;
+            let mut d_a = (y - self.guess_pos[first]).norm();
+            for j in first..first + GUESS_SAMPLES {
+                let d_b = (y - self.guess_pos[(j + 1) % m]).norm();
+                let (a, b) = (
+                    self.guess_theta[j],
+                    if j + 1 < m { self.guess_theta[j + 1] } else { hi },
+                );
+                let bound = 0.5 * (d_a + d_b - self.guess_len[j]);
+                if bound < best.0 && !(best.1 > a && best.1 < b) {
+                    let th = self.piece_min(y, a, b, if d_a <= d_b { a } else { b });
+                    let d = dist(th);
+                    if d < best.0 {
+                        best = (d, th);
+                    }
+                }
+                d_a = d_b;
+            }
         }
         best.1
     }
