@@ -384,8 +384,10 @@ impl Path {
     }
 
     /// The optimal path parameter (3.8) for the TCP position `y`: exact for lines and arcs; for
-    /// splines a global initial guess over a dense sample table (when `warm` is `None`, or
-    /// the warm-started search fails) followed by safeguarded Newton steps from the warm start.
+    /// splines the global argmin: safeguarded Newton steps from the warm start (or from the
+    /// nearest point of a sample table without one), then every part of the curve that a
+    /// distance bound cannot rule out is searched too, so a spline that comes back near itself
+    /// (a hairpin, an S) never keeps a leg that is no longer the nearest.
     pub fn project(&self, y: &Vector3<f64>, warm: Option<f64>) -> Projection {
         let theta = match &self.shape {
             Shape::Line(l) => l.project(y),
