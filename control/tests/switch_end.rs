@@ -1,7 +1,9 @@
 //! The end of a Path Switch transition (4.50)-(4.62) in closed loop, feedback on, onto a
 //! turning path that is being followed at a set speed: at t1 the trajectory and the TCP move
 //! as the target path's point does (position, velocity, centripetal acceleration, orientation,
-//! angular velocity), checked against the circle's kinematics by hand.
+//! angular velocity), checked against the circle's kinematics by hand. And the end boundary
+//! itself on a twisted spline with a set speed and acceleration, against central differences
+//! of the moving path point.
 
 mod common;
 
@@ -193,4 +195,106 @@ fn a_switch_onto_a_turning_path_ends_moving_with_the_path_point() {
         worst.0, worst.1, worst.2
     );
     assert!(worst.0 < 1e-4 && worst.1 < 1e-5 && worst.2 < 5e-5, "{worst:?}");
+}
+
+/// A twisted spline whose orientation changes from waypoint to waypoint.
+fn twisted_spline() -> Path {
+    let pts = [
+        [0.5, -0.3, 0.3],
+        [0.65, -0.1, 0.45],
+        [0.6, 0.15, 0.35],
+        [0.45, 0.3, 0.5],
+        [0.35, 0.05, 0.6],
+    ];
+    let eul = [
+        [0.0, 180.0, 0.0],
+        [20.0, 160.0, 10.0],
+        [40.0, 150.0, -15.0],
+        [60.0, 165.0, 5.0],
+        [80.0, 140.0, 20.0],
+    ];
+    Path::new(PathSpec::Spline {
+        name: "spline".into(),
+        waypoints: pts
+            .iter()
+            .zip(eul)
+            .map(|(p, e)| pathsnap_control::path::Waypoint {
+                pos: *p,
+                orientation: OrientationSpec::EulerZyzDeg(e),
+            })
+            .collect(),
+        closed: false,
+    })
+    .expect("spline")
+}
+
+#[test]
+fn the_end_conditions_are_the_motion_of_the_path_point_at_the_set_speed_and_acceleration() {
+    // (4.57)-(4.62) on a twisted spline with a changing orientation, set speed 0.2 m/s and
+    // tangential acceleration 0.5 m/s^2: the end boundary against central differences of the
+    // point that moves along the path with arc length s(t) = v t + a t^2 / 2, its parameter
+    // integrated from d theta / dt = s_dot / |sigma'(theta)| (RK4, 1e-5 s steps).
+    let path = twisted_spline();
+    let (v, a) = (0.2, 0.5);
+    let mut p = Preset::PathSwitch.params();
+    p.setpoint.xi_dot[0] = v;
+    p.setpoint.xi_ddot[0] = a;
+    let theta_at = |theta0: f64, t: f64| {
+        let n = (t.abs() / 1e-5).ceil().max(1.0) as usize;
+        let dt = t / n as f64;
+        let f = |tt: f64, th: f64| (v + a * tt) / path.sample(th).d1.norm();
+        let mut th = theta0;
+        for i in 0..n {
+            let tt = i as f64 * dt;
+            let k1 = f(tt, th);
+            let k2 = f(tt + 0.5 * dt, th + 0.5 * dt * k1);
+            let k3 = f(tt + 0.5 * dt, th + 0.5 * dt * k2);
+            let k4 = f(tt + dt, th + dt * k3);
+            th += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        th
+    };
+    let (lo, hi) = path.domain();
+    let h = 1e-3;
+    let mut worst = [0.0f64; 5];
+    for f in [0.2, 0.45, 0.7] {
+        let theta = lo + f * (hi - lo);
+        let b = pathsnap_control::boundary::end_boundary(&path, theta, &p);
+        let at = |t: f64| path.sample(theta_at(theta, t));
+        let (sm, s0, sp) = (at(-h), at(0.0), at(h));
+        let vel = (sp.pos - sm.pos) / (2.0 * h);
+        let acc = (sp.pos - 2.0 * s0.pos + sm.pos) / (h * h);
+        let omega_at = |t: f64| {
+            let (ra, rb) = (at(t - 0.1 * h).rot, at(t + 0.1 * h).rot);
+            (rb * ra.inverse()).scaled_axis() / (0.2 * h)
+        };
+        let w0 = omega_at(0.0);
+        let w_dot = (omega_at(h) - omega_at(-h)) / (2.0 * h);
+        let errs = [
+            (b.pos - s0.pos).norm() + b.rot.angle_to(&s0.rot),
+            (b.vel - vel).norm(),
+            (b.acc - acc).norm(),
+            (b.omega - w0).norm(),
+            (b.omega_dot - w_dot).norm(),
+        ];
+        assert!(
+            acc.norm() > 0.3 && w0.norm() > 0.1 && w_dot.norm() > 0.1,
+            "the case must turn"
+        );
+        for (w, e) in worst.iter_mut().zip(errs) {
+            *w = w.max(e);
+        }
+    }
+    println!(
+        "end boundary vs the moving path point: pose {:.1e}, velocity {:.1e} m/s, acceleration {:.1e} m/s^2, \
+         omega {:.1e} rad/s, omega_dot {:.1e} rad/s^2",
+        worst[0], worst[1], worst[2], worst[3], worst[4]
+    );
+    // What is left is the differences' truncation error: with h = 2e-3 s the four errors are
+    // 4.0x those with 1e-3 s (1.9e-6, 6.4e-6, 5.0e-8, 2.8e-5), i.e. they scale with h^2. The
+    // bounds are ~2.5x the h = 1e-3 s values.
+    let bounds = [1e-12, 1.2e-6, 4e-6, 3e-8, 2e-5];
+    for (i, (e, b)) in worst.iter().zip(bounds).enumerate() {
+        assert!(e < &b, "end boundary quantity {i}: {e:e} >= {b:e}");
+    }
 }
