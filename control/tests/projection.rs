@@ -119,6 +119,13 @@ fn the_spline_projection_is_global_where_the_curve_comes_back_near_itself() {
             for warm in warms {
                 let got = path.project(&y, warm);
                 cases += 1;
+                // In the domain; a closed path's end is its start, reported as the start.
+                assert!(
+                    got.theta >= lo && (got.theta < hi || !path.is_closed() && got.theta <= hi),
+                    "{}: theta* {} outside [{lo}, {hi})",
+                    path.name(),
+                    got.theta
+                );
                 assert!(
                     got.distance <= d_bf + 1e-12,
                     "{}: y {y:?}, warm {warm:?}: theta* {} at {} m, brute force {theta_bf} at {d_bf} m",

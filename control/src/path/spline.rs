@@ -575,7 +575,8 @@ impl Spline {
                 d_a = d_b;
             }
         }
-        best.1
+        // The last piece of a closed spline ends at the domain's end, the start's alias.
+        self.wrap(best.1)
     }
 
     /// Minimises `g = |y - sigma|^2 / 2` over `[a, b]` (one piece of the sample table): Newton
