@@ -274,4 +274,42 @@ fn a_snapshot_with_a_signal_vector_of_the_wrong_length_is_refused_naming_it() {
         let e = c.restore(&bad).expect_err(name);
         assert_eq!(invalid_field(e), format!("snapshot.signals.{name}"));
     }
+    // The state's own per-path vectors.
+    let mut bad = good.clone();
+    bad.state.warm.push(None);
+    assert_eq!(invalid_field(c.restore(&bad).expect_err("warm")), "snapshot.warm");
+    let mut bad = good.clone();
+    bad.state.xi_par_d.pop();
+    assert_eq!(
+        invalid_field(c.restore(&bad).expect_err("xi_par_d")),
+        "snapshot.xi_par_d"
+    );
+}
+
+#[test]
+fn a_cloned_controller_and_a_restored_snapshot_continue_exactly_as_the_original() {
+    let mut c =
+        Controller::new(model(), Preset::PathSwitch.params(), two_lines(), Mode::PathSwitch).expect("controller");
+    let input = |k: usize| ControllerInput {
+        q: q_start() + V7::from_fn(|i, _| 1e-3 * ((k + i) as f64).sin()),
+        qd: V7::from_fn(|i, _| 0.05 * ((k * (i + 1)) as f64 * 0.01).cos()),
+        tau_ext: V7::from_fn(|i, _| 0.5 * i as f64),
+    };
+    for k in 0..200 {
+        c.step(&input(k)).expect("step");
+    }
+    let mut twin = c.clone();
+    let snap = c.snapshot();
+    let mut restored =
+        Controller::new(model(), Preset::PathSwitch.params(), two_lines(), Mode::PathSwitch).expect("controller");
+    restored.restore(&snap).expect("restore");
+    for k in 200..400 {
+        let t = *c.step(&input(k)).expect("step");
+        assert_eq!(*twin.step(&input(k)).expect("twin step"), t, "clone, step {k}");
+        assert_eq!(
+            *restored.step(&input(k)).expect("restored step"),
+            t,
+            "restored, step {k}"
+        );
+    }
 }
