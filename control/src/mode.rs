@@ -146,4 +146,21 @@ mod tests {
         assert!("path_following(x)".parse::<Mode>().is_err());
         assert!(Mode::from_name("snap_in", Some(1)).is_err());
     }
+
+    #[test]
+    fn each_bad_name_gets_an_error_that_says_what_is_wrong() {
+        let msg = |name: &str, path: Option<usize>| match Mode::from_name(name, path) {
+            Err(e) => e.to_string(),
+            Ok(m) => panic!("{name:?} {path:?} accepted as {m:?}"),
+        };
+        let e = msg("path_following", None);
+        assert!(e.contains("without a path"), "{e}");
+        let e = msg("snap_in", Some(1));
+        assert!(e.contains("a path index only for path_following"), "{e}");
+        // An unknown name is reported as unknown, with the known ones, path index or not.
+        for path in [None, Some(1)] {
+            let e = msg("snapin", path);
+            assert!(e.contains(&Mode::NAMES.join(", ")) && !e.contains("path index"), "{e}");
+        }
+    }
 }

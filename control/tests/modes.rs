@@ -112,3 +112,52 @@ fn near_a_singularity_the_damped_pseudoinverse_keeps_torques_bounded() {
     assert!(damped, "the damping should engage");
     assert!(worst < 150.0, "torques {worst}");
 }
+
+#[test]
+fn entering_a_path_mode_plans_a_transition_and_leaving_it_drops_the_transition() {
+    // From gravity compensation 3 cm beside a line, path following starts with a transition
+    // onto it (no torque step toward the path); back to gravity compensation, the transition
+    // is dropped at once and no later step resumes it.
+    let (p, q) = tcp_at(&q_start());
+    let path = line_through("l", p + Vector3::new(0.0, 0.03, 0.0), q * Vector3::z(), 0.1, 0.1, q);
+    let mut l = Loop::new(
+        q_start(),
+        params(Preset::SnapIn, false),
+        vec![path],
+        Mode::GravityCompensation,
+    );
+    for _ in 0..100 {
+        l.step(Vector6::zeros());
+    }
+    assert!(l.ctrl.switch_state().transition.is_none());
+    l.ctrl
+        .set_mode(Mode::PathFollowing { path: 0 })
+        .expect("enter path following");
+    l.step(Vector6::zeros());
+    assert!(
+        l.ctrl.signals().in_transition,
+        "entering path following plans a transition"
+    );
+    let (traj, to) = l.ctrl.switch_state().transition.expect("transition");
+    assert_eq!(to, 0);
+    assert!(traj.duration > 0.0);
+    for _ in 0..100 {
+        l.step(Vector6::zeros());
+    }
+    assert!(l.ctrl.signals().in_transition, "still on the way after 0.1 s");
+    for mode in [Mode::GravityCompensation, Mode::SnapIn] {
+        l.ctrl
+            .set_mode(Mode::PathFollowing { path: 0 })
+            .expect("back to path following");
+        l.step(Vector6::zeros());
+        l.ctrl.set_mode(mode).expect("leave");
+        assert!(
+            l.ctrl.switch_state().transition.is_none() && !l.ctrl.signals().in_transition,
+            "{mode:?}: the transition is dropped with the mode"
+        );
+        for _ in 0..10 {
+            l.step(Vector6::zeros());
+            assert!(!l.ctrl.signals().in_transition, "{mode:?}: no transition after leaving");
+        }
+    }
+}
