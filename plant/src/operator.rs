@@ -178,20 +178,47 @@ impl Hand {
         tcp_rot: &UnitQuaternion<f64>,
         tcp_twist: &Vector6<f64>,
     ) -> Vector6<f64> {
-        let Some(m) = &self.motion else { return Vector6::zeros() };
+        let p = &self.params;
+        let gains = [p.stiffness, p.damping, p.rot_stiffness, p.rot_damping];
+        let Some((spring, damper, n)) = self.spring_damper(t, tcp_pos, tcp_rot, tcp_twist, gains) else {
+            return Vector6::zeros();
+        };
+        self.limit(spring + damper, n)
+    }
+
+    /// The hand's spring-damper law at time t with the gains `[K, D, K_r, D_r]` [N/m, Ns/m,
+    /// Nm/rad, Nms/rad], before any limit: the spring force `K (p_grip - p)` and the damper
+    /// force `D (v_grip - v)` [N] (both zero unless the hand holds the position) and the torque
+    /// `K_r log(R_grip R^T) + D_r (w_grip - w)` [Nm] (zero unless it holds the orientation).
+    /// `None` while the hand is released.
+    pub fn spring_damper(
+        &self,
+        t: f64,
+        tcp_pos: &Vector3<f64>,
+        tcp_rot: &UnitQuaternion<f64>,
+        tcp_twist: &Vector6<f64>,
+        [k, d, kr, dr]: [f64; 4],
+    ) -> Option<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
+        let m = self.motion.as_ref()?;
         let (p, r, tw) = m.at(t);
-        let p_ = &self.params;
         let v = Vector3::new(tcp_twist[0], tcp_twist[1], tcp_twist[2]);
         let w = Vector3::new(tcp_twist[3], tcp_twist[4], tcp_twist[5]);
-        let mut f = Vector3::zeros();
+        let (mut spring, mut damper) = (Vector3::zeros(), Vector3::zeros());
         if self.hold_position {
-            f = p_.stiffness * (p - tcp_pos) + p_.damping * (Vector3::new(tw[0], tw[1], tw[2]) - v);
+            spring = k * (p - tcp_pos);
+            damper = d * (Vector3::new(tw[0], tw[1], tw[2]) - v);
         }
         let mut n = Vector3::zeros();
         if self.hold_orientation {
             let err = (r * tcp_rot.inverse()).scaled_axis();
-            n = p_.rot_stiffness * err + p_.rot_damping * (Vector3::new(tw[3], tw[4], tw[5]) - w);
+            n = kr * err + dr * (Vector3::new(tw[3], tw[4], tw[5]) - w);
         }
+        Some((spring, damper, n))
+    }
+
+    /// The wrench `[f; n]` with the force limited to `max_force` [N] and the torque to
+    /// `max_torque` [Nm], each keeping its direction.
+    pub fn limit(&self, f: Vector3<f64>, n: Vector3<f64>) -> Vector6<f64> {
         let limit = |x: Vector3<f64>, max: f64| {
             let nx = x.norm();
             if nx > max {
@@ -200,7 +227,7 @@ impl Hand {
                 x
             }
         };
-        let (f, n) = (limit(f, p_.max_force), limit(n, p_.max_torque));
+        let (f, n) = (limit(f, self.params.max_force), limit(n, self.params.max_torque));
         Vector6::new(f.x, f.y, f.z, n.x, n.y, n.z)
     }
 }

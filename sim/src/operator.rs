@@ -38,6 +38,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, SimError};
 
+mod profile;
+
+pub use profile::{Profile, ProfileFrame};
+
 /// Operator parameters besides the hand (documented defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -137,115 +141,6 @@ pub enum GripMode {
     /// Everything except the spring force along the unit axis: the arm pushes along the axis by
     /// an explicit profile and only damps motion along it.
     ExceptAxis(Vector3<f64>),
-}
-
-/// How a profile's wrench is directed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ProfileFrame {
-    /// The wrench is given in the base frame.
-    World,
-    /// The force is `W[0]` along the current drill axis (TCP z), the torque `W[3]` about it.
-    DrillAxis,
-}
-
-/// A force/torque profile.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Profile {
-    pub id: u64,
-    pub wrench: Vector6<f64>,
-    pub frame: ProfileFrame,
-    pub t0: f64,
-    pub ramp_up: f64,
-    /// Hold time at full level [s]; infinite = until released.
-    pub hold: f64,
-    pub ramp_down: f64,
-    /// Relative noise standard deviation (0.1 = 10 % of the wrench), low-passed like tremor.
-    pub noise: f64,
-    /// Oscillation frequency [Hz]: the wrench is multiplied by `sin(2 pi f (t - t0))` (a zero-mean
-    /// vibration); 0 = steady.
-    pub hz: f64,
-    /// `(t, level)` when [`Operator::release_profile`] was called.
-    released: Option<(f64, f64)>,
-}
-
-impl Profile {
-    /// A validated profile starting at `t0`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        id: u64,
-        wrench: Vector6<f64>,
-        frame: ProfileFrame,
-        t0: f64,
-        ramp_up: f64,
-        hold: f64,
-        ramp_down: f64,
-        noise: f64,
-    ) -> Result<Self, SimError> {
-        check_finite("push.wrench", wrench.as_slice())?;
-        if wrench.fixed_rows::<3>(0).norm() > 1000.0 || wrench.fixed_rows::<3>(3).norm() > 200.0 {
-            return Err(SimError::invalid(
-                "push.wrench",
-                format!("{:?}", wrench.as_slice()),
-                "|force| <= 1000 N and |torque| <= 200 Nm",
-            ));
-        }
-        for (name, v) in [("push.ramp", ramp_up), ("push.down", ramp_down)] {
-            check_finite(name, &[v])?;
-            if !(0.0..=600.0).contains(&v) {
-                return Err(SimError::invalid(name, format!("{v} s"), "0 ..= 600 s"));
-            }
-        }
-        if hold.is_nan() || hold < 0.0 {
-            return Err(SimError::invalid(
-                "push.hold",
-                format!("{hold} s"),
-                ">= 0 s (inf: until released)",
-            ));
-        }
-        check_finite("push.noise", &[noise])?;
-        if !(0.0..=1.0).contains(&noise) {
-            return Err(SimError::invalid("push.noise", noise, "0 ..= 1 (relative)"));
-        }
-        Ok(Self {
-            id,
-            wrench,
-            frame,
-            t0,
-            ramp_up,
-            hold,
-            ramp_down,
-            noise,
-            hz: 0.0,
-            released: None,
-        })
-    }
-
-    /// The trapezoid level in [0, 1] at time t.
-    pub fn level(&self, t: f64) -> f64 {
-        let ramp = |x: f64, d: f64| if d <= 0.0 { 1.0 } else { (x / d).clamp(0.0, 1.0) };
-        if let Some((tr, lr)) = self.released {
-            return lr * (1.0 - ramp(t - tr, self.ramp_down));
-        }
-        let s = t - self.t0;
-        if s < 0.0 {
-            return 0.0;
-        }
-        let up = ramp(s, self.ramp_up);
-        let down_start = self.ramp_up + self.hold;
-        if s <= down_start {
-            up
-        } else {
-            1.0 - ramp(s - down_start, self.ramp_down)
-        }
-    }
-
-    /// The profile has ended (level 0 after its ramp-down).
-    pub fn finished(&self, t: f64) -> bool {
-        match self.released {
-            Some((tr, _)) => t >= tr + self.ramp_down,
-            None => t >= self.t0 + self.ramp_up + self.hold + self.ramp_down,
-        }
-    }
 }
 
 /// What the operator is doing (the `/operator` channel's `activity`).
@@ -576,27 +471,27 @@ impl Operator {
         &self.last
     }
 
+    /// The hand's spring-damper law ([`Hand::spring_damper`]) with the hand's or the brace's
+    /// gains, restricted by the [`GripMode`] and limited ([`Hand::limit`]).
     fn grip_wrench(&self, t: f64, tcp: &TcpState) -> Vector6<f64> {
-        let Some(m) = &self.hand.motion else {
-            return Vector6::zeros();
-        };
-        let (p, r, tw) = m.at(t);
         let hp = &self.params.hand;
         let op = &self.params;
-        let (k, d, kr, dr) = if self.braced {
-            (
+        let gains = if self.braced {
+            [
                 op.brace_stiffness,
                 op.brace_damping,
                 op.brace_rot_stiffness,
                 op.brace_rot_damping,
-            )
+            ]
         } else {
-            (hp.stiffness, hp.damping, hp.rot_stiffness, hp.rot_damping)
+            [hp.stiffness, hp.damping, hp.rot_stiffness, hp.rot_damping]
+        };
+        let Some((mut spring, mut damper, n)) = self.hand.spring_damper(t, &tcp.pos, &tcp.rot, &tcp.twist, gains)
+        else {
+            return Vector6::zeros();
         };
         let mut f = Vector3::zeros();
         if self.hand.hold_position {
-            let mut spring = k * (p - tcp.pos);
-            let mut damper = d * (Vector3::new(tw[0], tw[1], tw[2]) - tcp.vel());
             match self.grip {
                 GripMode::Full => {}
                 GripMode::AlongAxis(a) => {
@@ -608,21 +503,7 @@ impl Operator {
             }
             f = spring + damper;
         }
-        let mut n = Vector3::zeros();
-        if self.hand.hold_orientation {
-            let err = (r * tcp.rot.inverse()).scaled_axis();
-            n = kr * err + dr * (Vector3::new(tw[3], tw[4], tw[5]) - tcp.omega());
-        }
-        let limit = |x: Vector3<f64>, max: f64| {
-            let nx = x.norm();
-            if nx > max {
-                x * (max / nx)
-            } else {
-                x
-            }
-        };
-        let (f, n) = (limit(f, hp.max_force), limit(n, hp.max_torque));
-        Vector6::new(f.x, f.y, f.z, n.x, n.y, n.z)
+        self.hand.limit(f, n)
     }
 }
 
