@@ -370,14 +370,14 @@ mod tests {
     use std::rc::Rc;
 
     fn arities() -> BTreeMap<String, BTreeSet<usize>> {
-        let limits = crate::Limits::default();
-        let state = Rc::new(RefCell::new(crate::new_state(
+        let limits = crate::engine::Limits::default();
+        let state = Rc::new(RefCell::new(crate::engine::new_state(
             Path::new("x.rhai"),
             "x.rhai",
             "",
             &limits,
         )));
-        engine_arities(&crate::engine(&limits, &state))
+        engine_arities(&crate::engine::engine(&limits, &state))
     }
 
     #[test]

@@ -15,9 +15,8 @@ use std::path::Path as FsPath;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use nalgebra::{SVector, UnitQuaternion, Vector3, Vector6};
+use nalgebra::SVector;
 use pathsnap_control::orientation_grid::orientation_paths;
-use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::rotation::{quat_from_matrix, quat_to_wxyz};
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, Mode, Path, PathSpec, Preset};
 use pathsnap_models::{iiwa14, InertiaSet, ToolKind};
@@ -30,11 +29,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, SimError};
 use crate::messages::{PanelMsg, SetupMsg};
-use crate::operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};
+use crate::operator::{Operator, OperatorParams, OperatorWrench, TcpState};
 use crate::recording::{RecordOptions, Recording, Scene, StepView};
-use crate::reference::{self, quat_from_euler_deg};
-use crate::summary::{PathSummary, SnapSummary, Summary, SwitchSummary, TaughtPath};
-use crate::tasks::{DrillStage, DrillTask, DrillTaskParams, PushParams, PushStage, PushTask};
+use crate::reference::{self, euler_zyz_of};
+use crate::summary::{SnapSummary, SwitchSummary, TaughtPath};
+use crate::tasks::{DrillTask, PushTask};
+
+mod behaviours;
+mod statistics;
+mod teach;
 
 /// Snap thresholds of the summary (see [`crate::summary`]).
 pub const SNAP_IN: f64 = 0.95;
@@ -120,14 +123,22 @@ pub struct Event {
     pub message: String,
 }
 
+/// The statistics of one path over the run.
 #[derive(Debug, Clone, Default)]
 struct PathStats {
+    /// Time the path was active [s].
     active_time: f64,
+    /// Time the operator drilled on the path [s].
     drilling_time: f64,
+    /// Largest transversal error while drilling on the path [m].
     max_e_t: f64,
+    /// Largest rotation error while drilling on the path [rad].
     max_e_r: f64,
+    /// Largest transversal error while the path was active [m].
     max_e_t_active: f64,
+    /// Largest rotation error while the path was active [rad].
     max_e_r_active: f64,
+    /// Holes drilled on the path.
     holes: u64,
 }
 
@@ -169,7 +180,7 @@ pub struct Cell {
     push_task: Option<PushTask>,
     taught: Vec<(TaughtPath, PathSpec)>,
     /// The identification's joint-space hold, while it drives the robot.
-    hold: Option<crate::identify::Override>,
+    hold: Option<crate::hold::Override>,
 }
 
 impl Cell {
@@ -348,10 +359,10 @@ impl Cell {
     pub fn controller_mut(&mut self) -> &mut Controller<7> {
         &mut self.ctrl
     }
-    pub(crate) fn set_override(&mut self, hold: Option<crate::identify::Override>) {
+    pub(crate) fn set_override(&mut self, hold: Option<crate::hold::Override>) {
         self.hold = hold;
     }
-    pub(crate) fn override_mut(&mut self) -> Option<&mut crate::identify::Override> {
+    pub(crate) fn override_mut(&mut self) -> Option<&mut crate::hold::Override> {
         self.hold.as_mut()
     }
     pub fn paths(&self) -> &[Path] {
@@ -448,31 +459,6 @@ impl Cell {
         Ok(())
     }
 
-    /// The smallest distance of any joint to its limit now (measured joints, the plant's
-    /// limits) [rad].
-    pub fn joint_margin(&self) -> f64 {
-        let q = self.plant.output().q;
-        let m = self.plant.model();
-        (0..7)
-            .map(|i| (q[i] - m.q_min()[i]).min(m.q_max()[i] - q[i]))
-            .fold(f64::INFINITY, f64::min)
-    }
-
-    /// Wall time the last controller step took [ns] (`Controller::step` alone).
-    pub fn controller_step_ns(&self) -> u64 {
-        self.ctrl_step_ns
-    }
-
-    /// The largest per-step torque change since the last reset (or the start) [Nm].
-    pub fn torque_step_window(&self) -> f64 {
-        self.window_torque_step
-    }
-
-    /// Starts a new window for [`Cell::torque_step_window`].
-    pub fn reset_torque_step_window(&mut self) {
-        self.window_torque_step = 0.0;
-    }
-
     /// Changes the controller's mode and parameters at run time as one change (validated as
     /// a whole; on error nothing changes). The sample time is the cell's.
     pub fn configure(&mut self, mode: Mode, mut params: ControllerParams) -> Result<(), SimError> {
@@ -496,33 +482,6 @@ impl Cell {
     }
 
     /// The path the operator works on now: Snap-In the path with the largest weight above
-    /// 0.95, Path Switch the followed path, path following its path.
-    pub fn working_path(&self) -> Option<usize> {
-        let s = self.ctrl.signals();
-        match self.ctrl.mode() {
-            Mode::PathFollowing { path } => Some(path),
-            Mode::PathSwitch => s.switch_active,
-            Mode::SnapIn => s
-                .paths
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.mu > SNAP_IN)
-                .max_by(|a, b| a.1.mu.total_cmp(&b.1.mu))
-                .map(|(i, _)| i),
-            _ => None,
-        }
-    }
-
-    fn path_active(&self, i: usize) -> bool {
-        let s = self.ctrl.signals();
-        match self.ctrl.mode() {
-            Mode::PathFollowing { path } => path == i,
-            Mode::PathSwitch => s.switch_active == Some(i),
-            Mode::SnapIn => s.paths.get(i).is_some_and(|p| p.mu > SNAP_IN),
-            _ => false,
-        }
-    }
-
     /// One control period.
     pub fn step(&mut self) -> Result<(), SimError> {
         if let Some(flag) = &self.interrupt {
@@ -586,544 +545,10 @@ impl Cell {
         self.steps += 1;
         Ok(())
     }
-
-    /// Statistics and events of the step starting at `t` (controller signals just computed).
-    fn bookkeeping(&mut self, t: f64, tau: &SVector<f64, 7>) -> Result<(), SimError> {
-        let dt = self.config.dt;
-        if let Some(last) = self.last_tau {
-            let step = (tau - last).abs().max();
-            self.max_torque_step = self.max_torque_step.max(step);
-            self.window_torque_step = self.window_torque_step.max(step);
-        }
-        self.last_tau = Some(*tau);
-        self.min_joint_margin = self.min_joint_margin.min(self.joint_margin());
-        let drilling_on = self.drill_task.and_then(|d| match d.stage {
-            DrillStage::Done { .. } => None,
-            _ => d.path,
-        });
-        for i in 0..self.paths.len() {
-            if !self.path_active(i) {
-                continue;
-            }
-            let p = self.ctrl.signals().paths[i];
-            let (e_t, e_r) = (p.xi[1].hypot(p.xi[2]), p.d_r);
-            let st = &mut self.stats[i];
-            st.active_time += dt;
-            st.max_e_t_active = st.max_e_t_active.max(e_t);
-            st.max_e_r_active = st.max_e_r_active.max(e_r);
-            if drilling_on == Some(i) {
-                st.drilling_time += dt;
-                st.max_e_t = st.max_e_t.max(e_t);
-                st.max_e_r = st.max_e_r.max(e_r);
-            }
-        }
-        // Snaps.
-        let mode = self.ctrl.mode();
-        if mode == Mode::SnapIn {
-            for i in 0..self.paths.len() {
-                let mu = self.ctrl.signals().paths[i].mu;
-                self.snap_edge(t, i, mu, false);
-            }
-        } else if mode == Mode::OrientationSnap {
-            for i in 0..self.grid_snapped.len() {
-                let mu = self.ctrl.signals().orientation_mu_r[i];
-                self.snap_edge(t, i, mu, true);
-            }
-        }
-        // Path Switch events.
-        self.switch_started_now = false;
-        let s = self.ctrl.signals();
-        if s.event_count > self.switch_events_seen {
-            self.switch_events_seen = s.event_count;
-            if let Some(e) = s.last_event {
-                let name = |i: usize| {
-                    self.paths
-                        .get(i)
-                        .map_or_else(|| i.to_string(), |p| p.name().to_string())
-                };
-                match e {
-                    SwitchEvent::Started { t0, t1, from, to } => {
-                        self.switches.push(SwitchSummary {
-                            t0_s: t0,
-                            t1_s: t1,
-                            from: name(from),
-                            to: name(to),
-                            completed: false,
-                        });
-                        self.switch_started_now = true;
-                        let msg = format!(
-                            "switch started: {} -> {} (transition {:.2} s)",
-                            name(from),
-                            name(to),
-                            t1 - t0
-                        );
-                        self.event(EventLevel::Info, "controller", msg);
-                    }
-                    SwitchEvent::Completed { t, path } => {
-                        if let Some(last) = self.switches.last_mut() {
-                            last.t1_s = t;
-                            last.completed = true;
-                        }
-                        let msg = format!("switch completed: {} active", name(path));
-                        self.event(EventLevel::Info, "controller", msg);
-                    }
-                    SwitchEvent::Entering { t0, t1, to } => {
-                        let msg = format!("entering {} (transition {:.2} s)", name(to), t1 - t0);
-                        self.event(EventLevel::Info, "controller", msg);
-                    }
-                    SwitchEvent::Entered { path, .. } => {
-                        let msg = format!("entered {}: its path controller is active", name(path));
-                        self.event(EventLevel::Info, "controller", msg);
-                    }
-                    SwitchEvent::Refused { to, .. } => {
-                        let msg = format!("switch to {} refused: target pose unreachable", name(to));
-                        self.event(EventLevel::Warning, "controller", msg);
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn snap_edge(&mut self, t: f64, i: usize, mu: f64, grid: bool) {
-        let snapped = if grid {
-            &mut self.grid_snapped[i]
-        } else {
-            &mut self.snapped[i]
-        };
-        let event = if !*snapped && mu > SNAP_IN {
-            *snapped = true;
-            "in"
-        } else if *snapped && mu < SNAP_OUT {
-            *snapped = false;
-            "out"
-        } else {
-            return;
-        };
-        let name = if grid {
-            self.ctrl.grid()[i].name().to_string()
-        } else {
-            self.paths[i].name().to_string()
-        };
-        self.snaps.push(SnapSummary {
-            t_s: t,
-            path: name.clone(),
-            event: event.into(),
-        });
-        self.event(EventLevel::Info, "controller", format!("snap {event}: {name}"));
-    }
-
-    // ----------------------------------------------------------------- operator behaviours
-
-    /// Starts drilling the hole ahead of the drill (the four phases of Figure 5.7).
-    pub fn start_drilling(&mut self, params: DrillTaskParams) -> Result<(), SimError> {
-        params.validate()?;
-        if let Some(d) = &self.drill_task {
-            if !matches!(d.stage, DrillStage::Done { .. }) {
-                return Err(SimError::invalid(
-                    "drill",
-                    "a drilling operation under way",
-                    "one at a time",
-                ));
-            }
-        }
-        let t = self.t();
-        let tcp = self.tcp();
-        let axis = tcp.axis();
-        // The closest panel whose front surface the drill axis pierces ahead of the tip.
-        let mut best: Option<(usize, f64)> = None;
-        for (i, p) in self.config.panels.iter().enumerate() {
-            let cos = -axis.dot(&p.normal);
-            if cos < 0.3 {
-                continue;
-            }
-            let height = (tcp.pos - p.center).dot(&p.normal);
-            let lambda = height / cos;
-            if !(-p.thickness..=params.max_reach).contains(&lambda) {
-                continue;
-            }
-            let hit = tcp.pos + lambda * axis - p.center;
-            let v = p.normal.cross(&p.u_axis);
-            if hit.dot(&p.u_axis).abs() > 0.5 * p.width || hit.dot(&v).abs() > 0.5 * p.height {
-                continue;
-            }
-            if best.is_none_or(|(_, l)| lambda < l) {
-                best = Some((i, lambda));
-            }
-        }
-        let Some((panel, lambda)) = best else {
-            return Err(SimError::invalid(
-                "drill",
-                format!("TCP at {:?} with axis {:?}", tcp.pos.as_slice(), axis.as_slice()),
-                format!(
-                    "a panel ahead of the drill tip within {} m (drill.max_reach) at less than 73 deg incidence",
-                    params.max_reach
-                ),
-            ));
-        };
-        let dist = (lambda - params.standoff).max(0.0);
-        let secs = (1.875 * dist / params.approach_speed).max(0.2);
-        let target = tcp.pos + dist * axis;
-        self.operator.move_to(t, &tcp, secs, target, tcp.rot)?;
-        self.operator.activity = Activity::Guiding;
-        let path = self.working_path();
-        self.drill_task = Some(DrillTask {
-            params,
-            path,
-            panel,
-            stage: DrillStage::Approach { until: t + secs },
-            started: t,
-            start_pos: tcp.pos,
-            axis,
-            breakthrough_at: None,
-            holes_before: self.drill.holes(panel).len(),
-        });
-        let on = path.map_or_else(|| "no path".to_string(), |i| self.paths[i].name().to_string());
-        self.event(
-            EventLevel::Info,
-            "operator",
-            format!("drilling panel {} on {on}: approach {dist:.3} m", panel + 1),
-        );
-        Ok(())
-    }
-
-    /// Starts pushing toward path `target` to make the Path Switch switch to it.
-    pub fn start_push_toward(&mut self, target: usize, params: PushParams) -> Result<(), SimError> {
-        params.validate()?;
-        if target >= self.paths.len() {
-            return Err(SimError::invalid(
-                "push_toward.path",
-                target,
-                format!("0 ..= {}", self.paths.len() as i64 - 1),
-            ));
-        }
-        if let Some(p) = &self.push_task {
-            if !matches!(p.stage, PushStage::Done { .. }) {
-                return Err(SimError::invalid("push_toward", "a push under way", "one at a time"));
-            }
-        }
-        let t = self.t();
-        let tcp = self.tcp();
-        let path = &self.paths[target];
-        let closest = path.sample(path.project(&tcp.pos, None).theta).pos;
-        let u = closest - tcp.pos;
-        // Transversal to the active path (along it the TCP is free and the operator holds it).
-        let tangent = self
-            .ctrl
-            .signals()
-            .switch_active
-            .filter(|_| self.ctrl.mode() == Mode::PathSwitch)
-            .and_then(|a| self.ctrl.path_state(a))
-            .map(|st| st.sample.e_par);
-        let dir = match tangent {
-            Some(e) => u - e * e.dot(&u),
-            None => u,
-        };
-        if dir.norm() < 1e-6 {
-            return Err(SimError::invalid(
-                "push_toward.path",
-                path.name(),
-                "a path off the active path's line (no transversal direction to push)",
-            ));
-        }
-        let dir = dir.normalize();
-        let f = dir * params.force;
-        let profile = self.operator.add_profile(
-            t,
-            Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0),
-            ProfileFrame::World,
-            params.force / params.rate,
-            f64::INFINITY,
-            params.ramp_down,
-            0.0,
-        )?;
-        if params.brace {
-            self.operator.grab(t, &tcp)?;
-            if let Some(e) = tangent {
-                self.operator.grip = GripMode::AlongAxis(e);
-            }
-            self.operator.braced = true;
-        }
-        self.operator.activity = Activity::Pushing;
-        self.push_task = Some(PushTask {
-            params,
-            target,
-            direction: dir,
-            profile,
-            started: t,
-            stage: PushStage::Pushing,
-            brace_rot: tcp.rot,
-            events_at_start: self.ctrl.signals().event_count,
-        });
-        let name = self.paths[target].name().to_string();
-        self.event(
-            EventLevel::Info,
-            "operator",
-            format!(
-                "pushing toward {name} with {} N along ({:.2}, {:.2}, {:.2})",
-                params.force, dir.x, dir.y, dir.z
-            ),
-        );
-        Ok(())
-    }
-
-    fn update_tasks(&mut self, t: f64, tcp: &TcpState) -> Result<(), SimError> {
-        let reaction = self.config.operator.reaction_time;
-        let reflex = self.config.operator.release_reflex_time;
-        if let Some(mut task) = self.drill_task {
-            let p = task.params;
-            match task.stage {
-                DrillStage::Approach { until } if t >= until + 0.2 => {
-                    self.set_spindle(true);
-                    self.operator.grab(t, tcp)?;
-                    self.operator.grip = GripMode::ExceptAxis(task.axis);
-                    self.operator.braced = true;
-                    let profile = self.operator.add_profile(
-                        t,
-                        Vector6::new(p.force, 0.0, 0.0, 0.0, 0.0, 0.0),
-                        ProfileFrame::DrillAxis,
-                        p.ramp,
-                        f64::INFINITY,
-                        0.1,
-                        0.0,
-                    )?;
-                    self.operator.activity = Activity::Drilling;
-                    task.stage = DrillStage::Push { profile, since: t };
-                }
-                DrillStage::Push { profile, since } => {
-                    let st = self.last_drill.state;
-                    if st.through && st.panel == Some(task.panel) {
-                        task.stage = DrillStage::Breakthrough { at: t, profile };
-                        task.breakthrough_at = Some(t);
-                        if self.drill.holes(task.panel).len() > task.holes_before {
-                            self.holes_drilled += 1;
-                            if let Some(i) = task.path {
-                                self.stats[i].holes += 1;
-                            }
-                            self.event(
-                                EventLevel::Info,
-                                "drill",
-                                format!(
-                                    "breakthrough: panel {} after {:.2} s of drilling",
-                                    task.panel + 1,
-                                    t - since
-                                ),
-                            );
-                        } else {
-                            self.event(
-                                EventLevel::Info,
-                                "drill",
-                                format!("through an existing hole of panel {}", task.panel + 1),
-                            );
-                        }
-                    } else if t - since > p.timeout {
-                        self.operator.release_profile(t, profile);
-                        self.operator.grab(t, tcp)?;
-                        self.operator.braced = false;
-                        task.stage = DrillStage::Done { through: false };
-                        self.event(
-                            EventLevel::Error,
-                            "drill",
-                            format!("no breakthrough after {:.1} s of drilling", p.timeout),
-                        );
-                    }
-                }
-                DrillStage::Breakthrough { at, profile } if t >= at + reflex => {
-                    self.operator.release_profile(t, profile);
-                    self.operator.grab(t, tcp)?;
-                    self.operator.braced = true;
-                    self.operator.activity = Activity::Holding;
-                    task.stage = DrillStage::Dwell { until: t + p.dwell };
-                }
-                DrillStage::Dwell { until } if t >= until => {
-                    let dist = (task.start_pos - tcp.pos).norm();
-                    let secs = (1.875 * dist / p.retract_speed).max(0.2);
-                    self.operator.move_to(t, tcp, secs, task.start_pos, tcp.rot)?;
-                    self.operator.activity = Activity::Retracting;
-                    task.stage = DrillStage::Retract { until: t + secs };
-                }
-                DrillStage::Retract { until } if t >= until + 0.2 => {
-                    if p.spindle_off_after {
-                        self.set_spindle(false);
-                    }
-                    self.operator.activity = Activity::Holding;
-                    self.operator.braced = false;
-                    task.stage = DrillStage::Done { through: true };
-                    self.event(EventLevel::Info, "operator", "drilling done: retracted".into());
-                }
-                _ => {}
-            }
-            self.drill_task = Some(task);
-        }
-        if let Some(mut task) = self.push_task {
-            let p = task.params;
-            match task.stage {
-                PushStage::Pushing => {
-                    if self.switch_started_now {
-                        task.stage = PushStage::Switching { at: t };
-                    } else if t - task.started > p.timeout {
-                        self.operator.release_profile(t, task.profile);
-                        task.stage = PushStage::Releasing { at: t };
-                        let name = self.paths[task.target].name().to_string();
-                        self.event(
-                            EventLevel::Warning,
-                            "operator",
-                            format!("push toward {name}: no switch after {:.1} s, giving up", p.timeout),
-                        );
-                    }
-                }
-                PushStage::Switching { at } => {
-                    if t >= at + reaction && self.operator.hand.is_holding() {
-                        // The operator feels the robot move and relaxes the brace.
-                        self.operator.release();
-                        self.operator.activity = Activity::Pushing;
-                    }
-                    if t >= at + p.keep {
-                        self.operator.release_profile(t, task.profile);
-                        task.stage = PushStage::Releasing { at: t };
-                    }
-                }
-                PushStage::Releasing { at } if t >= at + p.ramp_down => {
-                    self.operator.release();
-                    task.stage = PushStage::Done {
-                        switched: self.switches.len() as u64 > 0 && self.switch_events_seen > task.events_at_start,
-                    };
-                }
-                _ => {}
-            }
-            self.push_task = Some(task);
-        }
-        Ok(())
-    }
-
-    // ------------------------------------------------------------------------- teach-in
-
-    /// Records the TCP pose as a taught drilling path named `name` (Section 5.1): the pose where
-    /// the drill tip touches the panel; the path runs along the drill axis from 6 cm before to
-    /// 4 cm past it.
-    pub fn teach(&mut self, name: &str) -> Result<&TaughtPath, SimError> {
-        if name.is_empty() || self.taught.iter().any(|(t, _)| t.name == name) {
-            return Err(SimError::invalid(
-                "teach.name",
-                format!("{name:?}"),
-                "a new, non-empty name",
-            ));
-        }
-        let tcp = self.tcp();
-        let path = reference::drilling_path(name, &tcp.pos, &tcp.rot)?;
-        let (hole, pos_err, rot_err) = reference::HOLES
-            .iter()
-            .enumerate()
-            .map(|(i, h)| {
-                let q = quat_from_euler_deg(h.euler_zyz_deg);
-                (
-                    i + 1,
-                    (tcp.pos - Vector3::from(h.pos)).norm(),
-                    q.angle_to(&tcp.rot).to_degrees(),
-                )
-            })
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .unwrap_or((0, f64::INFINITY, f64::INFINITY));
-        let taught = TaughtPath {
-            name: name.to_string(),
-            t_s: self.t(),
-            pos: tcp.pos.into(),
-            quat: quat_to_wxyz(&tcp.rot),
-            reference_hole: hole,
-            position_error_m: pos_err,
-            orientation_error_deg: rot_err,
-        };
-        self.event(
-            EventLevel::Info,
-            "teach_in",
-            format!(
-                "taught {name} at ({:.4}, {:.4}, {:.4}): {:.2} mm and {:.3} deg from hole {hole}",
-                tcp.pos.x,
-                tcp.pos.y,
-                tcp.pos.z,
-                pos_err * 1e3,
-                rot_err
-            ),
-        );
-        self.taught.push((taught, path.spec().clone()));
-        Ok(&self.taught[self.taught.len() - 1].0)
-    }
-
-    pub fn taught(&self) -> impl Iterator<Item = &TaughtPath> {
-        self.taught.iter().map(|(t, _)| t)
-    }
-
-    /// The taught paths as a tasks JSON document (`pathsnap_control::TaskFile`).
-    pub fn taught_tasks_json(&self) -> Result<String, SimError> {
-        let tf = pathsnap_control::TaskFile {
-            paths: self.taught.iter().map(|(_, s)| s.clone()).collect(),
-        };
-        serde_json::to_string_pretty(&tf).map_err(|e| SimError::invalid("tasks", e.to_string(), "serialisable"))
-    }
-
-    // --------------------------------------------------------------------------- summary
-
-    /// The summary of the run so far (expectations, wall time and outcome are the caller's).
-    pub fn summary(&self) -> Summary {
-        Summary {
-            seed: self.config.seed,
-            sim_time_s: self.t(),
-            steps: self.steps,
-            paths: self
-                .paths
-                .iter()
-                .zip(&self.stats)
-                .map(|(p, s)| {
-                    let drilled = s.drilling_time > 0.0;
-                    PathSummary {
-                        name: p.name().to_string(),
-                        active_time_s: s.active_time,
-                        drilling_time_s: s.drilling_time,
-                        max_transversal_error_m: if drilled { s.max_e_t } else { s.max_e_t_active },
-                        max_rotation_error: if drilled { s.max_e_r } else { s.max_e_r_active },
-                        max_transversal_error_active_m: s.max_e_t_active,
-                        max_rotation_error_active: s.max_e_r_active,
-                        holes_drilled: s.holes,
-                    }
-                })
-                .collect(),
-            switches: self.switches.clone(),
-            snaps: self.snaps.clone(),
-            max_torque_step_nm: self.max_torque_step,
-            min_joint_margin_deg: if self.min_joint_margin.is_finite() {
-                self.min_joint_margin.to_degrees()
-            } else {
-                self.joint_margin().to_degrees()
-            },
-            max_operator_force_n: self.max_operator_force,
-            max_drill_force_n: self.max_drill_force,
-            taught_paths: self.taught().cloned().collect(),
-            holes_drilled: self.holes_drilled,
-            ..Summary::default()
-        }
-    }
-
     /// The orientation of the TCP as `R_z(phi) R_y(theta) R_z(psi)` angles [deg].
     pub fn tcp_euler_zyz_deg(&self) -> [f64; 3] {
         euler_zyz_of(&self.tcp().rot)
     }
-}
-
-/// `(phi, theta, psi)` [deg] with `R = R_z(phi) R_y(theta) R_z(psi)`, theta in [0, 180].
-pub fn euler_zyz_of(q: &UnitQuaternion<f64>) -> [f64; 3] {
-    let r = q.to_rotation_matrix().into_inner();
-    let theta = r[(2, 2)].clamp(-1.0, 1.0).acos();
-    let (phi, psi) = if theta.sin().abs() < 1e-9 {
-        // Gimbal lock: only phi + psi (theta = 0) or psi - phi (theta = pi) is defined; psi = 0.
-        if r[(2, 2)] > 0.0 {
-            (r[(1, 0)].atan2(r[(0, 0)]), 0.0)
-        } else {
-            ((-r[(1, 0)]).atan2(r[(1, 1)]), 0.0)
-        }
-    } else {
-        (r[(1, 2)].atan2(r[(0, 2)]), r[(2, 1)].atan2(-r[(2, 0)]))
-    };
-    [phi.to_degrees(), theta.to_degrees(), psi.to_degrees()]
 }
 
 /// A path's polyline for plotting: 50 samples.
@@ -1135,26 +560,4 @@ fn sample_path(p: &Path) -> Vec<[f64; 3]> {
             [s.x, s.y, s.z]
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn euler_angles_round_trip_including_the_poles() {
-        for e in [
-            [0.0, 180.0, 0.0],
-            [90.0, 180.0, 0.0],
-            [0.0, 0.0, 0.0],
-            [45.0, 0.0, 0.0],
-            [0.0, 135.0, 0.0],
-            [90.0, 90.0, 90.0],
-            [-30.0, 60.0, 120.0],
-        ] {
-            let q = quat_from_euler_deg(e);
-            let back = quat_from_euler_deg(euler_zyz_of(&q));
-            assert!(q.angle_to(&back) < 1e-9, "{e:?} -> {:?}", euler_zyz_of(&q));
-        }
-    }
 }

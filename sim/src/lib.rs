@@ -9,6 +9,7 @@
 pub mod cell;
 pub mod compact;
 pub mod error;
+mod hold;
 pub mod identify;
 pub mod messages;
 pub mod operator;
@@ -18,9 +19,10 @@ pub mod soak;
 pub mod summary;
 pub mod tasks;
 
-pub use cell::{euler_zyz_of, Cell, CellConfig, Event, EventLevel, SNAP_IN, SNAP_OUT};
+pub use cell::{Cell, CellConfig, Event, EventLevel, SNAP_IN, SNAP_OUT};
 pub use error::SimError;
 pub use identify::{IdentifiedModel, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
 pub use operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};
+pub use reference::euler_zyz_of;
 pub use summary::Summary;
 pub use tasks::{DrillStage, DrillTaskParams, PushParams, PushStage};

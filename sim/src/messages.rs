@@ -5,6 +5,7 @@
 //! quaternions `(w, x, y, z)`. Per-path arrays are indexed by the 0-based path index (the
 //! order of the `/scene/static` paths and of `paths` in `summary.json`).
 
+use pathsnap_plant::DrillPhase;
 use pathsnap_recorder::schemars::{self, JsonSchema};
 use serde::{Deserialize, Serialize};
 
@@ -192,4 +193,15 @@ pub struct PanelMsg {
     pub u_axis: [f64; 3],
     pub size: [f64; 2],
     pub thickness: f64,
+}
+
+/// The snake_case name of a drill phase.
+pub fn phase_name(p: DrillPhase) -> &'static str {
+    match p {
+        DrillPhase::Free => "free",
+        DrillPhase::Contact => "contact",
+        DrillPhase::Drilling => "drilling",
+        DrillPhase::Breakthrough => "breakthrough",
+        DrillPhase::Retracting => "retracting",
+    }
 }

@@ -74,3 +74,42 @@ pub fn reference_paths() -> Result<Vec<Path>, ControlError> {
 pub fn q_before_hole(i: usize) -> Option<[f64; 7]> {
     HOLES.get(i).map(|h| h.q_before_deg.map(f64::to_radians))
 }
+
+/// `(phi, theta, psi)` [deg] with `R = R_z(phi) R_y(theta) R_z(psi)`, theta in [0, 180].
+pub fn euler_zyz_of(q: &UnitQuaternion<f64>) -> [f64; 3] {
+    let r = q.to_rotation_matrix().into_inner();
+    let theta = r[(2, 2)].clamp(-1.0, 1.0).acos();
+    let (phi, psi) = if theta.sin().abs() < 1e-9 {
+        // Gimbal lock: only phi + psi (theta = 0) or psi - phi (theta = pi) is defined; psi = 0.
+        if r[(2, 2)] > 0.0 {
+            (r[(1, 0)].atan2(r[(0, 0)]), 0.0)
+        } else {
+            ((-r[(1, 0)]).atan2(r[(1, 1)]), 0.0)
+        }
+    } else {
+        (r[(1, 2)].atan2(r[(0, 2)]), r[(2, 1)].atan2(-r[(2, 0)]))
+    };
+    [phi.to_degrees(), theta.to_degrees(), psi.to_degrees()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_angles_round_trip_including_the_poles() {
+        for e in [
+            [0.0, 180.0, 0.0],
+            [90.0, 180.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [45.0, 0.0, 0.0],
+            [0.0, 135.0, 0.0],
+            [90.0, 90.0, 90.0],
+            [-30.0, 60.0, 120.0],
+        ] {
+            let q = quat_from_euler_deg(e);
+            let back = quat_from_euler_deg(euler_zyz_of(&q));
+            assert!(q.angle_to(&back) < 1e-9, "{e:?} -> {:?}", euler_zyz_of(&q));
+        }
+    }
+}
