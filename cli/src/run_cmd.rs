@@ -179,7 +179,7 @@ pub struct CheckArgs {
 }
 
 fn parse_override(s: &str) -> Result<Override, String> {
-    Override::parse(s)
+    Override::parse(s).map_err(|e| e.to_string())
 }
 
 /// The flag Ctrl-C (SIGINT) and SIGTERM set (the handler can be installed only once per

@@ -386,6 +386,10 @@ impl Panel {
     }
 }
 
+/// The centres of the reference cell's panels' front surfaces, base frame [m]: panel 1
+/// horizontal, 2 tilted 45 deg, 3 vertical. Each panel's reference hole is at its centre.
+pub const REFERENCE_PANEL_CENTERS: [[f64; 3]; 3] = [[0.55, -0.30, 0.20], [0.70, 0.05, 0.60], [0.70, 0.35, 0.45]];
+
 /// The three panels of the reference drilling cell (`docs/cell.md`): 18 mm plywood,
 /// 0.25 m x 0.25 m, front surfaces centred on the holes, normals against the drill axes
 /// (0, 0, -1), (0.707, 0, -0.707) and (0, 1, 0). The panels do not intersect each other or
@@ -401,10 +405,11 @@ pub fn reference_cell_panels() -> Vec<Panel> {
         thickness: 0.018,
         material: PlywoodParams::default(),
     };
+    let c = REFERENCE_PANEL_CENTERS;
     vec![
-        panel([0.55, -0.30, 0.20], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
-        panel([0.70, 0.05, 0.60], [-s, 0.0, s], [s, 0.0, s]),
-        panel([0.70, 0.35, 0.45], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]),
+        panel(c[0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        panel(c[1], [-s, 0.0, s], [s, 0.0, s]),
+        panel(c[2], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]),
     ]
 }
 

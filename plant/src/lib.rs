@@ -14,7 +14,7 @@ pub mod plant;
 pub use config::{EndStops, Integrator, PlantConfig, SensorNoise};
 pub use drill::{
     reference_cell_panels, DrillConfig, DrillInput, DrillModel, DrillOutput, DrillParams, DrillPhase, DrillState, Hole,
-    Panel, PlywoodParams, ThrustModel, MAX_HOLES_PER_PANEL,
+    Panel, PlywoodParams, ThrustModel, MAX_HOLES_PER_PANEL, REFERENCE_PANEL_CENTERS,
 };
 pub use error::PlantError;
 pub use operator::{Hand, HandParams, MinJerk};

@@ -60,7 +60,7 @@ pub fn run_scenario(path: &Path, req: &RunRequest) -> Result<RunOutcome, String>
     let overrides = req
         .overrides
         .iter()
-        .map(|o| Override::parse(o))
+        .map(|o| Override::parse(o).map_err(|e| e.to_string()))
         .collect::<Result<Vec<_>, _>>()?;
     let sc = Scenario::load(path).map_err(|e| e.to_string())?;
     let report = sc

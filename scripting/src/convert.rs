@@ -6,6 +6,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rhai::{Array, Dynamic, EvalAltResult, Map, Position, FLOAT, INT};
 use serde_json::Value;
 
+/// The result of a scenario function: a Rhai error names the argument and the allowed range.
 pub type R<T> = Result<T, Box<EvalAltResult>>;
 
 /// A script error (Rhai fills in the call position).
@@ -54,6 +55,7 @@ pub fn nums(what: &str, d: &Dynamic, n: usize) -> R<Vec<f64>> {
         .collect()
 }
 
+/// A 3-vector argument `[x, y, z]`, each entry a finite number.
 pub fn vec3(what: &str, d: &Dynamic) -> R<Vector3<f64>> {
     let v = nums(what, d, 3)?;
     Ok(Vector3::new(v[0], v[1], v[2]))
@@ -65,6 +67,7 @@ pub fn euler(what: &str, d: &Dynamic) -> R<UnitQuaternion<f64>> {
     Ok(pathsnap_sim::reference::quat_from_euler_deg([e[0], e[1], e[2]]))
 }
 
+/// A string argument.
 pub fn string(what: &str, d: &Dynamic) -> R<String> {
     match d.clone().into_immutable_string() {
         Ok(s) => Ok(s.to_string()),
@@ -72,6 +75,7 @@ pub fn string(what: &str, d: &Dynamic) -> R<String> {
     }
 }
 
+/// A boolean argument.
 pub fn boolean(what: &str, d: &Dynamic) -> R<bool> {
     match d.as_bool() {
         Ok(b) => Ok(b),
@@ -79,6 +83,7 @@ pub fn boolean(what: &str, d: &Dynamic) -> R<bool> {
     }
 }
 
+/// An integer argument.
 pub fn int(what: &str, d: &Dynamic) -> R<i64> {
     match d.as_int() {
         Ok(i) => Ok(i),
@@ -86,10 +91,12 @@ pub fn int(what: &str, d: &Dynamic) -> R<i64> {
     }
 }
 
+/// A Rhai array of floats.
 pub fn arr(v: &[f64]) -> Dynamic {
     Dynamic::from_array(v.iter().map(|x| Dynamic::from_float(*x)).collect())
 }
 
+/// A Rhai array `[x, y, z]`.
 pub fn arr3(v: &Vector3<f64>) -> Dynamic {
     arr(v.as_slice())
 }

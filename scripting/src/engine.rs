@@ -20,11 +20,17 @@ use crate::state::State;
 pub struct Limits {
     /// Script operations per run (a runaway loop stops here: about 1-3 s of wall time).
     pub max_operations: u64,
+    /// Function call depth (runaway recursion stops here).
     pub max_call_levels: usize,
+    /// Expression nesting depth at the top level.
     pub max_expr_depth: usize,
+    /// Expression nesting depth inside functions.
     pub max_function_expr_depth: usize,
+    /// Longest string [bytes].
     pub max_string_size: usize,
+    /// Largest array [entries].
     pub max_array_size: usize,
+    /// Largest object map [entries].
     pub max_map_size: usize,
     /// Simulated time a run may reach [s].
     pub max_sim_time: f64,

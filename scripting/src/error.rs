@@ -25,9 +25,11 @@ pub enum ErrorKind {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{location}: {message}")]
 pub struct ScenarioError {
+    /// What went wrong (it decides the exit code).
     pub kind: ErrorKind,
     /// `file:line:column` (or just the file).
     pub location: String,
+    /// The reason, in prose.
     pub message: String,
 }
 

@@ -13,6 +13,8 @@
 //! deep recursion, a NaN, a failing simulation) end the run with a [`ScenarioError`] naming
 //! `file:line:column` and the reason; the MCAP recording and `summary.json` are still written.
 
+#![deny(missing_docs)]
+
 pub mod api;
 pub mod convert;
 mod engine;

@@ -25,12 +25,17 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
     /// Record the MCAP (needs `out_dir`).
     pub record: bool,
+    /// How the recording writes numbers.
     pub precision: Precision,
     /// Record every n-th control step (1 = every step).
     pub record_every: u64,
+    /// Overrides the scenario's seed.
     pub seed: Option<u64>,
+    /// `--set` overrides of the cell configuration and the script's variables.
     pub overrides: Vec<Override>,
+    /// A flag that, once set, stops the run (Ctrl-C).
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Called about every 0.1 s of simulated time.
     pub progress: Option<ProgressFn>,
     /// Called after every control step (see [`StepHook`]).
     pub step_hook: Option<StepHook>,
@@ -67,10 +72,13 @@ impl Default for RunOptions {
 /// What a run did.
 #[derive(Debug, Clone)]
 pub struct RunReport {
+    /// What the run did.
     pub summary: Summary,
     /// The error that ended the run early, if any.
     pub error: Option<ScenarioError>,
+    /// The MCAP file written, if any.
     pub mcap: Option<PathBuf>,
+    /// The `summary.json` written, if any.
     pub summary_path: Option<PathBuf>,
     /// Why `summary.json` could not be written (the summary is still in [`RunReport::summary`]).
     pub summary_error: Option<String>,
@@ -119,6 +127,7 @@ impl Scenario {
         Self::load_with(path, Limits::default())
     }
 
+    /// Reads and compiles a scenario file with the given engine limits.
     pub fn load_with(path: &Path, limits: Limits) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
         let meta = std::fs::metadata(path).map_err(|e| ScenarioError::new(ErrorKind::Io, &file, e.to_string()))?;
@@ -165,6 +174,7 @@ impl Scenario {
         Ok(sc)
     }
 
+    /// The script's file.
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -285,7 +295,7 @@ impl Scenario {
             if let Some((default, pos)) = defaults.get(&o.name) {
                 settings::variable_value(&o.name, default, o)
                     .map(drop)
-                    .map_err(|e| ScenarioError::new(ErrorKind::Check, position_of(&self.file, *pos), e))?;
+                    .map_err(|e| ScenarioError::new(ErrorKind::Check, position_of(&self.file, *pos), e.0))?;
             }
         }
         let mut cfg = CellConfig::default();

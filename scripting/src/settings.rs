@@ -39,10 +39,26 @@ pub const PARAM_KEYS: [&str; 12] = [
     "torque_rate_limit",
 ];
 
+/// A `--set` or parameter path that does not fit the configuration: the message names the
+/// setting, the value and what is allowed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SettingError(pub String);
+
+impl std::ops::Deref for SettingError {
+    type Target = str;
+    /// The message.
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
 /// One `--set NAME=VALUE`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
+    /// The setting's dotted name (`impedance.stiffness[1]`, `seed`, or a script variable).
     pub name: String,
+    /// The value, as JSON.
     pub value: Value,
     /// The text as given.
     pub text: String,
@@ -51,7 +67,11 @@ pub struct Override {
 impl Override {
     /// Parses `NAME=VALUE`. VALUE is JSON when it parses as JSON (numbers, `true`, `false`,
     /// `null`, arrays, objects, quoted strings), else a plain string.
-    pub fn parse(arg: &str) -> Result<Self, String> {
+    pub fn parse(arg: &str) -> Result<Self, SettingError> {
+        Self::parse_text(arg).map_err(SettingError)
+    }
+
+    fn parse_text(arg: &str) -> Result<Self, String> {
         let Some((name, text)) = arg.split_once('=') else {
             return Err(format!("--set {arg:?}: expected NAME=VALUE"));
         };
@@ -83,7 +103,11 @@ impl Override {
 /// The value of script variable `name` given as `--set name=...` (`o`), converted to the type
 /// of the script's default: an integer, a finite number, `true`/`false`, a string, or anything
 /// JSON for other defaults. The error names the variable, the value and the expected type.
-pub fn variable_value(name: &str, default: &rhai::Dynamic, o: &Override) -> Result<rhai::Dynamic, String> {
+pub fn variable_value(name: &str, default: &rhai::Dynamic, o: &Override) -> Result<rhai::Dynamic, SettingError> {
+    variable_value_text(name, default, o).map_err(SettingError)
+}
+
+fn variable_value_text(name: &str, default: &rhai::Dynamic, o: &Override) -> Result<rhai::Dynamic, String> {
     use rhai::Dynamic;
     let bad = |want: &str| format!("--set {name}={}: expected {want} (the type of the default)", o.text);
     if default.is_int() {
@@ -221,7 +245,11 @@ fn kind(v: &Value) -> &'static str {
 }
 
 /// The value at `path` in `root` (for reading a parameter).
-pub fn get<'a>(root: &'a Value, path: &str) -> Result<&'a Value, String> {
+pub fn get<'a>(root: &'a Value, path: &str) -> Result<&'a Value, SettingError> {
+    get_text(root, path).map_err(SettingError)
+}
+
+fn get_text<'a>(root: &'a Value, path: &str) -> Result<&'a Value, String> {
     let mut cur = root;
     for seg in segments(path)? {
         cur = match (seg, cur) {
@@ -245,7 +273,11 @@ fn unknown_key(path: &str, key: &str, m: &serde_json::Map<String, Value>) -> Str
 
 /// Replaces the value at `path` in `root` by `value`, which must have the same JSON type
 /// (numbers for numbers, ...; `null` and a number are interchangeable for optional values).
-pub fn set(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
+pub fn set(root: &mut Value, path: &str, value: Value) -> Result<(), SettingError> {
+    set_text(root, path, value).map_err(SettingError)
+}
+
+fn set_text(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
     let segs = segments(path)?;
     let mut cur = root;
     for seg in segs {

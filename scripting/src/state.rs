@@ -19,7 +19,9 @@ use crate::settings::{self, Override};
 /// Progress of a run, for a progress display.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
+    /// Simulated time so far [s].
     pub sim_time_s: f64,
+    /// Wall time so far [s].
     pub wall_time_s: f64,
 }
 
@@ -328,7 +330,7 @@ impl State {
         let v = serde_json::to_value(&cfg).map_err(|e| e.to_string())?;
         match settings::get(&v, path) {
             Ok(x) => Ok(x.clone()),
-            Err(e) => fail(e),
+            Err(e) => fail(e.0),
         }
     }
 }

@@ -11,7 +11,6 @@
 //! deterministic for a configuration and seed: the plant, the controller, the drill's noise
 //! and the operator's tremor draw from their own seeded streams.
 
-use std::path::Path as FsPath;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -24,23 +23,23 @@ use pathsnap_plant::{
     reference_cell_panels, DrillConfig, DrillInput, DrillModel, DrillOutput, DrillParams, Panel, Plant, PlantConfig,
     PlantInput, PlantState,
 };
-use pathsnap_recorder::foxglove::LogLevel;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, SimError};
-use crate::messages::{PanelMsg, SetupMsg};
 use crate::operator::{Operator, OperatorParams, OperatorWrench, TcpState};
-use crate::recording::{RecordOptions, Recording, Scene, StepView};
+use crate::recording::{Recording, StepView};
 use crate::reference::{self, euler_zyz_of};
 use crate::summary::{SnapSummary, SwitchSummary, TaughtPath};
 use crate::tasks::{DrillTask, PushTask};
 
 mod behaviours;
+mod record;
 mod statistics;
 mod teach;
 
 /// Snap thresholds of the summary (see [`crate::summary`]).
 pub const SNAP_IN: f64 = 0.95;
+/// A weight below this ends a snap (the hysteresis of [`SNAP_IN`]).
 pub const SNAP_OUT: f64 = 0.05;
 
 /// Everything that defines a cell. The default is the reference drilling cell: the drill on the
@@ -50,19 +49,29 @@ pub const SNAP_OUT: f64 = 0.05;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CellConfig {
+    /// The inertia set of the simulated robot.
     pub plant_inertia: InertiaSet,
+    /// The inertia set of the controller's model (another set than the plant's: a model error).
     pub controller_inertia: InertiaSet,
+    /// The tool on the flange, for plant and controller.
     pub tool: ToolKind,
+    /// The plant's integration, limits, friction and sensor noise.
     pub plant: PlantConfig<7>,
     /// Initial joint angles [rad] (at rest).
     pub q0: [f64; 7],
+    /// The plywood panels the drill can meet.
     pub panels: Vec<Panel>,
+    /// The drill and plywood model (thrust, feed, breakthrough).
     pub drill: DrillParams,
+    /// The drilling paths the controller follows, snaps to and switches between (0-based).
     pub paths: Vec<PathSpec>,
     /// Orientation Snap grid `(N_phi, N_theta, N_psi)`.
     pub grid: [usize; 3],
+    /// The controller's mode at the start.
     pub mode: Mode,
+    /// The controller's parameters (the sample time is `dt`).
     pub params: ControllerParams,
+    /// The synthetic operator's hand, tremor and reactions.
     pub operator: OperatorParams,
     /// Seeds the drill noise, the operator's tremor and the sensor noise.
     pub seed: u64,
@@ -109,17 +118,24 @@ impl Default for CellConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventLevel {
+    /// Something that happened as it should.
     Info,
+    /// Something that did not go as planned but the run goes on.
     Warning,
+    /// Something that failed.
     Error,
 }
 
 /// Something that happened (also written to `/log`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
+    /// Simulated time [s].
     pub t: f64,
+    /// How severe it is.
     pub level: EventLevel,
+    /// What reported it: `controller`, `drill`, `operator`, `teach_in`, `expect`, `script`, `identify`.
     pub source: String,
+    /// What happened, in prose.
     pub message: String,
 }
 
@@ -274,84 +290,32 @@ impl Cell {
         })
     }
 
-    /// Starts recording to an MCAP file (before the first step).
-    pub fn record_to(
-        &mut self,
-        path: &FsPath,
-        scenario: &str,
-        script: Option<(&str, &str)>,
-        options: RecordOptions,
-    ) -> Result<(), SimError> {
-        if self.steps > 0 {
-            return Err(SimError::invalid(
-                "recording",
-                "started after the first step",
-                "before the first step",
-            ));
-        }
-        let setup = SetupMsg {
-            scenario: scenario.into(),
-            seed: self.config.seed,
-            path_names: self.paths.iter().map(|p| p.name().to_string()).collect(),
-            path_points: self.paths.iter().map(sample_path).collect(),
-            panels: self
-                .config
-                .panels
-                .iter()
-                .map(|p| PanelMsg {
-                    center: p.center.into(),
-                    normal: p.normal.into(),
-                    u_axis: p.u_axis.into(),
-                    size: [p.width, p.height],
-                    thickness: p.thickness,
-                })
-                .collect(),
-            controller_inertia: self.config.controller_inertia.name().into(),
-            plant_inertia: self.config.plant_inertia.name().into(),
-            tool: self.config.tool.name().into(),
-            params: serde_json::to_value(self.ctrl.params()).unwrap_or(serde_json::Value::Null),
-        };
-        let scene = Scene {
-            path_names: setup.path_names.clone(),
-            path_points: setup.path_points.clone(),
-            panels: setup.panels.clone(),
-        };
-        let model = self.plant.model().clone();
-        self.recording = Some(Recording::start(path, model, setup, scene, script, options)?);
-        for e in self.events.clone() {
-            self.send_log(&e)?;
-        }
-        Ok(())
-    }
-
-    /// Ends the recording (waits for the writer); returns the message count.
-    pub fn finish_recording(&mut self) -> Result<Option<u64>, SimError> {
-        match self.recording.take() {
-            Some(r) => r.finish().map(Some),
-            None => Ok(None),
-        }
-    }
-
     /// A flag that, once set, makes the next step fail with [`SimError::Interrupted`].
     pub fn set_interrupt(&mut self, flag: Arc<AtomicBool>) {
         self.interrupt = Some(flag);
     }
 
+    /// The configuration the cell was built from.
     pub fn config(&self) -> &CellConfig {
         &self.config
     }
+    /// Simulated time now [s] (the plant's).
     pub fn t(&self) -> f64 {
         self.plant.output().t
     }
+    /// The control period = communication step [s].
     pub fn dt(&self) -> f64 {
         self.config.dt
     }
+    /// Control periods stepped so far.
     pub fn steps(&self) -> u64 {
         self.steps
     }
+    /// The simulated robot.
     pub fn plant(&self) -> &Plant<7> {
         &self.plant
     }
+    /// The controller.
     pub fn controller(&self) -> &Controller<7> {
         &self.ctrl
     }
@@ -365,27 +329,35 @@ impl Cell {
     pub(crate) fn override_mut(&mut self) -> Option<&mut crate::hold::Override> {
         self.hold.as_mut()
     }
+    /// The drilling paths (0-based, the order of `summary.json`).
     pub fn paths(&self) -> &[Path] {
         &self.paths
     }
+    /// The synthetic operator.
     pub fn operator(&self) -> &Operator {
         &self.operator
     }
+    /// The synthetic operator, to grab, move, push or release.
     pub fn operator_mut(&mut self) -> &mut Operator {
         &mut self.operator
     }
+    /// The drill and plywood model (the holes drilled so far).
     pub fn drill(&self) -> &DrillModel {
         &self.drill
     }
+    /// The drill model's output of the last step (wrench, phase, depth).
     pub fn drill_output(&self) -> &DrillOutput {
         &self.last_drill
     }
+    /// The operator's wrench of the last step [N, Nm].
     pub fn operator_wrench(&self) -> &OperatorWrench {
         &self.last_op
     }
+    /// Whether the drill's spindle turns.
     pub fn spindle_on(&self) -> bool {
         self.spindle_on
     }
+    /// Switches the spindle on or off (an event when it changes).
     pub fn set_spindle(&mut self, on: bool) {
         if on != self.spindle_on {
             self.spindle_on = on;
@@ -396,21 +368,27 @@ impl Cell {
             );
         }
     }
+    /// Everything that happened so far, in order.
     pub fn events(&self) -> &[Event] {
         &self.events
     }
+    /// The drilling operation under way or last finished.
     pub fn drill_task(&self) -> Option<&DrillTask> {
         self.drill_task.as_ref()
     }
+    /// The push toward a path under way or last finished.
     pub fn push_task(&self) -> Option<&PushTask> {
         self.push_task.as_ref()
     }
+    /// Holes drilled through so far (an existing hole does not count).
     pub fn holes_drilled(&self) -> u64 {
         self.holes_drilled
     }
+    /// The Path Switches so far.
     pub fn switches(&self) -> &[SwitchSummary] {
         &self.switches
     }
+    /// The snaps in and out so far.
     pub fn snaps(&self) -> &[SnapSummary] {
         &self.snaps
     }
@@ -436,27 +414,6 @@ impl Cell {
         // A failing recorder shows up at the next step.
         let _ = self.send_log(&e);
         self.events.push(e);
-    }
-
-    fn send_log(&mut self, e: &Event) -> Result<(), SimError> {
-        if let Some(r) = &mut self.recording {
-            let level = match e.level {
-                EventLevel::Info => LogLevel::Info,
-                EventLevel::Warning => LogLevel::Warning,
-                EventLevel::Error => LogLevel::Error,
-            };
-            let name: &'static str = match e.source.as_str() {
-                "controller" => "controller",
-                "drill" => "drill",
-                "operator" => "operator",
-                "teach_in" => "teach_in",
-                "expect" => "expect",
-                "script" => "script",
-                _ => "cell",
-            };
-            r.log(e.t, level, name, e.message.clone())?;
-        }
-        Ok(())
     }
 
     /// Changes the controller's mode and parameters at run time as one change (validated as
@@ -549,15 +506,4 @@ impl Cell {
     pub fn tcp_euler_zyz_deg(&self) -> [f64; 3] {
         euler_zyz_of(&self.tcp().rot)
     }
-}
-
-/// A path's polyline for plotting: 50 samples.
-fn sample_path(p: &Path) -> Vec<[f64; 3]> {
-    let (lo, hi) = p.domain();
-    (0..=50)
-        .map(|k| {
-            let s = p.sample(lo + (hi - lo) * k as f64 / 50.0).pos;
-            [s.x, s.y, s.z]
-        })
-        .collect()
 }

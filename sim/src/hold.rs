@@ -42,6 +42,7 @@ pub(crate) struct JointHold {
 /// The identification's torque: the joint-space hold and the hand-back blend.
 #[derive(Debug, Clone)]
 pub(crate) struct Override {
+    /// The hold's target motion.
     pub hold: JointHold,
     /// Pole of the hold's PID, `(s + w)^3` per unit inertia [rad/s].
     pub omega: f64,

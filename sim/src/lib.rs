@@ -6,6 +6,8 @@
 //! thread ([`recording`]). Operator behaviours that span many steps (drilling, pushing for a
 //! switch) live in [`tasks`]; [`summary`] defines what `summary.json` reports.
 
+#![deny(missing_docs)]
+
 pub mod cell;
 pub mod compact;
 pub mod error;

@@ -5,6 +5,11 @@
 //! quaternions `(w, x, y, z)`. Per-path arrays are indexed by the 0-based path index (the
 //! order of the `/scene/static` paths and of `paths` in `summary.json`).
 
+// The message structs keep the documentation they have: `schemars` writes each doc comment
+// into the channel's JSON Schema, which the recording carries, so documenting a field here
+// would change every recording's bytes. docs/interfaces.md lists each channel's fields.
+#![allow(missing_docs)]
+
 use pathsnap_plant::DrillPhase;
 use pathsnap_recorder::schemars::{self, JsonSchema};
 use serde::{Deserialize, Serialize};

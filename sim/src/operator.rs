@@ -46,6 +46,7 @@ pub use profile::{Profile, ProfileFrame};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OperatorParams {
+    /// The hand's grip impedance and limits.
     pub hand: HandParams,
     /// Standard deviation of the tremor force per axis [N]. Default 0.5 N. Allowed 0 ..= 20.
     pub tremor_std: f64,
@@ -63,6 +64,7 @@ pub struct OperatorParams {
     /// [Ns/m]: a person co-contracts when pushing a tool hard (arm endpoint stiffness
     /// 300-2000 N/m in the pHRI literature). Default 1000 N/m and 80 Ns/m. Allowed 0 ..= 1e5.
     pub brace_stiffness: f64,
+    /// Translational damping of the brace [Ns/m].
     pub brace_damping: f64,
     /// Rotational grip stiffness [Nm/rad] and damping [Nms/rad] while bracing. A pistol-grip
     /// power tool's torque reaction is held through the handle as a lever: hand-arm stiffness
@@ -70,6 +72,7 @@ pub struct OperatorParams {
     /// a lever of about 0.1 m gives 20-50 Nm/rad about the spindle. Default 30 Nm/rad and
     /// 3 Nms/rad. Allowed 0 ..= 1e4.
     pub brace_rot_stiffness: f64,
+    /// Rotational damping of the brace [Nms/rad].
     pub brace_rot_damping: f64,
     /// Time a change of grip takes [s]: grasping the drill elsewhere, letting go, bracing or
     /// relaxing. The hand's wrench blends from the old grip's to the new one's over it
@@ -110,6 +113,7 @@ fn hand_error(e: pathsnap_plant::PlantError) -> SimError {
 }
 
 impl OperatorParams {
+    /// Checks every parameter against its documented range.
     pub fn validate(&self) -> Result<(), SimError> {
         self.hand.validate().map_err(hand_error)?;
         let range = |name: &str, v: f64, lo: f64, hi: f64| -> Result<(), SimError> {
@@ -147,16 +151,23 @@ pub enum GripMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Activity {
+    /// Not touching the drill.
     #[default]
     Idle,
+    /// Holding the drill where it is.
     Holding,
+    /// Moving the drill to a target pose.
     Guiding,
+    /// Pushing toward another path.
     Pushing,
+    /// Pushing the drill into the panel.
     Drilling,
+    /// Pulling the drill back out.
     Retracting,
 }
 
 impl Activity {
+    /// The snake_case name, as the `/operator` channel writes it.
     pub fn name(self) -> &'static str {
         match self {
             Activity::Idle => "idle",
@@ -172,18 +183,24 @@ impl Activity {
 /// TCP pose and twist as the operator feels them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TcpState {
+    /// TCP position, base frame [m].
     pub pos: Vector3<f64>,
+    /// TCP orientation, base frame.
     pub rot: UnitQuaternion<f64>,
+    /// TCP twist `[v; w]`, base frame [m/s, rad/s].
     pub twist: Vector6<f64>,
 }
 
 impl TcpState {
+    /// Linear velocity [m/s].
     pub fn vel(&self) -> Vector3<f64> {
         Vector3::new(self.twist[0], self.twist[1], self.twist[2])
     }
+    /// Angular velocity [rad/s].
     pub fn omega(&self) -> Vector3<f64> {
         Vector3::new(self.twist[3], self.twist[4], self.twist[5])
     }
+    /// The drill axis (the TCP's z axis), a unit vector.
     pub fn axis(&self) -> Vector3<f64> {
         self.rot * Vector3::z()
     }
@@ -192,22 +209,31 @@ impl TcpState {
 /// The operator's wrench of one step, by source.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct OperatorWrench {
+    /// The grip's spring-damper wrench [N, Nm].
     pub grip: Vector6<f64>,
+    /// The sum of the explicit profiles [N, Nm].
     pub profiles: Vector6<f64>,
+    /// The physiological tremor [N].
     pub tremor: Vector6<f64>,
+    /// Everything the operator applies to the TCP [N, Nm].
     pub total: Vector6<f64>,
 }
 
 /// The synthetic operator.
 #[derive(Debug, Clone)]
 pub struct Operator {
+    /// The operator's parameters.
     pub params: OperatorParams,
+    /// The hand: its grip target and what it holds.
     pub hand: Hand,
+    /// Which part of the grip acts.
     pub grip: GripMode,
     /// Bracing: the grip uses the brace impedance of [`OperatorParams`] instead of the hand's
     /// (kept across moves; letting go ends it).
     pub braced: bool,
+    /// The explicit force/torque profiles running.
     pub profiles: Vec<Profile>,
+    /// What the operator is doing.
     pub activity: Activity,
     next_id: u64,
     rng: ChaCha8Rng,
@@ -231,6 +257,7 @@ struct GripKey {
 }
 
 impl Operator {
+    /// A validated operator whose tremor stream is seeded with `seed`.
     pub fn new(params: OperatorParams, seed: u64) -> Result<Self, SimError> {
         params.validate()?;
         Ok(Self {

@@ -5,6 +5,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use pathsnap_control::rotation::{euler_zyz, quat_from_matrix};
 use pathsnap_control::{ControlError, Path};
+use pathsnap_plant::REFERENCE_PANEL_CENTERS;
 
 /// One hole of the reference cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,20 +18,21 @@ pub struct ReferenceHole {
     pub q_before_deg: [f64; 7],
 }
 
-/// The three holes (panel 1 horizontal, panel 2 tilted 45 deg, panel 3 vertical).
+/// The three holes (panel 1 horizontal, panel 2 tilted 45 deg, panel 3 vertical), each at the
+/// centre of its panel of `pathsnap_plant::reference_cell_panels`.
 pub const HOLES: [ReferenceHole; 3] = [
     ReferenceHole {
-        pos: [0.55, -0.30, 0.20],
+        pos: REFERENCE_PANEL_CENTERS[0],
         euler_zyz_deg: [0.0, 180.0, 0.0],
         q_before_deg: [-27.4, 38.7, -1.9, -75.8, 1.3, 65.5, -29.5],
     },
     ReferenceHole {
-        pos: [0.70, 0.05, 0.60],
+        pos: REFERENCE_PANEL_CENTERS[1],
         euler_zyz_deg: [0.0, 135.0, 0.0],
         q_before_deg: [5.7, 10.8, 0.5, -71.3, -5.5, 53.2, 7.6],
     },
     ReferenceHole {
-        pos: [0.70, 0.35, 0.45],
+        pos: REFERENCE_PANEL_CENTERS[2],
         euler_zyz_deg: [90.0, 90.0, 90.0],
         q_before_deg: [-20.6, 62.3, 51.0, -61.1, 51.3, 66.6, -16.6],
     },

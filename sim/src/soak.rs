@@ -18,33 +18,48 @@ use crate::operator::ProfileFrame;
 pub enum Action {
     /// Move the grip by `delta` [m] over `secs` (grabbing first if the hand is free).
     Move {
+        /// Displacement of the grip [m].
         delta: [f64; 3],
+        /// Duration [s].
         secs: f64,
     },
     /// Turn the grip by the rotation vector `deg` [deg] over `secs`.
     Turn {
+        /// Rotation vector [deg].
         deg: [f64; 3],
+        /// Duration [s].
         secs: f64,
     },
     /// A force profile [N] at the TCP: ramp up, hold, ramp down [s] (with a hand on the drill:
     /// the operator takes hold first if the hand is free).
     Push {
+        /// Force at full level [N].
         force: [f64; 3],
+        /// Ramp-up time [s].
         ramp: f64,
+        /// Hold time [s].
         hold: f64,
+        /// Ramp-down time [s].
         down: f64,
     },
     /// A torque profile [Nm] at the TCP.
     Twist {
+        /// Torque at full level [Nm].
         torque: [f64; 3],
+        /// Ramp-up time [s].
         ramp: f64,
+        /// Hold time [s].
         hold: f64,
+        /// Ramp-down time [s].
         down: f64,
     },
     /// A zero-mean sinusoidal force of amplitude `amp` [N] at `hz`, for `secs`.
     Vibrate {
+        /// Amplitude [N].
         amp: [f64; 3],
+        /// Frequency [Hz].
         hz: f64,
+        /// Duration [s].
         secs: f64,
     },
     /// Take hold of the drill where it is.
@@ -58,27 +73,37 @@ pub enum Action {
     /// Change mode and preset at once (`mode` indexes [`MODES`], `path` the path of path
     /// following, `preset` [`Preset::ALL`]).
     Configure {
+        /// Index into [`MODES`].
         mode: usize,
+        /// The path of path following (0-based).
         path: usize,
+        /// Index into [`Preset::ALL`].
         preset: usize,
     },
-    /// Change one mode only or one preset only (the other stays).
+    /// Change the mode only (the preset stays).
     ModeOnly {
+        /// Index into [`MODES`].
         mode: usize,
+        /// The path of path following (0-based).
         path: usize,
     },
+    /// Change the preset only (the mode stays).
     PresetOnly {
+        /// Index into [`Preset::ALL`].
         preset: usize,
     },
     /// Scale one of [`GAINS`] by `scale` (0.5 ..= 2).
     Gain {
+        /// Index into [`GAINS`].
         which: usize,
+        /// Factor, 0.5 ..= 2.
         scale: f64,
     },
     /// Feed the measured external torque back, or not.
     Feedback(bool),
     /// Just run for `secs`.
     Wait {
+        /// Duration [s].
         secs: f64,
     },
 }
@@ -137,18 +162,27 @@ pub fn percentiles(ns: &mut [u64]) -> (u64, u64, u64) {
     (at(0.5), at(0.999), ns[ns.len() - 1])
 }
 
+/// Repeated runs that took different numbers of steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the repeated run took {repeated} steps, the first {first}: not the same simulation")]
+pub struct NotTheSameRun {
+    /// Steps of the first run.
+    pub first: usize,
+    /// Steps of the repeated run.
+    pub repeated: usize,
+}
+
 /// Keeps in `fastest` each step's smaller time of `fastest` and `run`: repeated runs of the same
 /// deterministic simulation give each step's cost without the operating system's preemptions.
 ///
 /// # Errors
 /// The runs took different numbers of steps (they were not the same simulation).
-pub fn fastest_of(fastest: &mut [u64], run: &[u64]) -> Result<(), String> {
+pub fn fastest_of(fastest: &mut [u64], run: &[u64]) -> Result<(), NotTheSameRun> {
     if fastest.len() != run.len() {
-        return Err(format!(
-            "the repeated run took {} steps, the first {}: not the same simulation",
-            run.len(),
-            fastest.len()
-        ));
+        return Err(NotTheSameRun {
+            first: fastest.len(),
+            repeated: run.len(),
+        });
     }
     for (f, r) in fastest.iter_mut().zip(run) {
         *f = (*f).min(*r);
@@ -171,6 +205,7 @@ pub struct SoakStats {
     pub min_joint_margin_deg: f64,
     /// Controller changes accepted and refused (a refusal names why and changes nothing).
     pub changes: u64,
+    /// Controller changes refused.
     pub refusals: u64,
     /// Simulated time [s].
     pub sim_time: f64,

@@ -67,6 +67,7 @@ fn range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), SimErro
 }
 
 impl DrillTaskParams {
+    /// Checks every parameter against its documented range.
     pub fn validate(&self) -> Result<(), SimError> {
         range("drill.force", self.force, 1.0, 200.0, " N")?;
         range("drill.ramp", self.ramp, 0.0, 10.0, " s")?;
@@ -83,20 +84,43 @@ impl DrillTaskParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DrillStage {
     /// Moving the tip to the panel; the move ends at `until`.
-    Approach { until: f64 },
+    Approach {
+        /// End of the move [s].
+        until: f64,
+    },
     /// Pushing with the spindle on; the push profile, since when.
-    Push { profile: u64, since: f64 },
+    Push {
+        /// The push profile's id.
+        profile: u64,
+        /// Start of the push [s].
+        since: f64,
+    },
     /// Broke through at `at`; still pushing until the reaction time has passed.
-    Breakthrough { at: f64, profile: u64 },
+    Breakthrough {
+        /// When the bit broke through [s].
+        at: f64,
+        /// The push profile's id.
+        profile: u64,
+    },
     /// Holding still until `until`.
-    Dwell { until: f64 },
+    Dwell {
+        /// End of the pause [s].
+        until: f64,
+    },
     /// Pulling back; the move ends at `until`.
-    Retract { until: f64 },
+    Retract {
+        /// End of the move [s].
+        until: f64,
+    },
     /// Finished (`through`: the bit broke through).
-    Done { through: bool },
+    Done {
+        /// Whether the bit broke through.
+        through: bool,
+    },
 }
 
 impl DrillStage {
+    /// The stage's name.
     pub fn name(&self) -> &'static str {
         match self {
             DrillStage::Approach { .. } => "approach",
@@ -112,14 +136,21 @@ impl DrillStage {
 /// A drilling operation in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrillTask {
+    /// How the operator drills.
     pub params: DrillTaskParams,
     /// The path active when it started (the one being drilled), if any.
     pub path: Option<usize>,
+    /// The panel drilled (0-based).
     pub panel: usize,
+    /// Where the operation is.
     pub stage: DrillStage,
+    /// When it started [s].
     pub started: f64,
+    /// The TCP position at the start, where the retract ends [m].
     pub start_pos: Vector3<f64>,
+    /// The drill axis at the start (unit vector).
     pub axis: Vector3<f64>,
+    /// When the bit broke through [s].
     pub breakthrough_at: Option<f64>,
     /// Holes the panel had when the push started (a breakthrough into an existing hole is no
     /// new hole).
@@ -165,6 +196,7 @@ impl Default for PushParams {
 }
 
 impl PushParams {
+    /// Checks every parameter against its documented range.
     pub fn validate(&self) -> Result<(), SimError> {
         range("push.force", self.force, 1.0, 150.0, " N")?;
         range("push.rate", self.rate, 1.0, 1000.0, " N/s")?;
@@ -177,16 +209,21 @@ impl PushParams {
 /// Where a switch push is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PushStage {
+    /// Pushing; no transition yet.
     Pushing,
     /// The transition started at `at`.
     Switching {
+        /// When the transition started [s].
         at: f64,
     },
     /// Ramping down since `at`.
     Releasing {
+        /// When the ramp-down started [s].
         at: f64,
     },
+    /// Finished.
     Done {
+        /// Whether the controller switched during the push.
         switched: bool,
     },
 }
@@ -194,12 +231,19 @@ pub enum PushStage {
 /// A switch push in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PushTask {
+    /// How the operator pushes.
     pub params: PushParams,
+    /// The path pushed toward (0-based).
     pub target: usize,
+    /// The push direction (unit vector).
     pub direction: Vector3<f64>,
+    /// The push profile's id.
     pub profile: u64,
+    /// When the push started [s].
     pub started: f64,
+    /// Where the push is.
     pub stage: PushStage,
+    /// The TCP orientation the brace holds.
     pub brace_rot: UnitQuaternion<f64>,
     /// The controller's event count when the push started.
     pub events_at_start: u64,

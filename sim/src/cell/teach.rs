@@ -61,6 +61,7 @@ impl Cell {
         Ok(&self.taught[self.taught.len() - 1].0)
     }
 
+    /// The taught paths, in the order taught.
     pub fn taught(&self) -> impl Iterator<Item = &TaughtPath> {
         self.taught.iter().map(|(t, _)| t)
     }

@@ -49,6 +49,7 @@ impl Default for IdentifyOptions {
 }
 
 impl IdentifyOptions {
+    /// Checks every option against its documented range.
     pub fn validate(&self) -> Result<(), SimError> {
         if !(3..=40).contains(&self.poses) {
             return Err(SimError::invalid("identify.poses", self.poses, "3 ..= 40"));
@@ -77,13 +78,17 @@ impl IdentifyOptions {
 pub struct IdentifyReport {
     /// Tool mass [kg] and its standard deviation.
     pub mass: f64,
+    /// Standard deviation of the tool mass [kg].
     pub mass_std: f64,
     /// Tool centre of mass in the flange frame [m] and its standard deviations.
     pub cog: [f64; 3],
+    /// Standard deviations of the centre of mass [m].
     pub cog_std: [f64; 3],
-    /// Base gravity parameters (names in `base_names`) [kg m], their standard deviations.
+    /// Base gravity parameters (names in `base_names`) [kg m].
     pub base_params: Vec<f64>,
+    /// Standard deviations of the base gravity parameters [kg m].
     pub base_std: Vec<f64>,
+    /// The base gravity parameters' names.
     pub base_names: Vec<String>,
     /// RMS residual of the base-parameter fit [Nm].
     pub residual_nm: f64,
@@ -99,7 +104,9 @@ pub struct IdentifyReport {
     pub max_speed_measuring: f64,
     /// Simulated time the identification took [s].
     pub duration: f64,
+    /// Whether the load data were installed in the controller.
     pub installed_load: bool,
+    /// Whether the base gravity parameters were installed in the controller.
     pub installed_gravity: bool,
 }
 
@@ -117,6 +124,7 @@ pub struct IdentifiedModel {
     pub tool_cog: [f64; 3],
     /// The base gravity parameters' names and values [kg m].
     pub base_names: Vec<String>,
+    /// The base gravity parameters' values [kg m], in the order of `base_names`.
     pub base_params: Vec<f64>,
 }
 

@@ -17,13 +17,19 @@ pub enum ProfileFrame {
 /// A force/torque profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Profile {
+    /// The profile's id ([`crate::Operator::add_profile`]).
     pub id: u64,
+    /// Wrench at full level [N, Nm].
     pub wrench: Vector6<f64>,
+    /// How the wrench is directed.
     pub frame: ProfileFrame,
+    /// Start time [s].
     pub t0: f64,
+    /// Ramp-up time [s].
     pub ramp_up: f64,
     /// Hold time at full level [s]; infinite = until released.
     pub hold: f64,
+    /// Ramp-down time [s].
     pub ramp_down: f64,
     /// Relative noise standard deviation (0.1 = 10 % of the wrench), low-passed like tremor.
     pub noise: f64,

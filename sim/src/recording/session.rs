@@ -137,6 +137,7 @@ impl Recording {
         })
     }
 
+    /// The MCAP file written.
     pub fn path(&self) -> &Path {
         &self.path
     }
