@@ -21,7 +21,9 @@ pub struct Compact<'a, T: ?Sized>(pub &'a T);
 
 /// A message for a recorder channel: `T`'s JSON Schema, written compact or in full.
 pub struct Wire<T> {
+    /// The message.
     pub msg: T,
+    /// Write the numbers as `f32` digits (`true`) or with all their digits.
     pub compact: bool,
 }
 
@@ -174,48 +176,48 @@ impl<S: Serializer> Serializer for Rounding<S> {
     }
 }
 
-impl<S: SerializeSeq> SerializeSeq for Rounding<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_element<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
-        self.0.serialize_element(&Compact(v))
-    }
-    fn end(self) -> Result<Self::Ok, Self::Error> {
-        self.0.end()
-    }
+/// The compound serialisers forward each element, or each field under its key, wrapped in
+/// [`Compact`].
+macro_rules! forward_compound {
+    ($($trait:ident: $method:ident;)*) => {$(
+        impl<S: $trait> $trait for Rounding<S> {
+            type Ok = S::Ok;
+            type Error = S::Error;
+            fn $method<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
+                self.0.$method(&Compact(v))
+            }
+            fn end(self) -> Result<Self::Ok, Self::Error> {
+                self.0.end()
+            }
+        }
+    )*};
+    ($($trait:ident with keys;)*) => {$(
+        impl<S: $trait> $trait for Rounding<S> {
+            type Ok = S::Ok;
+            type Error = S::Error;
+            fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, v: &T) -> Result<(), Self::Error> {
+                self.0.serialize_field(key, &Compact(v))
+            }
+            fn skip_field(&mut self, key: &'static str) -> Result<(), Self::Error> {
+                self.0.skip_field(key)
+            }
+            fn end(self) -> Result<Self::Ok, Self::Error> {
+                self.0.end()
+            }
+        }
+    )*};
 }
 
-impl<S: SerializeTuple> SerializeTuple for Rounding<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_element<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
-        self.0.serialize_element(&Compact(v))
-    }
-    fn end(self) -> Result<Self::Ok, Self::Error> {
-        self.0.end()
-    }
+forward_compound! {
+    SerializeSeq: serialize_element;
+    SerializeTuple: serialize_element;
+    SerializeTupleStruct: serialize_field;
+    SerializeTupleVariant: serialize_field;
 }
 
-impl<S: SerializeTupleStruct> SerializeTupleStruct for Rounding<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_field<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
-        self.0.serialize_field(&Compact(v))
-    }
-    fn end(self) -> Result<Self::Ok, Self::Error> {
-        self.0.end()
-    }
-}
-
-impl<S: SerializeTupleVariant> SerializeTupleVariant for Rounding<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_field<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
-        self.0.serialize_field(&Compact(v))
-    }
-    fn end(self) -> Result<Self::Ok, Self::Error> {
-        self.0.end()
-    }
+forward_compound! {
+    SerializeStruct with keys;
+    SerializeStructVariant with keys;
 }
 
 impl<S: SerializeMap> SerializeMap for Rounding<S> {
@@ -226,34 +228,6 @@ impl<S: SerializeMap> SerializeMap for Rounding<S> {
     }
     fn serialize_value<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Self::Error> {
         self.0.serialize_value(&Compact(v))
-    }
-    fn end(self) -> Result<Self::Ok, Self::Error> {
-        self.0.end()
-    }
-}
-
-impl<S: SerializeStruct> SerializeStruct for Rounding<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, v: &T) -> Result<(), Self::Error> {
-        self.0.serialize_field(key, &Compact(v))
-    }
-    fn skip_field(&mut self, key: &'static str) -> Result<(), Self::Error> {
-        self.0.skip_field(key)
-    }
-    fn end(self) -> Result<Self::Ok, Self::Error> {
-        self.0.end()
-    }
-}
-
-impl<S: SerializeStructVariant> SerializeStructVariant for Rounding<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, v: &T) -> Result<(), Self::Error> {
-        self.0.serialize_field(key, &Compact(v))
-    }
-    fn skip_field(&mut self, key: &'static str) -> Result<(), Self::Error> {
-        self.0.skip_field(key)
     }
     fn end(self) -> Result<Self::Ok, Self::Error> {
         self.0.end()
