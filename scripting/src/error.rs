@@ -17,7 +17,7 @@ pub enum ErrorKind {
     /// Ctrl-C or SIGTERM.
     Interrupted,
     /// A run-time limit was reached: simulated time, wall time or recording size
-    /// ([`RunOptions`]).
+    /// ([`RunOptions`](crate::RunOptions)).
     Limit,
 }
 
