@@ -877,3 +877,55 @@ fn at_the_beta_limit_beta_is_held_and_so_is_its_feed_forward() {
     );
     assert!(err < 1e-9 * (1.0 + want.norm()), "|B_dot y_dot - by hand| = {err:.3e}");
 }
+
+#[test]
+fn the_pseudoinverse_is_damped_by_its_law_near_singularities_and_exact_elsewhere() {
+    // (3.30) with damped least squares: w = sqrt(det(J J^T)); lambda^2 = lambda_max^2
+    // (1 - (w / w0)^2) below w0, else 0; J^+ = J^T (J J^T + lambda^2 I)^-1. Against
+    // nalgebra's determinant and general inverse, from the elbow nearly stretched to bent.
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let mut d = Data::new(&model);
+    let p = Preset::SnapIn.params().pseudoinverse;
+    let (w0, lmax) = (p.manipulability_threshold, p.lambda_max);
+    let (mut damped_cases, mut worst) = (0, [0.0f64; 3]);
+    for q4 in [0.005, 0.01, 0.02, 0.04, 0.08, 0.15, 0.3, 0.6, 1.3] {
+        let q = V7::from([0.1, 0.3, -0.2, q4, 0.3, 0.5, 0.0]);
+        pathsnap_models::compute_all_terms(&model, &mut d, &q, &V7::zeros());
+        let j = d.jacobian;
+        let got = pathsnap_control::pseudoinverse::pseudoinverse(&j, &p).expect("pinv");
+        let jjt = j * j.transpose();
+        let w = jjt.determinant().sqrt();
+        let lambda_sq = if w < w0 {
+            lmax * lmax * (1.0 - (w / w0).powi(2))
+        } else {
+            0.0
+        };
+        let want = j.transpose()
+            * (jjt + SMatrix::<f64, 6, 6>::identity() * lambda_sq)
+                .try_inverse()
+                .expect("invertible");
+        let errs = [
+            (got.manipulability - w).abs() / w,
+            (got.lambda_sq - lambda_sq).abs(),
+            (got.pinv - want).norm() / want.norm(),
+        ];
+        if w / w0 > 0.1 && w / w0 < 0.9 {
+            damped_cases += 1;
+        }
+        for (a, e) in worst.iter_mut().zip(errs) {
+            *a = a.max(e);
+        }
+        assert!(
+            errs[0] < 2e-10 && errs[1] < 1e-16 && errs[2] < 1e-13,
+            "q4 {q4}: w {w:.3e} (w0 {w0}), errors {errs:?}"
+        );
+    }
+    println!(
+        "pseudoinverse: manipulability {:.1e} (relative), lambda^2 {:.1e}, J^+ {:.1e} (relative)",
+        worst[0], worst[1], worst[2]
+    );
+    assert!(
+        damped_cases >= 2,
+        "the cases must exercise the damping law between 0 and w0"
+    );
+}
