@@ -888,8 +888,14 @@ fn the_pseudoinverse_is_damped_by_its_law_near_singularities_and_exact_elsewhere
     let p = Preset::SnapIn.params().pseudoinverse;
     let (w0, lmax) = (p.manipulability_threshold, p.lambda_max);
     let (mut damped_cases, mut worst) = (0, [0.0f64; 3]);
-    for q4 in [0.005, 0.01, 0.02, 0.04, 0.08, 0.15, 0.3, 0.6, 1.3] {
-        let q = V7::from([0.1, 0.3, -0.2, q4, 0.3, 0.5, 0.0]);
+    let (mut exact_cases, mut worst_exact) = (0, 0.0f64);
+    let stretched = [0.005, 0.01, 0.02, 0.04, 0.08, 0.15, 0.3, 0.6, 1.3].map(|q4| [0.1, 0.3, -0.2, q4, 0.3, 0.5, 0.0]);
+    let bent = [
+        [0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0],
+        [0.3, 0.8, -0.4, -1.6, 0.5, 0.7, 0.2],
+    ];
+    for qa in stretched.into_iter().chain(bent) {
+        let q = V7::from(qa);
         pathsnap_models::compute_all_terms(&model, &mut d, &q, &V7::zeros());
         let j = d.jacobian;
         let got = pathsnap_control::pseudoinverse::pseudoinverse(&j, &p).expect("pinv");
@@ -912,20 +918,26 @@ fn the_pseudoinverse_is_damped_by_its_law_near_singularities_and_exact_elsewhere
         if w / w0 > 0.1 && w / w0 < 0.9 {
             damped_cases += 1;
         }
+        if w > w0 {
+            exact_cases += 1;
+            worst_exact = worst_exact.max(errs[2]);
+        }
         for (a, e) in worst.iter_mut().zip(errs) {
             *a = a.max(e);
         }
         assert!(
             errs[0] < 2e-10 && errs[1] < 1e-16 && errs[2] < 1e-13,
-            "q4 {q4}: w {w:.3e} (w0 {w0}), errors {errs:?}"
+            "q {qa:?}: w {w:.3e} (w0 {w0}), errors {errs:?}"
         );
     }
     println!(
-        "pseudoinverse: manipulability {:.1e} (relative), lambda^2 {:.1e}, J^+ {:.1e} (relative)",
+        "pseudoinverse: manipulability {:.1e} (relative), lambda^2 {:.1e}, J^+ {:.1e} (relative; \
+         {worst_exact:.1e} undamped)",
         worst[0], worst[1], worst[2]
     );
     assert!(
         damped_cases >= 2,
         "the cases must exercise the damping law between 0 and w0"
     );
+    assert!(exact_cases >= 1, "the cases must include an undamped one");
 }
