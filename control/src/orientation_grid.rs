@@ -104,4 +104,27 @@ mod tests {
         assert_eq!(orientation_grid(4, 5, 4).unwrap().len(), 3 * 16 + 4 + 4);
         assert!(orientation_grid(4, 1, 4).is_err());
     }
+
+    #[test]
+    fn the_grid_sizes_are_accepted_exactly_within_their_documented_ranges() {
+        // n_phi, n_psi in 1 ..= 360 and n_theta in 2 ..= 360, both ends included. The smallest
+        // grid is the two poles: theta = 0 and pi, one z rotation each.
+        assert_eq!(orientation_grid(1, 2, 1).expect("smallest").len(), 2);
+        // At theta = 0 only phi + psi matters, at pi only phi - psi: 360 each, 720 in all.
+        assert_eq!(orientation_grid(360, 2, 1).expect("largest n_phi").len(), 720);
+        assert_eq!(orientation_grid(1, 2, 360).expect("largest n_psi").len(), 720);
+        // 358 interior theta values plus the two poles.
+        assert_eq!(orientation_grid(1, 360, 1).expect("largest n_theta").len(), 360);
+        for (n, bad) in [
+            ("n_phi", (0, 5, 4)),
+            ("n_phi", (361, 5, 4)),
+            ("n_theta", (4, 1, 4)),
+            ("n_theta", (4, 361, 4)),
+            ("n_psi", (4, 5, 0)),
+            ("n_psi", (4, 5, 361)),
+        ] {
+            let e = orientation_grid(bad.0, bad.1, bad.2).expect_err(n).to_string();
+            assert!(e.contains(n) && e.contains("..= 360"), "{bad:?}: {e}");
+        }
+    }
 }
