@@ -17,7 +17,7 @@ pub enum ErrorKind {
     /// Ctrl-C or SIGTERM.
     Interrupted,
     /// A run-time limit was reached: simulated time, wall time or recording size
-    /// ([`RunOptions`]).
+    /// ([`RunOptions`](crate::RunOptions)).
     Limit,
 }
 
@@ -25,9 +25,11 @@ pub enum ErrorKind {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{location}: {message}")]
 pub struct ScenarioError {
+    /// What went wrong (it decides the exit code).
     pub kind: ErrorKind,
     /// `file:line:column` (or just the file).
     pub location: String,
+    /// The reason, in prose.
     pub message: String,
 }
 
