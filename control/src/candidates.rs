@@ -12,9 +12,9 @@ use crate::path::Path;
 pub struct Candidate {
     /// theta-bar* of (4.30).
     pub theta: f64,
-    /// The closest point `sigma_t(theta-bar*)` [m] (base frame).
+    /// The closest point `sigma_t(theta-bar*)` \[m\] (base frame).
     pub point: Vector3<f64>,
-    /// Distance from the TCP to `point` [m].
+    /// Distance from the TCP to `point` \[m\].
     pub distance: f64,
 }
 

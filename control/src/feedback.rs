@@ -65,7 +65,7 @@ pub struct FeedbackParams {
     /// Low-pass the translational force with the passivity-bounded cutoff (else feed it back
     /// unfiltered, as (3.32) and (3.38) do).
     pub passive: bool,
-    /// Largest cutoff of the translational low-pass [Hz].
+    /// Largest cutoff of the translational low-pass \[Hz\].
     pub max_cutoff_hz: f64,
 }
 

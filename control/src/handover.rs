@@ -34,9 +34,9 @@ pub const MAX_SLOPE: f64 = 1.875;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandoverParams {
-    /// Shortest blend `T_min` [s].
+    /// Shortest blend `T_min` \[s\].
     pub min_duration: f64,
-    /// Largest torque change per step the blend itself may add [Nm].
+    /// Largest torque change per step the blend itself may add \[Nm\].
     pub step_budget: f64,
 }
 
@@ -72,11 +72,11 @@ impl HandoverParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct Handover<const N: usize> {
-    /// `Delta` [Nm].
+    /// `Delta` \[Nm\].
     pub offset: SVector<f64, N>,
-    /// `t_c` [s].
+    /// `t_c` \[s\].
     pub t0: f64,
-    /// `T_h` [s] (0: no blend running).
+    /// `T_h` \[s\] (0: no blend running).
     pub duration: f64,
     /// A change of the law happened since the last step: the next step starts a blend.
     pub requested: bool,

@@ -22,7 +22,7 @@ use crate::path_coordinates::{path_error, PathState};
 /// The TCP at one control step (base frame) and the external wrench the laws feed back.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tcp {
-    /// Position `y_t` [m].
+    /// Position `y_t` \[m\].
     pub pos: Vector3<f64>,
     /// Velocity `y_t_dot` [m/s].
     pub vel: Vector3<f64>,
@@ -30,9 +30,9 @@ pub struct Tcp {
     pub omega: Vector3<f64>,
     /// Orientation `Q^T`.
     pub rot: UnitQuaternion<f64>,
-    /// Fed-back external force [N] (zero without feedback).
+    /// Fed-back external force \[N\] (zero without feedback).
     pub f_t: Vector3<f64>,
-    /// Fed-back external torque [Nm] (zero without feedback).
+    /// Fed-back external torque \[Nm\] (zero without feedback).
     pub f_r: Vector3<f64>,
 }
 

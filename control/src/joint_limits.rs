@@ -45,9 +45,9 @@ use crate::error::{check_finite, ControlError};
 pub struct JointLimitParams {
     /// Whether the guard acts.
     pub enabled: bool,
-    /// Zone width `delta` before each limit [rad].
+    /// Zone width `delta` before each limit \[rad\].
     pub zone: f64,
-    /// Distance `d_f` at which the spring reaches its full torque [rad].
+    /// Distance `d_f` at which the spring reaches its full torque \[rad\].
     pub full: f64,
     /// Share `g` of the joint's torque limit the spring uses at `d_f`, in (0, 1].
     pub capacity: f64,
@@ -134,7 +134,7 @@ impl JointLimitParams {
         (self.capacity * tau_max / (self.zone - self.full)).min(self.max_stiffness)
     }
 
-    /// The spring's torque at distance `d` [Nm]: `min(k (delta - d), g tau_max)` in the zone.
+    /// The spring's torque at distance `d` \[Nm\]: `min(k (delta - d), g tau_max)` in the zone.
     pub fn spring(&self, d: f64, tau_max: f64) -> f64 {
         if d >= self.zone {
             return 0.0;
@@ -142,7 +142,7 @@ impl JointLimitParams {
         (self.stiffness(tau_max) * (self.zone - d)).min(self.capacity * tau_max)
     }
 
-    /// The work the spring does from the zone's edge to distance `d` [J]
+    /// The work the spring does from the zone's edge to distance `d` \[J\]
     /// (`int_d^delta spring`).
     pub fn spring_work(&self, d: f64, tau_max: f64) -> f64 {
         if d >= self.zone {

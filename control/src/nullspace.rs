@@ -5,7 +5,7 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::params::{NullspaceKind, NullspaceParams};
 
-/// Closest distance to a limit at which the barrier is evaluated [rad] (beyond it the barrier
+/// Closest distance to a limit at which the barrier is evaluated \[rad\] (beyond it the barrier
 /// saturates instead of going to infinity).
 pub const BARRIER_MIN_DISTANCE: f64 = 1e-3;
 

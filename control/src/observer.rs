@@ -18,9 +18,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct ObserverState<const N: usize> {
-    /// Momentum `M q_dot` of the previous step [Nms] (None before the first step).
+    /// Momentum `M q_dot` of the previous step \[Nms\] (None before the first step).
     pub p_prev: Option<SVector<f64, N>>,
-    /// The drift term `C^T q_dot - g + tau` of the previous step [Nm] (4.24).
+    /// The drift term `C^T q_dot - g + tau` of the previous step \[Nm\] (4.24).
     pub drift_prev: SVector<f64, N>,
     /// The estimate `tau_e_est`.
     pub tau_est: SVector<f64, N>,
@@ -129,9 +129,9 @@ pub struct ObserverParams {
     pub gain: f64,
     /// Translational force below which no force is considered applied (Section 4.2.1: 5 N).
     pub force_threshold: f64,
-    /// Optional deadband [N] subtracted from the force magnitude before the belief system.
+    /// Optional deadband \[N\] subtracted from the force magnitude before the belief system.
     pub deadband: f64,
-    /// Optional first-order low-pass [Hz] on the TCP wrench estimate (None = off).
+    /// Optional first-order low-pass \[Hz\] on the TCP wrench estimate (None = off).
     pub lowpass_hz: Option<f64>,
 }
 

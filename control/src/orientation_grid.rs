@@ -15,11 +15,11 @@ const SAME_ROTATION: f64 = 1e-9;
 /// One distinct grid orientation and the first Euler triple that produced it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridOrientation {
-    /// First Euler angle `phi` of (4.21) [rad].
+    /// First Euler angle `phi` of (4.21) \[rad\].
     pub phi: f64,
-    /// Second Euler angle `theta` [rad].
+    /// Second Euler angle `theta` \[rad\].
     pub theta: f64,
-    /// Third Euler angle `psi` [rad].
+    /// Third Euler angle `psi` \[rad\].
     pub psi: f64,
     /// The rotation `R_z(phi) R_y(theta) R_z(psi)`.
     pub rot: UnitQuaternion<f64>,

@@ -10,7 +10,7 @@ use crate::error::{check_finite, ControlError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Impedance {
-    /// Virtual masses [kg] and inertias.
+    /// Virtual masses \[kg\] and inertias.
     pub mass: [f64; 6],
     /// Virtual damping [Ns/m], [Nms/rad].
     pub damping: [f64; 6],
@@ -101,7 +101,7 @@ pub enum Coupling {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SnapParams {
-    /// `d_0,t` [m] and slope `c_t`.
+    /// `d_0,t` \[m\] and slope `c_t`.
     pub d0_t: f64,
     /// Slope `c_t` of the translational sigmoid (4.5), dimensionless (it multiplies `d / d0`).
     pub c_t: f64,
@@ -118,7 +118,7 @@ pub struct SnapParams {
     pub d_dam_r: [f64; 3],
     /// Slope `c_dam,r` of the rotational damping weight (4.10), dimensionless.
     pub c_dam_r: f64,
-    /// Largest admissible human force `f_h,t` [N] (Table A.5: 80 N).
+    /// Largest admissible human force `f_h,t` \[N\] (Table A.5: 80 N).
     pub f_h_t: f64,
     /// Largest admissible rotational spring term `f_h,r`, in the units of `K^d_r eps`. The thesis
     /// gives no value; 80 (numerically equal to `f_h,t`) admits its presets (Table A.4 needs
@@ -129,7 +129,7 @@ pub struct SnapParams {
     /// How `mu_t` and `mu_r` combine into `mu_i` when coupled.
     pub combination: WeightCombination,
     /// With external-torque feedback on, the free (nu-weighted) motion is
-    /// `nu (f_ext / m_free - D_dam v)`: the virtual mass [kg] and rotational inertia [kg m^2]
+    /// `nu (f_ext / m_free - D_dam v)`: the virtual mass \[kg\] and rotational inertia [kg m^2]
     /// of the free TCP. (Without feedback the robot's own inertia plays this role, as in the
     /// thesis.) Defaults: about the iiwa's apparent TCP mass and wrist inertia with the drill.
     pub free_mass_t: f64,
@@ -310,7 +310,7 @@ impl GravityCompParams {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathSetpoint {
-    /// `xi^d` [m].
+    /// `xi^d` \[m\].
     pub xi: [f64; 3],
     /// `xi_dot^d` [m/s].
     pub xi_dot: [f64; 3],
@@ -331,15 +331,15 @@ pub struct PathSwitchParams {
     pub eps_f: f64,
     /// Belief threshold `b_th` that starts a transition, in (0, 1).
     pub b_th: f64,
-    /// Admissible human force `f_h,t` [N] scaling the switching forces (4.37).
+    /// Admissible human force `f_h,t` \[N\] scaling the switching forces (4.37).
     pub f_h_t: f64,
-    /// Cone half-angle `phi` [deg] of the candidate search (4.29), in (0, 90].
+    /// Cone half-angle `phi` \[deg\] of the candidate search (4.29), in (0, 90].
     pub phi_deg: f64,
-    /// Duration parameters `c_t` [s/m] and `c_r` [s] (4.71)-(4.72).
+    /// Duration parameters `c_t` [s/m] and `c_r` \[s\] (4.71)-(4.72).
     pub c_t: f64,
-    /// Duration parameter `c_r` [s] (4.72).
+    /// Duration parameter `c_r` \[s\] (4.72).
     pub c_r: f64,
-    /// Shortest transition [s] ((4.74) goes to zero for a close target; docs/thesis.md).
+    /// Shortest transition \[s\] ((4.74) goes to zero for a close target; docs/thesis.md).
     pub duration_floor: f64,
     /// Check by inverse kinematics that the target pose is reachable within the joint limits
     /// before starting a transition.
@@ -409,13 +409,13 @@ pub struct ControllerParams {
     pub switch: PathSwitchParams,
     /// The momentum observer and the force estimate it hands to the belief system.
     pub observer: crate::observer::ObserverParams,
-    /// Control period [s] (the observer and the transition timing use it).
+    /// Control period \[s\] (the observer and the transition timing use it).
     pub sample_time: f64,
     /// Feed the measured external torque back ((3.32), (3.38)); the thesis ran without.
     pub tau_ext_feedback: bool,
     /// Saturate the output at the robot's torque limits.
     pub torque_saturation: bool,
-    /// Optional largest per-step change of any joint torque [Nm]; off for replication. A
+    /// Optional largest per-step change of any joint torque \[Nm\]; off for replication. A
     /// safety net only: the hand-over blend keeps the torque smooth without it.
     pub torque_rate_limit: Option<f64>,
     /// How the measured external torque is fed back when `tau_ext_feedback` is on.

@@ -44,7 +44,7 @@ pub struct PathState {
     pub projection: Projection,
     /// The path at that parameter.
     pub sample: PathSample,
-    /// `xi = [xi_par, xi_perp, xi_bin]` (3.26) [m].
+    /// `xi = [xi_par, xi_perp, xi_bin]` (3.26) \[m\].
     pub xi: Vector3<f64>,
     /// `xi_dot` (3.27) [m/s].
     pub xi_dot: Vector3<f64>,
@@ -69,7 +69,7 @@ pub struct PathState {
     pub omega_d_per_xi_ddot: Vector3<f64>,
     /// Quaternion error vector `eps` between TCP and path orientation (3.36).
     pub eps: Vector3<f64>,
-    /// Translational distance `d_t` to the closest path point [m] (4.7).
+    /// Translational distance `d_t` to the closest path point \[m\] (4.7).
     pub d_t: f64,
     /// Rotational distance `d_r` (4.7).
     pub d_r: f64,

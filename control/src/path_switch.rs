@@ -30,7 +30,7 @@ use crate::state::{update_path, ControllerState, StepContext, Workspace};
 pub use crate::switch_state::{Start, SwitchState};
 use crate::transition::{duration, Transition};
 
-/// Farthest distance [m] and rotation error (`||eps||`) from the path at which a controller
+/// Farthest distance \[m\] and rotation error (`||eps||`) from the path at which a controller
 /// constructed in a path-holding mode starts its path controller directly (1 cm: 10 N of
 /// spring at the Path Switch's 1000 N/m; 0.05: 3 deg).
 pub const DIRECT_START_DISTANCE: f64 = 0.01;
@@ -87,7 +87,7 @@ pub fn update_beliefs(
 /// The observer's force estimate as the belief system takes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeliefForce {
-    /// The estimated TCP force after the deadband [N].
+    /// The estimated TCP force after the deadband \[N\].
     pub force: Vector3<f64>,
     /// Whether it passes the threshold (Section 4.2.1).
     pub valid: bool,

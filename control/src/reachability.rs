@@ -12,7 +12,7 @@ pub const IK_ITERATIONS: usize = 100;
 /// At most this many iterations in one control step (about 3 us).
 pub const IK_ITERATIONS_PER_STEP: usize = 10;
 
-/// Margin kept from every joint limit [rad] (2 deg).
+/// Margin kept from every joint limit \[rad\] (2 deg).
 pub const IK_LIMIT_MARGIN: f64 = 0.034_906_585_039_886_59;
 
 /// An inverse-kinematics search under way.

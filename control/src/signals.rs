@@ -11,9 +11,9 @@ use crate::mode::Mode;
 pub enum SwitchEvent {
     /// A transition from `from` to `to` started at `t0` and will end at `t1`.
     Started {
-        /// Start time [s].
+        /// Start time \[s\].
         t0: f64,
-        /// Planned end time [s].
+        /// Planned end time \[s\].
         t1: f64,
         /// The path the TCP leaves.
         from: usize,
@@ -22,7 +22,7 @@ pub enum SwitchEvent {
     },
     /// The transition ended; `path` is active.
     Completed {
-        /// End time [s].
+        /// End time \[s\].
         t: f64,
         /// The path now followed.
         path: usize,
@@ -30,23 +30,23 @@ pub enum SwitchEvent {
     /// A transition that enters path `to` from off the paths (after a mode change) started
     /// at `t0` and will end at `t1`.
     Entering {
-        /// Start time [s].
+        /// Start time \[s\].
         t0: f64,
-        /// Planned end time [s].
+        /// Planned end time \[s\].
         t1: f64,
         /// The path the TCP goes to.
         to: usize,
     },
     /// The entry transition ended; `path` is active.
     Entered {
-        /// End time [s].
+        /// End time \[s\].
         t: f64,
         /// The path now followed.
         path: usize,
     },
     /// A transition to `to` was not started: its target pose is unreachable.
     Refused {
-        /// Time of the refusal [s].
+        /// Time of the refusal \[s\].
         t: f64,
         /// The refused target path.
         to: usize,
@@ -58,11 +58,11 @@ pub enum SwitchEvent {
 pub struct PathSignals {
     /// The path parameter theta* (3.8).
     pub theta: f64,
-    /// Path coordinates `xi` (3.26) [m].
+    /// Path coordinates `xi` (3.26) \[m\].
     pub xi: [f64; 3],
     /// Their rates (3.27) [m/s].
     pub xi_dot: [f64; 3],
-    /// Distance to the path [m].
+    /// Distance to the path \[m\].
     pub d_t: f64,
     /// Rotation error norm ||eps|| (4.7).
     pub d_r: f64,
@@ -76,7 +76,7 @@ pub struct PathSignals {
     pub alpha: f64,
     /// theta* clamped at an open end with the TCP beyond it.
     pub beyond_end: bool,
-    /// Weighted transversal spring term `mu_t |K_t e_transversal|` [N] (Fig. 4.4), the weight
+    /// Weighted transversal spring term `mu_t |K_t e_transversal|` \[N\] (Fig. 4.4), the weight
     /// scaled by `1 / max(1, sum mu)` where tubes overlap (4.6).
     pub attraction_t: f64,
 }
@@ -113,7 +113,7 @@ pub struct Signals {
     pub manipulability: f64,
     /// Damping of the damped least-squares pseudoinverse.
     pub lambda_sq: f64,
-    /// Nullspace torque `tau_n = M (I - J^+ J) v_n` (3.41) (path modes) [Nm].
+    /// Nullspace torque `tau_n = M (I - J^+ J) v_n` (3.41) (path modes) \[Nm\].
     pub tau_n: Vec<f64>,
     /// Momentum-observer estimate of the TCP wrench `(J^+)^T tau_e_est` (4.27) [N, Nm].
     pub f_est: [f64; 6],
@@ -127,9 +127,9 @@ pub struct Signals {
     pub candidate: Vec<bool>,
     /// Path Switch: theta-bar* of each candidate (NaN if none) (4.30).
     pub candidate_theta: Vec<f64>,
-    /// Path Switch: switching forces (4.37) [N].
+    /// Path Switch: switching forces (4.37) \[N\].
     pub switching_force: Vec<[f64; 3]>,
-    /// Path Switch: force mismatches (4.38) [N].
+    /// Path Switch: force mismatches (4.38) \[N\].
     pub force_mismatch: Vec<f64>,
     /// Path Switch: the active path (None during a transition).
     pub switch_active: Option<usize>,
@@ -137,7 +137,7 @@ pub struct Signals {
     pub in_transition: bool,
     /// Transition progress in [0, 1].
     pub transition_progress: f64,
-    /// The transition's trajectory point: position [m].
+    /// The transition's trajectory point: position \[m\].
     pub kappa_pos: [f64; 3],
     /// The transition's trajectory point: orientation (w, x, y, z).
     pub kappa_quat: [f64; 4],
@@ -145,16 +145,16 @@ pub struct Signals {
     pub event_count: u64,
     /// The latest Path Switch event.
     pub last_event: Option<SwitchEvent>,
-    /// Controller time [s] (sample time times steps).
+    /// Controller time \[s\] (sample time times steps).
     pub t: f64,
-    /// TCP position [m].
+    /// TCP position \[m\].
     pub tcp_pos: [f64; 3],
     /// TCP orientation (w, x, y, z).
     pub tcp_quat: [f64; 4],
     /// Hand-over blend weight in [0, 1] of the torque difference carried over from the last
     /// control-law change (0: no blend running); see [`crate::handover`].
     pub handover_weight: f64,
-    /// Joint-limit guard torque of this step (every mode) [Nm]; see [`crate::joint_limits`].
+    /// Joint-limit guard torque of this step (every mode) \[Nm\]; see [`crate::joint_limits`].
     pub tau_limit: Vec<f64>,
 }
 

@@ -1,5 +1,5 @@
 //! What a controller carries from step to step ([`ControllerState`]), the per-step scratch
-//! space ([`Workspace`]) and the read-only context of one step ([`StepContext`]).
+//! space (`Workspace`) and the read-only context of one step (`StepContext`).
 //!
 //! The split follows the Model / Data / State rule: parameters, paths and the robot model are
 //! validated once and immutable between changes; the workspace is allocated once and every
@@ -91,7 +91,7 @@ pub struct ControllerState<const N: usize> {
     pub feedback_force: FeedbackState,
     /// The passive feedback's filter of the torque.
     pub feedback_torque: FeedbackState,
-    /// Controller time [s].
+    /// Controller time \[s\].
     pub time: f64,
     /// The TCP twist of the previous step (for the acceleration estimate at a transition start).
     pub prev_twist: Option<Vector6<f64>>,

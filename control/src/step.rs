@@ -20,11 +20,11 @@ use crate::state::{ControllerState, StepContext, Workspace};
 /// Sensor values for one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerInput<const N: usize> {
-    /// Measured joint positions [rad].
+    /// Measured joint positions \[rad\].
     pub q: SVector<f64, N>,
     /// Measured joint velocities [rad/s].
     pub qd: SVector<f64, N>,
-    /// Measured external joint torques [Nm] (used only with feedback on).
+    /// Measured external joint torques \[Nm\] (used only with feedback on).
     pub tau_ext: SVector<f64, N>,
 }
 

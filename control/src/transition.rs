@@ -24,14 +24,14 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::rotation::left_jacobian;
 
-/// Length of the start bump of [`Shape::JerkMatched`] [s] (at most a third of the transition).
+/// Length of the start bump of [`Shape::JerkMatched`] \[s\] (at most a third of the transition).
 pub const BUMP_DURATION: f64 = 0.3;
 
 /// Value and time derivatives at one end of the transition (`jerk` and `omega_ddot` are used
 /// by [`Shape::JerkMatched`] only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Boundary {
-    /// Position [m].
+    /// Position \[m\].
     pub pos: Vector3<f64>,
     /// Velocity [m/s].
     pub vel: Vector3<f64>,
@@ -63,7 +63,7 @@ pub enum Shape {
 /// The trajectory at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrajectoryPoint {
-    /// Position [m].
+    /// Position \[m\].
     pub pos: Vector3<f64>,
     /// Velocity [m/s].
     pub vel: Vector3<f64>,
@@ -80,9 +80,9 @@ pub struct TrajectoryPoint {
 /// A planned transition from `t0` over `duration` seconds.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Transition {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// Duration `T` [s] (4.71)-(4.74).
+    /// Duration `T` \[s\] (4.71)-(4.74).
     pub duration: f64,
     /// Polynomial coefficients in normalised time `s = (t - t0) / T` (4.40); the last two are
     /// zero for the quintic.
@@ -93,7 +93,7 @@ pub struct Transition {
     pub bump_t: [Vector3<f64>; 8],
     /// The rotation-vector bump.
     pub bump_r: [Vector3<f64>; 8],
-    /// The bumps' length [s]: [`BUMP_DURATION`], or a third of the duration if that is shorter (0 for the quintic).
+    /// The bumps' length \[s\]: [`BUMP_DURATION`], or a third of the duration if that is shorter (0 for the quintic).
     pub bump_duration: f64,
     /// `R_k0` (4.41a).
     pub rot0: UnitQuaternion<f64>,
@@ -266,7 +266,7 @@ impl Transition {
         (p, r)
     }
 
-    /// End time `t0 + T` [s].
+    /// End time `t0 + T` \[s\].
     pub fn t1(&self) -> f64 {
         self.t0 + self.duration
     }

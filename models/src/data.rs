@@ -14,15 +14,15 @@ use crate::robot::RobotModel;
 pub struct Data<const N: usize> {
     /// World rotation of each joint frame L_i (after `Rot_z(q_i)`). [forward kinematics]
     pub link_rot: [Matrix3<f64>; N],
-    /// World position of each joint frame's origin [m]. [forward kinematics]
+    /// World position of each joint frame's origin \[m\]. [forward kinematics]
     pub link_pos: [Vector3<f64>; N],
     /// Flange frame E in the world. [forward kinematics]
     pub flange_rot: Matrix3<f64>,
-    /// Flange position in the world [m]. [forward kinematics]
+    /// Flange position in the world \[m\]. [forward kinematics]
     pub flange_pos: Vector3<f64>,
     /// TCP frame T in the world. [forward kinematics]
     pub tcp_rot: Matrix3<f64>,
-    /// TCP position in the world [m]. [forward kinematics]
+    /// TCP position in the world \[m\]. [forward kinematics]
     pub tcp_pos: Vector3<f64>,
     /// Joint motion axes as world-origin Plücker vectors `[p_i x z_i; z_i]`. [forward kinematics]
     pub joint_motion: [Vector6<f64>; N],
@@ -34,21 +34,21 @@ pub struct Data<const N: usize> {
     pub joint_motion_dot: [Vector6<f64>; N],
     /// TCP twist `[v_tcp; w]` in the base frame. [velocity pass]
     pub tcp_twist: Vector6<f64>,
-    /// Geometric TCP Jacobian, rows `[linear; angular]` in the base frame (2.6). [jacobian]
+    /// Geometric TCP Jacobian, rows `[linear; angular]` in the base frame (2.6). [`tcp_jacobian`](crate::tcp_jacobian)
     pub jacobian: SMatrix<f64, 6, N>,
-    /// `Jdot(q, qd) qd` at the TCP: the TCP's classical acceleration when `qdd = 0`. [jdot_qdot]
+    /// `Jdot(q, qd) qd` at the TCP: the TCP's classical acceleration when `qdd = 0`. [`jdot_qdot`](fn@crate::jdot_qdot)
     pub jdot_qdot: Vector6<f64>,
-    /// Joint-space mass matrix M(q). [crba]
+    /// Joint-space mass matrix M(q). [`crba`](fn@crate::crba)
     pub mass_matrix: SMatrix<f64, N, N>,
-    /// Coriolis matrix C(q, qd) with `Mdot = C + C^T`. [coriolis_matrix]
+    /// Coriolis matrix C(q, qd) with `Mdot = C + C^T`. [`coriolis_matrix`](crate::coriolis_matrix)
     pub coriolis: SMatrix<f64, N, N>,
-    /// Gravity torques g(q). [gravity]
+    /// Gravity torques g(q). [`gravity`](fn@crate::gravity)
     pub gravity: SVector<f64, N>,
-    /// Inverse-dynamics torques. [rnea]
+    /// Inverse-dynamics torques. [`rnea`](fn@crate::rnea)
     pub tau: SVector<f64, N>,
-    /// Bias torques `C(q, qd) qd + g(q)`. [dynamics_terms, forward_dynamics]
+    /// Bias torques `C(q, qd) qd + g(q)`. [`dynamics_terms`](crate::dynamics_terms), [`forward_dynamics`](fn@crate::forward_dynamics)
     pub bias: SVector<f64, N>,
-    /// Joint accelerations. [forward_dynamics]
+    /// Joint accelerations. [`forward_dynamics`](fn@crate::forward_dynamics)
     pub qdd: SVector<f64, N>,
     /// Composite inertias of the subtrees (scratch).
     pub(crate) composite: [SpatialInertia; N],

@@ -73,7 +73,7 @@ pub fn solve_spd<const N: usize>(
 
 /// The terms of the equations of motion at `(q, qd)`: kinematics, velocities, the mass matrix
 /// the bias `C(q, qd) qd + g(q)` (by the RNEA at zero acceleration) and g(q). Writes
-/// `data.mass_matrix`, `data.bias`, `data.gravity` and everything [`forward_kinematics`] writes.
+/// `data.mass_matrix`, `data.bias`, `data.gravity` and everything [`forward_kinematics`](crate::forward_kinematics) writes.
 pub fn dynamics_terms<const N: usize>(
     model: &RobotModel<N>,
     data: &mut Data<N>,

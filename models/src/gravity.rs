@@ -32,7 +32,7 @@ pub fn gravity<'a, const N: usize>(
     &data.gravity
 }
 
-/// Potential energy `V(q) = -g . sum_b m_b c_b` [J] (zero at the base origin).
+/// Potential energy `V(q) = -g . sum_b m_b c_b` \[J\] (zero at the base origin).
 pub fn potential_energy<const N: usize>(model: &RobotModel<N>, data: &mut Data<N>, q: &SVector<f64, N>) -> f64 {
     forward_kinematics(model, data, q);
     update_body_inertias(model, data);
@@ -40,7 +40,7 @@ pub fn potential_energy<const N: usize>(model: &RobotModel<N>, data: &mut Data<N
     -model.gravity().dot(&h)
 }
 
-/// Kinetic energy `T = 1/2 qd^T M(q) qd` [J].
+/// Kinetic energy `T = 1/2 qd^T M(q) qd` \[J\].
 pub fn kinetic_energy<const N: usize>(
     model: &RobotModel<N>,
     data: &mut Data<N>,

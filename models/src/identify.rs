@@ -16,9 +16,9 @@ use crate::robot::RobotModel;
 /// One static measurement: the (averaged) joint positions and joint torques at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StaticSample<const N: usize> {
-    /// [rad]
+    /// \[rad\]
     pub q: SVector<f64, N>,
-    /// [Nm]
+    /// \[Nm\]
     pub tau: SVector<f64, N>,
 }
 
@@ -52,7 +52,7 @@ pub enum IdentificationError {
     NoMass {
         /// What was being identified.
         what: &'static str,
-        /// The identified mass [kg].
+        /// The identified mass \[kg\].
         mass: f64,
     },
 }
@@ -66,9 +66,9 @@ pub struct LinearFit {
     pub std: DVector<f64>,
     /// `s^2 (W^T W)^-1`.
     pub covariance: DMatrix<f64>,
-    /// RMS of the residual torques [Nm].
+    /// RMS of the residual torques \[Nm\].
     pub residual_rms: f64,
-    /// Largest residual torque [Nm].
+    /// Largest residual torque \[Nm\].
     pub residual_max: f64,
     /// Ratio of the largest to the smallest singular value of the regressor.
     pub condition: f64,
@@ -141,13 +141,13 @@ pub fn fit_base_parameters<const N: usize>(
 /// Identified load data of the tool.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadData {
-    /// [kg]
+    /// \[kg\]
     pub mass: f64,
-    /// One standard deviation of `mass` [kg], from the residual and the regressor's covariance.
+    /// One standard deviation of `mass` \[kg\], from the residual and the regressor's covariance.
     pub mass_std: f64,
-    /// Centre of mass in the flange frame [m].
+    /// Centre of mass in the flange frame \[m\].
     pub cog: Vector3<f64>,
-    /// One standard deviation of each coordinate of `cog` [m].
+    /// One standard deviation of each coordinate of `cog` \[m\].
     pub cog_std: Vector3<f64>,
     /// The fit of `[m, m c]`.
     pub fit: LinearFit,

@@ -100,13 +100,13 @@ impl std::str::FromStr for ToolKind {
     }
 }
 
-/// Drill mass [kg] (Table A.2).
+/// Drill mass \[kg\] (Table A.2).
 pub const DRILL_MASS: f64 = 1.96;
-/// Drill centre of gravity in the flange frame E [m] (Table A.2).
+/// Drill centre of gravity in the flange frame E \[m\] (Table A.2).
 pub const DRILL_COG: [f64; 3] = [0.054, 0.0, 0.119];
-/// TCP (drill tip) in the flange frame E [m] (Table A.2).
+/// TCP (drill tip) in the flange frame E \[m\] (Table A.2).
 pub const DRILL_TCP: [f64; 3] = [0.0, 0.0, 0.130];
-/// Edge lengths (x, y, z) [m] of the solid box that stands in for the drill's rotational
+/// Edge lengths (x, y, z) \[m\] of the solid box that stands in for the drill's rotational
 /// inertia, which Table A.2 does not give. Assumption: a MAKITA DHP446-class drill with its
 /// battery is about 0.20 m from chuck axis to battery foot (x, the handle direction, where the
 /// COG offset points), 0.075 m wide (y) and 0.18 m long along the bit (z). The resulting
@@ -178,10 +178,10 @@ pub const JOINTS: [JointGeometry; IIWA_DOF] = [
     },
 ];
 
-/// Flange offset `d_8z` [m] (Table A.1).
+/// Flange offset `d_8z` \[m\] (Table A.1).
 pub const FLANGE_D_Z: f64 = 0.0724;
 
-/// KUKA data-sheet limits: position [deg], velocity [deg/s], torque [Nm].
+/// KUKA data-sheet limits: position \[deg\], velocity [deg/s], torque \[Nm\].
 pub const LIMITS_DEG: [(f64, f64, f64); IIWA_DOF] = [
     (170.0, 85.0, 320.0),
     (120.0, 85.0, 320.0),

@@ -9,13 +9,13 @@ use crate::spatial::{ang, lin, skew_skew, stack};
 
 /// Mass properties of one rigid body in its own frame.
 ///
-/// `com` is the centre of mass in the body frame [m]; `inertia_com` the rotational inertia
+/// `com` is the centre of mass in the body frame \[m\]; `inertia_com` the rotational inertia
 /// about the centre of mass, in body-frame axes [kg m^2].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RigidBodyInertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Centre of mass in the body frame [m].
+    /// Centre of mass in the body frame \[m\].
     pub com: Vector3<f64>,
     /// Rotational inertia about the centre of mass, in the body frame's axes [kg m^2].
     pub inertia_com: Matrix3<f64>,
@@ -75,7 +75,7 @@ impl RigidBodyInertia {
         })
     }
 
-    /// A solid box of the given edge lengths [m] about its centre, axes aligned with the body.
+    /// A solid box of the given edge lengths \[m\] about its centre, axes aligned with the body.
     pub fn solid_box(field: &str, mass: f64, com: Vector3<f64>, edges: Vector3<f64>) -> Result<Self, ModelError> {
         finite_all(&format!("{field}.edges"), edges.as_slice())?;
         if edges.min() <= 0.0 {
@@ -125,7 +125,7 @@ impl RigidBodyInertia {
 /// `[[m I, -[h]x], [[h]x, I_O]]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpatialInertia {
-    /// Mass `m` [kg].
+    /// Mass `m` \[kg\].
     pub mass: f64,
     /// First moment `h = m c` about the world origin [kg m].
     pub h: Vector3<f64>,

@@ -9,12 +9,12 @@
 //! | forward kinematics (2.3) | [`forward_kinematics`] | link frames, flange, TCP |
 //! | geometric Jacobian (2.6) | [`tcp_jacobian`] | `jacobian` |
 //! | `Jdot qdot` | [`jdot_qdot`] | `jdot_qdot`, `tcp_twist` |
-//! | inverse dynamics (RNEA) | [`rnea`] | `tau` |
-//! | mass matrix (CRBA) | [`crba`] | `mass_matrix` |
+//! | inverse dynamics (RNEA) | [`rnea`](fn@rnea) | `tau` |
+//! | mass matrix (CRBA) | [`crba`](fn@crba) | `mass_matrix` |
 //! | Coriolis matrix, `Mdot = C + C^T` | [`coriolis_matrix`] | `coriolis` |
-//! | gravity g(q) | [`gravity`] | `gravity` |
+//! | gravity g(q) | [`gravity`](fn@gravity) | `gravity` |
 //! | gravity regressor `g = Y_g(q) pi` | [`gravity_regressor`] | a [`GravityRegressor`] |
-//! | forward dynamics | [`forward_dynamics`] | `qdd` |
+//! | forward dynamics | [`forward_dynamics`](fn@forward_dynamics) | `qdd` |
 //! | the controller bundle | [`compute_all_terms`] | all of the above except `tau`, `qdd` |
 //!
 //! Conventions (see [`spatial`]): spatial vectors are `[linear; angular]`, wrenches

@@ -268,7 +268,7 @@ impl<const N: usize> BaseParameters<N> {
 
     /// From a stacked regressor (`4 (N + 1)` columns): columns are visited from the last (the
     /// tool's) to the first and kept when their component orthogonal to the kept ones exceeds
-    /// [`RANK_RTOL`] of the largest column norm (modified Gram-Schmidt).
+    /// `RANK_RTOL` (1e-9) of the largest column norm (modified Gram-Schmidt).
     pub fn from_stacked(w: &DMatrix<f64>) -> Self {
         let p = GravityParams::<N>::LEN;
         let scale = (0..p)

@@ -21,19 +21,19 @@ pub struct ModelReport {
     pub inertia_set: &'static str,
     /// The tool's name.
     pub tool: &'static str,
-    /// Joint positions [rad].
+    /// Joint positions \[rad\].
     pub q: Vec<f64>,
     /// Joint velocities [rad/s].
     pub dq: Vec<f64>,
     /// Joint accelerations [rad/s^2].
     pub ddq: Vec<f64>,
-    /// TCP position in the base frame [m].
+    /// TCP position in the base frame \[m\].
     pub tcp_pos: [f64; 3],
     /// TCP orientation (w, x, y, z), w >= 0.
     pub tcp_quat: [f64; 4],
     /// TCP rotation matrix, rows.
     pub tcp_rot: Vec<Vec<f64>>,
-    /// Flange position in the base frame [m].
+    /// Flange position in the base frame \[m\].
     pub flange_pos: [f64; 3],
     /// Flange orientation (w, x, y, z), w >= 0.
     pub flange_quat: [f64; 4],
@@ -47,15 +47,15 @@ pub struct ModelReport {
     pub mass_matrix: Vec<Vec<f64>>,
     /// C(q, dq) with Mdot = C + C^T.
     pub coriolis_matrix: Vec<Vec<f64>>,
-    /// Gravity torque g(q) [Nm].
+    /// Gravity torque g(q) \[Nm\].
     pub gravity: Vec<f64>,
     /// RNEA(q, dq, ddq) = M ddq + C dq + g.
     pub tau_rnea: Vec<f64>,
-    /// Kinetic energy dq^T M dq / 2 [J].
+    /// Kinetic energy dq^T M dq / 2 \[J\].
     pub kinetic_energy: f64,
-    /// Potential energy of gravity, zero at the base origin [J].
+    /// Potential energy of gravity, zero at the base origin \[J\].
     pub potential_energy: f64,
-    /// Mass of the links and the tool [kg].
+    /// Mass of the links and the tool \[kg\].
     pub total_mass: f64,
 }
 

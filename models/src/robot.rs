@@ -10,24 +10,24 @@ use crate::inertia::RigidBodyInertia;
 /// The fixed part of one joint transform, (2.2): `Trans_y(d_y) Trans_z(d_z) Rot_x(alpha)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct JointGeometry {
-    /// [m]
+    /// \[m\]
     pub d_y: f64,
-    /// [m]
+    /// \[m\]
     pub d_z: f64,
-    /// [rad]
+    /// \[rad\]
     pub alpha: f64,
 }
 
 /// Limits of one joint.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct JointLimits {
-    /// [rad]
+    /// \[rad\]
     pub position_min: f64,
-    /// [rad]
+    /// \[rad\]
     pub position_max: f64,
     /// Symmetric velocity limit [rad/s].
     pub velocity_max: f64,
-    /// Symmetric torque limit [Nm].
+    /// Symmetric torque limit \[Nm\].
     pub torque_max: f64,
 }
 
@@ -39,7 +39,7 @@ pub struct Tool {
     pub name: String,
     /// Mass properties in the flange frame E; `None` for a massless tool ("no tool").
     pub inertia: Option<RigidBodyInertia>,
-    /// TCP position in the flange frame [m].
+    /// TCP position in the flange frame \[m\].
     pub flange_tcp_pos: Vector3<f64>,
     /// TCP orientation in the flange frame.
     pub flange_tcp_rot: Matrix3<f64>,
@@ -72,7 +72,7 @@ pub struct RobotSpec<const N: usize> {
     /// Each link's mass properties, in the frame after `Rot_z(q_i)`.
     #[serde(with = "serde_arrays")]
     pub links: [RigidBodyInertia; N],
-    /// Flange frame E relative to the last joint frame: `Trans_z(flange_d_z)` [m].
+    /// Flange frame E relative to the last joint frame: `Trans_z(flange_d_z)` \[m\].
     pub flange_d_z: f64,
     /// The tool on the flange.
     pub tool: Tool,
@@ -209,11 +209,11 @@ impl<const N: usize> RobotModel<N> {
     pub fn gravity(&self) -> &Vector3<f64> {
         &self.spec.gravity
     }
-    /// Lower joint position limits [rad].
+    /// Lower joint position limits \[rad\].
     pub fn q_min(&self) -> &SVector<f64, N> {
         &self.q_min
     }
-    /// Upper joint position limits [rad].
+    /// Upper joint position limits \[rad\].
     pub fn q_max(&self) -> &SVector<f64, N> {
         &self.q_max
     }
@@ -221,7 +221,7 @@ impl<const N: usize> RobotModel<N> {
     pub fn qd_max(&self) -> &SVector<f64, N> {
         &self.qd_max
     }
-    /// Joint torque limits [Nm].
+    /// Joint torque limits \[Nm\].
     pub fn tau_max(&self) -> &SVector<f64, N> {
         &self.tau_max
     }
@@ -229,7 +229,7 @@ impl<const N: usize> RobotModel<N> {
     pub fn bodies(&self) -> &[RigidBodyInertia; N] {
         &self.bodies
     }
-    /// Total moving mass including the tool [kg].
+    /// Total moving mass including the tool \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.mass).sum()
     }

@@ -67,21 +67,21 @@ pub mod frames {
 /// A primitive's shape, centred at its pose's origin (cylinders along their local z).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Geometry {
-    /// Edge lengths [m].
+    /// Edge lengths \[m\].
     Box {
-        /// Edge lengths along x, y, z [m].
+        /// Edge lengths along x, y, z \[m\].
         size: [f64; 3],
     },
-    /// Radius and length [m], axis along local z.
+    /// Radius and length \[m\], axis along local z.
     Cylinder {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length along local z [m].
+        /// Length along local z \[m\].
         length: f64,
     },
     /// A sphere.
     Sphere {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
 }
@@ -91,7 +91,7 @@ pub enum Geometry {
 pub struct Shape {
     /// The primitive's shape.
     pub geometry: Geometry,
-    /// Centre [m] in the link frame.
+    /// Centre \[m\] in the link frame.
     pub position: Vector3<f64>,
     /// Orientation in the link frame.
     pub rotation: Rotation3<f64>,
@@ -118,7 +118,7 @@ const DRILL_DARK: ([f64; 4], &str) = ([0.12, 0.12, 0.13, 1.0], "drill_black");
 const DRILL_METAL: ([f64; 4], &str) = ([0.72, 0.73, 0.75, 1.0], "bit_steel");
 const MATERIALS: [([f64; 4], &str); 6] = [LINK_COLOR, JOINT_COLOR, BASE_COLOR, DRILL_BODY, DRILL_DARK, DRILL_METAL];
 
-/// Diameter of the drill bit drawn [m] (the drill model's default bit).
+/// Diameter of the drill bit drawn \[m\] (the drill model's default bit).
 pub const DRILL_BIT_DIAMETER: f64 = 8e-3;
 
 fn shape(geometry: Geometry, position: Vector3<f64>, rotation: Rotation3<f64>, c: ([f64; 4], &'static str)) -> Shape {

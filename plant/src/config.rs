@@ -74,13 +74,13 @@ impl Default for EndStops {
 pub struct SensorNoise {
     /// Seed of the noise streams; the same seed gives the same noise on every platform.
     pub seed: u64,
-    /// Joint position noise [rad].
+    /// Joint position noise \[rad\].
     pub q_std: f64,
     /// Joint velocity noise [rad/s].
     pub qd_std: f64,
-    /// External joint torque noise [Nm].
+    /// External joint torque noise \[Nm\].
     pub tau_ext_std: f64,
-    /// Joint torque sensor noise [Nm] on `PlantOutput::tau_measured`, drawn from a stream of
+    /// Joint torque sensor noise \[Nm\] on `PlantOutput::tau_measured`, drawn from a stream of
     /// its own (seeded from `seed`) so switching it on leaves the other signals' noise as it is.
     #[serde(default)]
     pub tau_std: f64,
@@ -108,7 +108,7 @@ impl SensorNoise {
 /// Largest relative tool mass error: the plant's tool is at most 5 times as heavy as the
 /// model's (`tool_mass_error` 4) and at least a tenth of it (-0.9).
 pub const TOOL_MASS_ERROR_RANGE: (f64, f64) = (-0.9, 4.0);
-/// Largest tool centre-of-mass shift per axis [m].
+/// Largest tool centre-of-mass shift per axis \[m\].
 pub const TOOL_COG_ERROR_MAX: f64 = 0.2;
 
 /// Everything about the plant that is not the robot model.
@@ -136,7 +136,7 @@ pub struct PlantConfig<const N: usize> {
     /// with mass unless 0.
     pub tool_mass_error: f64,
     /// The plant's tool's centre of mass is shifted by this from the model's, in the flange
-    /// frame [m], each entry -0.2 ..= 0.2 m; needs a tool with mass unless zero.
+    /// frame \[m\], each entry -0.2 ..= 0.2 m; needs a tool with mass unless zero.
     pub tool_cog_error: nalgebra::Vector3<f64>,
 }
 

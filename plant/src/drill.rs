@@ -136,7 +136,7 @@ pub struct PlywoodParams {
     /// Thrust coefficient `k_f` [N/mm^2] = N per mm of bit diameter per mm/rev of feed.
     /// Default 16: `k_f D` = 128 N/(mm/rev) for an 8 mm bit. Allowed 0.1 ..= 1000.
     pub thrust_coefficient: f64,
-    /// Zero-feed thrust intercept `F_0` [N]: chisel-edge/spur indentation and margin friction,
+    /// Zero-feed thrust intercept `F_0` \[N\]: chisel-edge/spur indentation and margin friction,
     /// also the push below which a spinning bit does not cut. Default 15 N. Allowed 0.1 ..= 500.
     pub thrust_offset: f64,
     /// Effective specific cutting energy `u` [J/cm^3 = N/mm^2] for the feed-dependent torque
@@ -144,12 +144,12 @@ pub struct PlywoodParams {
     /// needs 10-20 N per mm of edge, i.e. 100-200 N/mm^2 with the size effect of thin chips;
     /// 0.24 Nm at 8 mm and 0.2 mm/rev. Allowed 0 ..= 5000.
     pub specific_cutting_energy: f64,
-    /// Torque at the onset of cutting `M_0` [Nm] (spur, margin and chip-transport friction);
+    /// Torque at the onset of cutting `M_0` \[Nm\] (spur, margin and chip-transport friction);
     /// scaled with the contact force below `F_0`. Default 0.3 Nm, so a hand-fed 8 mm bit needs
     /// 0.5-0.7 Nm (the low end of the 0.5-3 Nm a cordless drill delivers in wood; DHP446
     /// maximum 42 Nm). Allowed 0 ..= 20.
     pub torque_offset: f64,
-    /// Depth `delta` [m] (normal to the surface) over which the thrust drops to zero before the
+    /// Depth `delta` \[m\] (normal to the surface) over which the thrust drops to zero before the
     /// cut reaches the back surface: the exit plies split off ahead of the bit. Default 1.5 mm
     /// (brad-point spur length; a 118 deg twist point of 8 mm is 2.4 mm long). Allowed
     /// 0.1 mm ..= 10 mm and at most the panel thickness.
@@ -228,18 +228,18 @@ impl PlywoodParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Panel {
-    /// Center of the front surface (the side the drill comes from), base frame [m].
+    /// Center of the front surface (the side the drill comes from), base frame \[m\].
     pub center: Vector3<f64>,
     /// Outward unit normal of the front surface (pointing toward the drill).
     pub normal: Vector3<f64>,
     /// In-plane unit axis along `width`, perpendicular to `normal`; the other in-plane axis is
     /// `normal x u_axis` (along `height`).
     pub u_axis: Vector3<f64>,
-    /// Extent along `u_axis` [m], 0.01 ..= 5 m.
+    /// Extent along `u_axis` \[m\], 0.01 ..= 5 m.
     pub width: f64,
-    /// Extent along `normal x u_axis` [m], 0.01 ..= 5 m.
+    /// Extent along `normal x u_axis` \[m\], 0.01 ..= 5 m.
     pub height: f64,
-    /// [m], 1 mm ..= 100 mm (plywood sheets are 3-40 mm; the drilling cell uses 15-18 mm).
+    /// \[m\], 1 mm ..= 100 mm (plywood sheets are 3-40 mm; the drilling cell uses 15-18 mm).
     pub thickness: f64,
     /// The plywood's parameters (default: [`PlywoodParams::default`]).
     #[serde(default)]
@@ -290,7 +290,7 @@ impl Panel {
     }
 
     /// A panel whose front surface is centred on `hole_pos` with normal `-drill_axis` (so the
-    /// drill meets it head-on), `size = [width, height]` [m] and default material. The in-plane
+    /// drill meets it head-on), `size = [width, height]` \[m\] and default material. The in-plane
     /// axis is the base axis least aligned with the normal, projected into the plane.
     pub fn from_hole(
         hole_pos: Vector3<f64>,
@@ -323,7 +323,7 @@ impl Panel {
     }
 
     /// `(a, b, s)`: in-plane coordinates of `p` along `u_axis` and `v_axis` and its depth below
-    /// the front surface [m].
+    /// the front surface \[m\].
     pub fn local(&self, p: &Vector3<f64>) -> (f64, f64, f64) {
         let r = p - self.center;
         (r.dot(&self.u_axis), r.dot(&self.v_axis()), -r.dot(&self.normal))
@@ -387,7 +387,7 @@ impl Panel {
     }
 }
 
-/// The centres of the reference cell's panels' front surfaces, base frame [m]: panel 1
+/// The centres of the reference cell's panels' front surfaces, base frame \[m\]: panel 1
 /// horizontal, 2 tilted 45 deg, 3 vertical. Each panel's reference hole is at its centre.
 pub const REFERENCE_PANEL_CENTERS: [[f64; 3]; 3] = [[0.55, -0.30, 0.20], [0.70, 0.05, 0.60], [0.70, 0.35, 0.45]];
 
@@ -418,10 +418,10 @@ pub fn reference_cell_panels() -> Vec<Panel> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrillParams {
-    /// Bit diameter `D` [m]. Default 8 mm (the middle of the 6-10 mm wood bits a DHP446 drives
+    /// Bit diameter `D` \[m\]. Default 8 mm (the middle of the 6-10 mm wood bits a DHP446 drives
     /// in plywood; also the hole radius for re-entering a hole). Allowed 2 mm ..= 30 mm.
     pub bit_diameter: f64,
-    /// Spindle speed while running [rpm]. Default 1400 rpm: DHP446 gear 2 is 0-1500 rpm at no
+    /// Spindle speed while running \[rpm\]. Default 1400 rpm: DHP446 gear 2 is 0-1500 rpm at no
     /// load (gear 1 0-400 rpm); a loaded cordless drill runs a little below. Allowed 60 ..= 3000.
     pub spindle_speed_rpm: f64,
     /// Relative thrust/torque ripple at the spindle frequency (run-out: the two lips cut
@@ -438,10 +438,10 @@ pub struct DrillParams {
     pub lateral_ratio: f64,
     /// Seed of the noise generator (ChaCha8).
     pub seed: u64,
-    /// Limit on the magnitude of the force [N], a numerical safeguard well above any
+    /// Limit on the magnitude of the force \[N\], a numerical safeguard well above any
     /// hand-guided load. Default 2000 N. Allowed 10 ..= 1e5.
     pub max_force: f64,
-    /// Limit on the magnitude of the torque [Nm]. Default 50 Nm (above the DHP446's 42 Nm
+    /// Limit on the magnitude of the torque \[Nm\]. Default 50 Nm (above the DHP446's 42 Nm
     /// hard-joint torque). Allowed 1 ..= 1000.
     pub max_torque: f64,
 }
@@ -476,7 +476,7 @@ impl DrillParams {
         check_range(p, "max_torque", self.max_torque, 1.0, 1000.0, " Nm")
     }
 
-    /// Spindle frequency [Hz].
+    /// Spindle frequency \[Hz\].
     pub fn spindle_frequency(&self) -> f64 {
         self.spindle_speed_rpm / 60.0
     }
@@ -520,15 +520,15 @@ impl DrillConfig {
 pub struct ThrustModel {
     /// `k_f` [N/mm^2].
     pub thrust_coefficient: f64,
-    /// `F_0` [N].
+    /// `F_0` \[N\].
     pub thrust_offset: f64,
     /// `u` [N/mm^2].
     pub specific_cutting_energy: f64,
-    /// `M_0` [Nm].
+    /// `M_0` \[Nm\].
     pub torque_offset: f64,
-    /// `D` [m].
+    /// `D` \[m\].
     pub bit_diameter: f64,
-    /// [rpm].
+    /// \[rpm\].
     pub spindle_speed_rpm: f64,
 }
 
@@ -560,17 +560,17 @@ impl ThrustModel {
         feed_rate * 1e3 / self.rev_per_s()
     }
 
-    /// Thrust [N] at a steady feed rate [m/s]: `F_0 + k_f D f_r`.
+    /// Thrust \[N\] at a steady feed rate [m/s]: `F_0 + k_f D f_r`.
     pub fn thrust(&self, feed_rate: f64) -> f64 {
         self.thrust_offset + self.feed_coefficient() * feed_rate.max(0.0)
     }
 
-    /// Steady feed rate [m/s] under a thrust [N]: `(F - F_0) / (k_f D) * n_s` (zero below `F_0`).
+    /// Steady feed rate [m/s] under a thrust \[N\]: `(F - F_0) / (k_f D) * n_s` (zero below `F_0`).
     pub fn feed_rate(&self, thrust: f64) -> f64 {
         (thrust - self.thrust_offset).max(0.0) / self.feed_coefficient()
     }
 
-    /// Cutting torque [Nm] at a steady feed rate [m/s]: `M_0 + u D^2 f_r / 8`.
+    /// Cutting torque \[Nm\] at a steady feed rate [m/s]: `M_0 + u D^2 f_r / 8`.
     pub fn torque(&self, feed_rate: f64) -> f64 {
         self.torque_offset + self.feed_torque(feed_rate.max(0.0) / self.rev_per_s())
     }
@@ -580,7 +580,7 @@ impl ThrustModel {
         self.specific_cutting_energy * 1e6 * self.bit_diameter * self.bit_diameter * feed_per_rev / 8.0
     }
 
-    /// Steady feed rate [m/s] of a drill pushed with `push` [N] against the thrust while the
+    /// Steady feed rate [m/s] of a drill pushed with `push` \[N\] against the thrust while the
     /// carrier adds a viscous resistance `damping` [Ns/m]: `(push - F_0) / (c_f + damping)`.
     pub fn steady_feed(&self, push: f64, damping: f64) -> f64 {
         (push - self.thrust_offset).max(0.0) / (self.feed_coefficient() + damping.max(0.0))
@@ -590,13 +590,13 @@ impl ThrustModel {
 /// A hole in a panel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Hole {
-    /// Where the hole axis pierces the front surface, base frame [m].
+    /// Where the hole axis pierces the front surface, base frame \[m\].
     pub entry: Vector3<f64>,
     /// Unit hole axis, into the panel (the drill axis when the hole was started).
     pub direction: Vector3<f64>,
-    /// Cut depth along `direction` [m].
+    /// Cut depth along `direction` \[m\].
     pub depth: f64,
-    /// Length of the axis inside the panel `T / cos(theta)` [m].
+    /// Length of the axis inside the panel `T / cos(theta)` \[m\].
     pub through_length: f64,
     /// `direction . (-normal)`.
     pub cos_entry: f64,
@@ -649,9 +649,9 @@ impl DrillPhase {
 /// What the drill model needs each step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DrillInput {
-    /// Time [s]; must not decrease between steps.
+    /// Time \[s\]; must not decrease between steps.
     pub t: f64,
-    /// Drill tip (TCP) position, base frame [m].
+    /// Drill tip (TCP) position, base frame \[m\].
     pub tip_pos: Vector3<f64>,
     /// Tip velocity, base frame [m/s].
     pub tip_vel: Vector3<f64>,
@@ -725,14 +725,14 @@ pub struct DrillState {
     pub panel: Option<usize>,
     /// Index of the hole (in that panel) the bit is in.
     pub hole: Option<usize>,
-    /// Cut depth of that hole along its axis [m].
+    /// Cut depth of that hole along its axis \[m\].
     pub hole_depth: f64,
-    /// Length of the hole axis inside the panel [m].
+    /// Length of the hole axis inside the panel \[m\].
     pub through_length: f64,
     /// Depth of the tip below the entry point along the hole axis, or below the front surface
-    /// when pressing on it [m].
+    /// when pressing on it \[m\].
     pub tip_depth: f64,
-    /// Penetration into solid wood beyond the cut (the contact spring's compression) [m].
+    /// Penetration into solid wood beyond the cut (the contact spring's compression) \[m\].
     pub penetration: f64,
     /// Tip velocity along the drill axis, positive into the panel [m/s].
     pub feed_rate: f64,
@@ -740,17 +740,17 @@ pub struct DrillState {
     pub cut_rate: f64,
     /// Cut feed per revolution [mm/rev].
     pub feed_per_rev: f64,
-    /// Force of the workpiece against the feed `-F . a` [N] (with ripple and noise).
+    /// Force of the workpiece against the feed `-F . a` \[N\] (with ripple and noise).
     pub thrust: f64,
-    /// Quasi-static contact force of the wood ahead of the bit (without ripple) [N].
+    /// Quasi-static contact force of the wood ahead of the bit (without ripple) \[N\].
     pub contact_force: f64,
-    /// Reaction torque about the drill axis, positive against the spindle's rotation [Nm].
+    /// Reaction torque about the drill axis, positive against the spindle's rotation \[Nm\].
     pub torque: f64,
     /// Breakthrough factor `w` (1 = full thrust, 0 = through).
     pub breakthrough_factor: f64,
     /// The hole is through.
     pub through: bool,
-    /// Spindle angle [rad] in `[0, 2 pi)`.
+    /// Spindle angle \[rad\] in `[0, 2 pi)`.
     pub spindle_angle: f64,
 }
 

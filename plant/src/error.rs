@@ -19,7 +19,7 @@ pub enum PlantError {
     /// The integration produced a non-finite or singular state; the step was not applied.
     #[error("integration failed at t = {t} s: {reason}; the state was left unchanged")]
     Diverged {
-        /// Simulation time of the failed step [s].
+        /// Simulation time of the failed step \[s\].
         t: f64,
         /// What was not finite or not positive definite.
         reason: String,

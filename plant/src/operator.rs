@@ -1,5 +1,5 @@
 //! A synthetic operator's hand: it holds the TCP like a spring-damper and moves its grip toward
-//! target poses along minimum-jerk profiles (Flash & Hogan 1985, the thesis's [34]), with the
+//! target poses along minimum-jerk profiles (Flash & Hogan 1985, the thesis's \[34\]), with the
 //! force and torque a person can comfortably exert as limits.
 //!
 //! Parameters (documented defaults, from the pHRI literature on arm impedance during guiding):
@@ -23,9 +23,9 @@ pub struct HandParams {
     pub rot_stiffness: f64,
     /// Rotational grip damping [Nms/rad].
     pub rot_damping: f64,
-    /// Largest force [N] the hand exerts.
+    /// Largest force \[N\] the hand exerts.
     pub max_force: f64,
-    /// Largest torque [Nm] the hand exerts.
+    /// Largest torque \[Nm\] the hand exerts.
     pub max_torque: f64,
 }
 
@@ -66,13 +66,13 @@ impl HandParams {
 /// `s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MinJerk {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// Duration [s]; zero or less jumps to the end.
+    /// Duration \[s\]; zero or less jumps to the end.
     pub duration: f64,
-    /// Start position [m].
+    /// Start position \[m\].
     pub from_pos: Vector3<f64>,
-    /// End position [m].
+    /// End position \[m\].
     pub to_pos: Vector3<f64>,
     /// Start orientation.
     pub from_rot: UnitQuaternion<f64>,
@@ -203,8 +203,8 @@ impl Hand {
 
     /// The hand's spring-damper law at time t with the gains `[K, D, K_r, D_r]` [N/m, Ns/m,
     /// Nm/rad, Nms/rad], before any limit: the spring force `K (p_grip - p)` and the damper
-    /// force `D (v_grip - v)` [N] (both zero unless the hand holds the position) and the torque
-    /// `K_r log(R_grip R^T) + D_r (w_grip - w)` [Nm] (zero unless it holds the orientation).
+    /// force `D (v_grip - v)` \[N\] (both zero unless the hand holds the position) and the torque
+    /// `K_r log(R_grip R^T) + D_r (w_grip - w)` \[Nm\] (zero unless it holds the orientation).
     /// `None` while the hand is released.
     pub fn spring_damper(
         &self,
@@ -231,8 +231,8 @@ impl Hand {
         Some((spring, damper, n))
     }
 
-    /// The wrench `[f; n]` with the force limited to `max_force` [N] and the torque to
-    /// `max_torque` [Nm], each keeping its direction.
+    /// The wrench `[f; n]` with the force limited to `max_force` \[N\] and the torque to
+    /// `max_torque` \[Nm\], each keeping its direction.
     pub fn limit(&self, f: Vector3<f64>, n: Vector3<f64>) -> Vector6<f64> {
         let limit = |x: Vector3<f64>, max: f64| {
             let nx = x.norm();

@@ -33,9 +33,9 @@ pub const MAX_POINT_WRENCHES: usize = 4;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct PlantState<const N: usize> {
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub t: f64,
-    /// Joint positions [rad].
+    /// Joint positions \[rad\].
     pub q: SVector<f64, N>,
     /// Joint velocities [rad/s].
     pub qd: SVector<f64, N>,
@@ -57,7 +57,7 @@ impl<const N: usize> PlantState<N> {
 pub struct PointWrench {
     /// 0-based link index (the wrench acts on joints `0..=link`).
     pub link: usize,
-    /// Point of application in the link's joint frame [m].
+    /// Point of application in the link's joint frame \[m\].
     pub point_in_link: Vector3<f64>,
     /// `[force; torque about the point]` in the base frame [N; Nm].
     pub wrench_in_world: Vector6<f64>,
@@ -67,7 +67,7 @@ pub struct PointWrench {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct PlantInput<const N: usize> {
-    /// Commanded joint torques [Nm] (saturated at the limits if configured).
+    /// Commanded joint torques \[Nm\] (saturated at the limits if configured).
     pub tau: SVector<f64, N>,
     /// External wrench at the TCP, `[force; torque]` in the base frame [N; Nm].
     pub tcp_wrench: Vector6<f64>,
@@ -128,25 +128,25 @@ impl<const N: usize> PlantInput<N> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct PlantOutput<const N: usize> {
-    /// Simulation time at the end of the step [s].
+    /// Simulation time at the end of the step \[s\].
     pub t: f64,
-    /// Measured joint positions [rad].
+    /// Measured joint positions \[rad\].
     pub q: SVector<f64, N>,
     /// Measured joint velocities [rad/s].
     pub qd: SVector<f64, N>,
-    /// Measured joint torques caused by the external wrenches [Nm] (what joint torque sensors
+    /// Measured joint torques caused by the external wrenches \[Nm\] (what joint torque sensors
     /// report after model-based compensation): `J^T w_tcp + sum J_p^T w_p` plus noise.
     pub tau_ext: SVector<f64, N>,
     /// The same without noise.
     pub tau_ext_true: SVector<f64, N>,
-    /// Joint torque sensors [Nm]: the torque each joint transmits to its link, the motor
+    /// Joint torque sensors \[Nm\]: the torque each joint transmits to its link, the motor
     /// torque less viscous friction (`tau_applied - B qd`), plus `sensor_noise.tau_std` noise.
     /// At rest it is `g(q) - tau_e` of the true robot, what load-data identification measures.
     pub tau_measured: SVector<f64, N>,
     /// Motor torques of the last integration stage of the last step (command, plus gravity
-    /// with internal compensation, after saturation) [Nm].
+    /// with internal compensation, after saturation) \[Nm\].
     pub tau_applied: SVector<f64, N>,
-    /// TCP position in the base frame [m].
+    /// TCP position in the base frame \[m\].
     pub tcp_pos: Vector3<f64>,
     /// TCP orientation in the base frame.
     pub tcp_rot: Matrix3<f64>,
@@ -281,7 +281,7 @@ impl<const N: usize> Plant<N> {
         Ok(&self.output)
     }
 
-    /// Total mechanical energy `(kinetic, potential)` [J] of the true state.
+    /// Total mechanical energy `(kinetic, potential)` \[J\] of the true state.
     pub fn energy(&mut self) -> (f64, f64) {
         let (q, qd) = (self.state.q, self.state.qd);
         let ke = pathsnap_models::kinetic_energy(&self.model, &mut self.data, &q, &qd);

@@ -82,7 +82,7 @@ impl Arc {
         (self.sweep - TAU).abs() < 1e-12
     }
 
-    /// Arc length [m].
+    /// Arc length \[m\].
     pub fn length(&self) -> f64 {
         self.radius * self.sweep
     }

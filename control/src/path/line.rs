@@ -5,7 +5,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::sample::{orthogonal_unit, vec3, PathSample};
 use crate::error::ControlError;
 
-/// Minimum length of a line [m].
+/// Minimum length of a line \[m\].
 pub const MIN_LENGTH: f64 = 1e-4;
 
 /// A straight line with constant orientation, parametrised by arc length.
@@ -40,7 +40,7 @@ impl Line {
         })
     }
 
-    /// Length [m].
+    /// Length \[m\].
     pub fn length(&self) -> f64 {
         self.length
     }

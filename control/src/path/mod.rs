@@ -2,7 +2,7 @@
 //! parallel transport frame (3.5)-(3.7) and a desired orientation `R_D(theta)`; or a fixed
 //! orientation without position (the Orientation Snap targets, 4.1.2).
 //!
-//! Implementations: [`line`] (the drilling path), [`arc`], [`spline`] (a C2 cubic through
+//! Implementations: [`line`](mod@line) (the drilling path), [`arc`], [`spline`] (a C2 cubic through
 //! waypoints with smoothly interpolated orientation, e.g. a taught path) and fixed
 //! orientations. Paths are built from serde-able [`PathSpec`]s (the tasks JSON file, see
 //! [`TaskFile`]) and validated on construction.
@@ -165,7 +165,7 @@ impl Path {
             Shape::Orientation(_) => (0.0, 0.0),
         }
     }
-    /// Total arc length [m] (0 for a fixed orientation).
+    /// Total arc length \[m\] (0 for a fixed orientation).
     pub fn length(&self) -> f64 {
         match &self.shape {
             Shape::Line(l) => l.length(),

@@ -10,7 +10,7 @@ use crate::error::{check_finite, ControlError};
 pub struct PathSample {
     /// The path parameter [m for lines and arcs, chord length for splines].
     pub theta: f64,
-    /// `sigma_t(theta)` [m] (base frame); `d1`-`d3` are its derivatives w.r.t. theta.
+    /// `sigma_t(theta)` \[m\] (base frame); `d1`-`d3` are its derivatives w.r.t. theta.
     pub pos: Vector3<f64>,
     /// `sigma_t'`.
     pub d1: Vector3<f64>,
@@ -37,7 +37,7 @@ pub struct PathSample {
     pub w: Vector3<f64>,
     /// `dw/dtheta`.
     pub dw: Vector3<f64>,
-    /// Arc length from the start of the path to theta [m].
+    /// Arc length from the start of the path to theta \[m\].
     pub arc_length: f64,
 }
 
@@ -51,7 +51,7 @@ pub struct Projection {
     pub clamped_at_end: Option<bool>,
     /// alpha (3.13); the second-order condition (3.12) is `alpha < 1`.
     pub alpha: f64,
-    /// Distance from the TCP to `sigma_t(theta*)` [m].
+    /// Distance from the TCP to `sigma_t(theta*)` \[m\].
     pub distance: f64,
 }
 

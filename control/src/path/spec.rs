@@ -13,7 +13,7 @@ use crate::rotation::{euler_zyz, quat_from_wxyz, quat_to_wxyz};
 pub enum OrientationSpec {
     /// A unit quaternion `(w, x, y, z)` (norm within 1e-6 of 1).
     QuatWxyz([f64; 4]),
-    /// Euler angles `(phi, theta, psi)` of `R_z R_y R_z` [deg].
+    /// Euler angles `(phi, theta, psi)` of `R_z R_y R_z` \[deg\].
     EulerZyzDeg([f64; 3]),
     /// A rotation matrix, rows (orthonormal within 1e-6, determinant +1).
     Matrix([[f64; 3]; 3]),
@@ -78,7 +78,7 @@ pub enum ArcOrientation {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
-    /// Position [m] (base frame).
+    /// Position \[m\] (base frame).
     pub pos: [f64; 3],
     /// Orientation of the tool at the waypoint.
     pub orientation: OrientationSpec,
@@ -92,9 +92,9 @@ pub enum PathSpec {
     Line {
         /// The path's name (unique in a tasks file).
         name: String,
-        /// Start point [m] (base frame).
+        /// Start point \[m\] (base frame).
         start: [f64; 3],
-        /// End point [m] (base frame).
+        /// End point \[m\] (base frame).
         end: [f64; 3],
         /// The tool's orientation along the line.
         orientation: OrientationSpec,
@@ -104,13 +104,13 @@ pub enum PathSpec {
     Arc {
         /// The path's name (unique in a tasks file).
         name: String,
-        /// Centre of the circle [m] (base frame).
+        /// Centre of the circle \[m\] (base frame).
         center: [f64; 3],
         /// The arc's axis (normalised on load).
         axis: [f64; 3],
-        /// Start point [m]; its distance from the axis is the radius.
+        /// Start point \[m\]; its distance from the axis is the radius.
         start: [f64; 3],
-        /// Swept angle [deg], in (0, 360].
+        /// Swept angle \[deg\], in (0, 360].
         sweep_deg: f64,
         /// The tool's orientation at the start.
         orientation: OrientationSpec,

@@ -14,10 +14,10 @@ use super::spec::Waypoint;
 use crate::error::ControlError;
 use crate::rotation::right_jacobian;
 
-/// Minimum distance between consecutive waypoints [m].
+/// Minimum distance between consecutive waypoints \[m\].
 pub const MIN_WAYPOINT_DISTANCE: f64 = 1e-4;
 /// Largest rotation of any waypoint relative to the first that the rotation-vector chart
-/// accepts [rad] (the chart is singular at pi).
+/// accepts \[rad\] (the chart is singular at pi).
 pub const MAX_RELATIVE_ROTATION: f64 = 0.9 * std::f64::consts::PI;
 /// Parallel-transport grid points per segment.
 const FRAME_GRID: usize = 32;
@@ -360,7 +360,7 @@ impl Spline {
     pub fn domain(&self) -> (f64, f64) {
         (0.0, self.knots[self.knots.len() - 1])
     }
-    /// Arc length [m] (integrated along the spline).
+    /// Arc length \[m\] (integrated along the spline).
     pub fn length(&self) -> f64 {
         self.length
     }
