@@ -5,7 +5,7 @@
 //! See the crate docs ("Tick rule") for the `fmi2DoStep` rule implemented by
 //! [`Clock::plan_step`].
 
-use crate::model::StepPolicy;
+use crate::info::StepPolicy;
 
 /// Relative tolerance used for time comparisons (communication point, tick grid,
 /// stop time).

@@ -18,6 +18,7 @@
     clippy::too_many_arguments
 )]
 
+use crate::adapter::panic_message;
 use crate::clock::Clock;
 use crate::ffi::*;
 use crate::instance::{apply_start_values, initial_clock, Instance, INSTANCE_MAGIC};
@@ -28,23 +29,12 @@ use crate::snapshot::{Snapshot, SNAPSHOT_MAGIC};
 use crate::spec::ModelSpec;
 use crate::state::{Call, State};
 use crate::variables::{format_real, Causality, Value, ValueRef, VarType, Variability, Variable};
-use std::any::Any;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 // ---------------------------------------------------------------------------------------
 // helpers
-
-fn panic_message(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "<non-string panic payload>".to_string()
-    }
-}
 
 /// Reads a C string (lossy UTF-8); `None` for NULL.
 ///

@@ -114,9 +114,12 @@
 #![allow(unsafe_code)]
 #![deny(unsafe_op_in_unsafe_fn, missing_docs)]
 
+pub mod adapter;
 mod clock;
+mod error;
 pub mod export;
 pub mod ffi;
+mod info;
 mod instance;
 pub mod logger;
 mod model;

@@ -19,7 +19,7 @@
 //! [`StateWriter`] / [`StateReader`] help models encode their payload the same way.
 
 use crate::clock::Clock;
-use crate::model::FmuError;
+use crate::error::FmuError;
 use crate::state::State;
 
 /// Magic bytes at the start of a serialized FMU state.
@@ -279,6 +279,12 @@ impl<'a> StateReader<'a> {
             .filter(|&n| n <= self.remaining() / 8)
             .ok_or_else(|| FmuError::new("state data truncated"))?;
         (0..n).map(|_| self.f64()).collect()
+    }
+    /// Exactly `M` reals written by [`StateWriter::f64s`]; `what` names them in the error.
+    pub fn f64_array<const M: usize>(&mut self, what: &str) -> Result<[f64; M], FmuError> {
+        let v = self.f64s()?;
+        <[f64; M]>::try_from(v.as_slice())
+            .map_err(|_| FmuError::new(format!("FMU state: {what} has {} entries, expected {M}", v.len())))
     }
     /// String written by [`StateWriter::str`].
     pub fn string(&mut self) -> Result<String, FmuError> {

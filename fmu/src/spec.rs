@@ -13,8 +13,8 @@
 //! experiment are *not* part of it. Any interface change therefore changes the GUID,
 //! and `fmi2Instantiate` rejects a `modelDescription.xml` that does not match the binary.
 
+use crate::info::{ModelInfo, StepPolicy};
 use crate::logger::{MAX_LOG_CATEGORIES, STANDARD_LOG_CATEGORIES};
-use crate::model::{FmuModel, ModelInfo, StepPolicy};
 use crate::units::{known_unit, UnitDefinition};
 use crate::variables::{
     allowed_initials, combination_allowed, default_initial, is_structured_name, Causality, Initial, Value, ValueRef,
@@ -69,11 +69,6 @@ impl ModelSpec {
     /// Validates `info` for the given model identifier.
     pub fn new(model_identifier: &str, info: ModelInfo) -> Result<ModelSpec, SpecError> {
         Validator::run(model_identifier, info)
-    }
-
-    /// Validates `M::model_info()` (not cached; the registry caches its own copy).
-    pub fn of<M: FmuModel>() -> Result<ModelSpec, SpecError> {
-        ModelSpec::new(M::MODEL_IDENTIFIER, M::model_info())
     }
 
     /// `modelIdentifier`.
@@ -134,11 +129,6 @@ impl ModelSpec {
     /// The tick in seconds.
     pub fn tick(&self) -> f64 {
         self.info.tick
-    }
-
-    /// Generates `modelDescription.xml` (see [`crate::xml`]).
-    pub fn model_description_xml(&self) -> String {
-        crate::xml::model_description(self)
     }
 }
 

@@ -76,6 +76,13 @@ fn index_list(list: &[usize]) -> String {
     list.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(" ")
 }
 
+impl ModelSpec {
+    /// Generates `modelDescription.xml` (see [`crate::xml`]).
+    pub fn model_description_xml(&self) -> String {
+        model_description(self)
+    }
+}
+
 /// Generates the complete `modelDescription.xml` for `spec`.
 pub fn model_description(spec: &ModelSpec) -> String {
     let info = spec.info();

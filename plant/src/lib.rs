@@ -18,4 +18,4 @@ pub use drill::{
 };
 pub use error::PlantError;
 pub use operator::{Hand, HandParams, MinJerk};
-pub use plant::{Plant, PlantInput, PlantOutput, PlantState, PointWrench, MAX_POINT_WRENCHES};
+pub use plant::{Plant, PlantInput, PlantOutput, PlantSnapshot, PlantState, PointWrench, MAX_POINT_WRENCHES};

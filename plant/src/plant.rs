@@ -52,6 +52,24 @@ impl<const N: usize> PlantState<N> {
     }
 }
 
+/// Everything a [`Plant`] continues from besides its model and configuration: the state, the
+/// output it reports (with its noise), the input of the last step (the external torques of the
+/// output are its), and the position of each sensor-noise generator in its stream. Restoring a
+/// snapshot into a plant of the same model and configuration
+/// ([`Plant::restore`]) continues bit for bit as the plant it was taken from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct PlantSnapshot<const N: usize> {
+    /// The true state.
+    pub state: PlantState<N>,
+    /// The output of the last step (or of construction).
+    pub output: PlantOutput<N>,
+    /// The input of the last step.
+    pub last_input: PlantInput<N>,
+    /// Word positions of the noise streams: q/qd/tau_ext, and the joint torque sensors'.
+    pub noise_words: [u128; 2],
+}
+
 /// A wrench acting on a point of a link.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PointWrench {
@@ -225,6 +243,31 @@ impl<const N: usize> Plant<N> {
         self.state = state;
         self.last_input = PlantInput::default();
         self.update_output(SVector::zeros(), false);
+        Ok(())
+    }
+
+    /// The state, output, last input and noise generators' positions (see [`PlantSnapshot`]).
+    pub fn snapshot(&self) -> PlantSnapshot<N> {
+        PlantSnapshot {
+            state: self.state,
+            output: self.output,
+            last_input: self.last_input,
+            noise_words: [self.rng.get_word_pos(), self.rng_tau.get_word_pos()],
+        }
+    }
+
+    /// Continues from `snapshot` (taken from a plant of the same model and configuration): the
+    /// next step equals the next step of the plant it was taken from. A non-finite state is an
+    /// error and changes nothing.
+    pub fn restore(&mut self, snapshot: &PlantSnapshot<N>) -> Result<(), PlantError> {
+        Self::validate_state(&snapshot.state)?;
+        snapshot.last_input.validate()?;
+        self.state = snapshot.state;
+        self.output = snapshot.output;
+        self.last_input = snapshot.last_input;
+        self.rng.set_word_pos(snapshot.noise_words[0]);
+        self.rng_tau.set_word_pos(snapshot.noise_words[1]);
+        forward_kinematics(&self.model, &mut self.data, &self.state.q);
         Ok(())
     }
 

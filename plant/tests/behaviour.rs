@@ -296,3 +296,48 @@ fn configuration_round_trips_through_json() {
     let e = serde_json::from_str::<PlantConfig<7>>(r#"{"integrater": "rk4"}"#).unwrap_err();
     assert!(e.to_string().contains("integrater"), "{e}");
 }
+
+#[test]
+fn a_restored_snapshot_continues_bit_for_bit_noise_included() {
+    let config = PlantConfig {
+        sensor_noise: SensorNoise {
+            seed: 11,
+            q_std: 1e-4,
+            qd_std: 1e-3,
+            tau_ext_std: 0.05,
+            tau_std: 0.02,
+        },
+        ..PlantConfig::default()
+    };
+    let input = |k: usize| PlantInput {
+        tau: V7::from_fn(|i, _| 3.0 * ((k + i) as f64 * 0.01).sin()),
+        tcp_wrench: Vector6::new(5.0, -2.0, 1.0, 0.1, 0.0, -0.2) * (k as f64 * 0.02).cos(),
+        ..PlantInput::default()
+    };
+    let mut a = plant(config.clone(), q_home());
+    for k in 0..40 {
+        a.step(1e-3, &input(k)).expect("step");
+    }
+    let snap = a.snapshot();
+    // Another plant of the same configuration, elsewhere in time and in its noise streams.
+    let mut b = plant(config, q_home());
+    for k in 0..7 {
+        b.step(1e-3, &input(k)).expect("step");
+    }
+    b.restore(&snap).expect("restore");
+    assert_eq!(b.output(), a.output());
+    assert_eq!(b.state(), a.state());
+    for k in 40..80 {
+        let oa = *a.step(1e-3, &input(k)).expect("step");
+        let ob = *b.step(1e-3, &input(k)).expect("step");
+        assert_eq!(oa, ob, "step {k}");
+    }
+    // The noise did act: measured and true external torques differ.
+    assert!((a.output().tau_ext - a.output().tau_ext_true).norm() > 1e-3);
+    // A non-finite state is refused and changes nothing.
+    let mut bad = a.snapshot();
+    bad.state.q[2] = f64::NAN;
+    let before = b.snapshot();
+    assert!(b.restore(&bad).is_err());
+    assert_eq!(b.snapshot(), before);
+}

@@ -1,0 +1,410 @@
+//! What every model adapter needs besides its model: the variable table with each row's
+//! getter and setter ([`Rows`]), the life cycle of the built model ([`Built`], [`Phase`]) and
+//! the panic text of a caught panic ([`panic_message`]).
+//!
+//! An adapter is a table: one [`Rows::add`] or [`Rows::array`] per variable, carrying the
+//! [`Variable`] of the model description and an [`Access`] (the getter and, if the variable
+//! can be set, the setter). [`table_accessors!`](crate::table_accessors) then writes the eight
+//! typed getters and setters of [`FmuModel`](crate::FmuModel) from the table.
+//!
+//! ```ignore
+//! fn rows() -> &'static Rows<PlantFmu> {
+//!     static ROWS: OnceLock<Rows<PlantFmu>> = OnceLock::new();
+//!     ROWS.get_or_init(|| {
+//!         let mut r = Rows::new("pathsnap_plant");
+//!         let tau = Access::real_set(|m, i| Ok(m.input.tau[i]), |m, i, v| { m.input.tau[i] = v; Ok(()) });
+//!         r.array(Variable::real("tau").input(0.0), 7, |_, v| v, tau);
+//!         r
+//!     })
+//! }
+//! impl FmuModel for PlantFmu {
+//!     pathsnap_fmu::table_accessors!(rows());
+//!     // model_info uses rows().table().clone()
+//! }
+//! ```
+
+use crate::error::FmuError;
+use crate::logger::Logger;
+use crate::variables::{ValueRef, Variable, VariableTable};
+use std::any::Any;
+
+/// A getter: the model and the 0-based element of the row's array (0 for a scalar).
+pub type Get<M, T> = fn(&M, usize) -> Result<T, FmuError>;
+/// A setter of a Real, Integer or Boolean: model, element, value.
+pub type Set<M, T> = fn(&mut M, usize, T) -> Result<(), FmuError>;
+/// A setter of a String.
+pub type SetStr<M> = fn(&mut M, usize, &str) -> Result<(), FmuError>;
+
+/// How a model reads and writes one variable.
+pub enum Access<M> {
+    /// A Real variable.
+    Real(Get<M, f64>, Option<Set<M, f64>>),
+    /// An Integer variable.
+    Integer(Get<M, i32>, Option<Set<M, i32>>),
+    /// A Boolean variable.
+    Boolean(Get<M, bool>, Option<Set<M, bool>>),
+    /// A String variable.
+    String(Get<M, String>, Option<SetStr<M>>),
+    /// The independent variable (time): the layer answers it, the model never sees it.
+    Independent,
+}
+
+impl<M> Clone for Access<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Access<M> {}
+
+impl<M> Access<M> {
+    /// A Real that is only read (an output).
+    pub fn real(get: Get<M, f64>) -> Self {
+        Access::Real(get, None)
+    }
+    /// A Real that is read and set (a parameter or an input).
+    pub fn real_set(get: Get<M, f64>, set: Set<M, f64>) -> Self {
+        Access::Real(get, Some(set))
+    }
+    /// An Integer that is only read.
+    pub fn integer(get: Get<M, i32>) -> Self {
+        Access::Integer(get, None)
+    }
+    /// An Integer that is read and set.
+    pub fn integer_set(get: Get<M, i32>, set: Set<M, i32>) -> Self {
+        Access::Integer(get, Some(set))
+    }
+    /// A Boolean that is only read.
+    pub fn boolean(get: Get<M, bool>) -> Self {
+        Access::Boolean(get, None)
+    }
+    /// A Boolean that is read and set.
+    pub fn boolean_set(get: Get<M, bool>, set: Set<M, bool>) -> Self {
+        Access::Boolean(get, Some(set))
+    }
+    /// A String that is only read.
+    pub fn string(get: Get<M, String>) -> Self {
+        Access::String(get, None)
+    }
+    /// A String that is read and set.
+    pub fn string_set(get: Get<M, String>, set: SetStr<M>) -> Self {
+        Access::String(get, Some(set))
+    }
+}
+
+/// The variable table of a model with the access of every row (row `i` = value reference `i`).
+pub struct Rows<M> {
+    model: &'static str,
+    table: VariableTable,
+    access: Vec<(Access<M>, usize)>,
+}
+
+impl<M> std::fmt::Debug for Rows<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Rows")
+            .field("model", &self.model)
+            .field("rows", &self.access.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<M> Rows<M> {
+    /// An empty table of the model `model` (its identifier, used in error messages).
+    pub fn new(model: &'static str) -> Self {
+        Rows {
+            model,
+            table: VariableTable::new(),
+            access: Vec::new(),
+        }
+    }
+
+    /// One scalar variable.
+    pub fn add(&mut self, var: Variable, access: Access<M>) {
+        self.table.add(var);
+        self.access.push((access, 0));
+    }
+
+    /// `name[1..=n]` from `template`, `each` adjusting element `i` (0-based); the accessors
+    /// get `i`.
+    pub fn array(
+        &mut self,
+        template: Variable,
+        n: usize,
+        each: impl Fn(usize, Variable) -> Variable,
+        access: Access<M>,
+    ) {
+        self.table.add_array_with(template, n, each);
+        self.access.extend((0..n).map(|i| (access, i)));
+    }
+
+    /// The variable table (for [`ModelInfo`](crate::ModelInfo)).
+    pub fn table(&self) -> &VariableTable {
+        &self.table
+    }
+
+    fn row(&self, vr: ValueRef) -> Result<(&Access<M>, usize), FmuError> {
+        usize::try_from(vr)
+            .ok()
+            .and_then(|i| self.access.get(i))
+            .map(|(a, i)| (a, *i))
+            .ok_or_else(|| FmuError::new(format!("{}: no variable {vr}", self.model)))
+    }
+
+    fn name(&self, vr: ValueRef) -> &str {
+        self.table.get(vr).map_or("?", |v| v.name.as_str())
+    }
+
+    fn wrong_type(&self, vr: ValueRef, ty: &str) -> FmuError {
+        FmuError::new(format!(
+            "{}: {} (value reference {vr}) is not a {ty}",
+            self.model,
+            self.name(vr)
+        ))
+    }
+
+    fn not_settable(&self, vr: ValueRef) -> FmuError {
+        FmuError::new(format!(
+            "{}: {} (value reference {vr}) is not settable",
+            self.model,
+            self.name(vr)
+        ))
+    }
+
+    /// The Real `vr` of `m`.
+    pub fn get_real(&self, m: &M, vr: ValueRef) -> Result<f64, FmuError> {
+        match self.row(vr)? {
+            (Access::Real(get, _), i) => get(m, i),
+            _ => Err(self.wrong_type(vr, "Real")),
+        }
+    }
+    /// Sets the Real `vr` of `m`.
+    pub fn set_real(&self, m: &mut M, vr: ValueRef, value: f64) -> Result<(), FmuError> {
+        match self.row(vr)? {
+            (Access::Real(_, Some(set)), i) => set(m, i, value),
+            (Access::Real(_, None), _) => Err(self.not_settable(vr)),
+            _ => Err(self.wrong_type(vr, "Real")),
+        }
+    }
+    /// The Integer `vr` of `m`.
+    pub fn get_integer(&self, m: &M, vr: ValueRef) -> Result<i32, FmuError> {
+        match self.row(vr)? {
+            (Access::Integer(get, _), i) => get(m, i),
+            _ => Err(self.wrong_type(vr, "Integer")),
+        }
+    }
+    /// Sets the Integer `vr` of `m`.
+    pub fn set_integer(&self, m: &mut M, vr: ValueRef, value: i32) -> Result<(), FmuError> {
+        match self.row(vr)? {
+            (Access::Integer(_, Some(set)), i) => set(m, i, value),
+            (Access::Integer(_, None), _) => Err(self.not_settable(vr)),
+            _ => Err(self.wrong_type(vr, "Integer")),
+        }
+    }
+    /// The Boolean `vr` of `m`.
+    pub fn get_boolean(&self, m: &M, vr: ValueRef) -> Result<bool, FmuError> {
+        match self.row(vr)? {
+            (Access::Boolean(get, _), i) => get(m, i),
+            _ => Err(self.wrong_type(vr, "Boolean")),
+        }
+    }
+    /// Sets the Boolean `vr` of `m`.
+    pub fn set_boolean(&self, m: &mut M, vr: ValueRef, value: bool) -> Result<(), FmuError> {
+        match self.row(vr)? {
+            (Access::Boolean(_, Some(set)), i) => set(m, i, value),
+            (Access::Boolean(_, None), _) => Err(self.not_settable(vr)),
+            _ => Err(self.wrong_type(vr, "Boolean")),
+        }
+    }
+    /// The String `vr` of `m`.
+    pub fn get_string(&self, m: &M, vr: ValueRef) -> Result<String, FmuError> {
+        match self.row(vr)? {
+            (Access::String(get, _), i) => get(m, i),
+            _ => Err(self.wrong_type(vr, "String")),
+        }
+    }
+    /// Sets the String `vr` of `m`.
+    pub fn set_string(&self, m: &mut M, vr: ValueRef, value: &str) -> Result<(), FmuError> {
+        match self.row(vr)? {
+            (Access::String(_, Some(set)), i) => set(m, i, value),
+            (Access::String(_, None), _) => Err(self.not_settable(vr)),
+            _ => Err(self.wrong_type(vr, "String")),
+        }
+    }
+}
+
+/// Writes the eight typed getters and setters of [`FmuModel`](crate::FmuModel) from a
+/// [`Rows`] table: `pathsnap_fmu::table_accessors!(rows());` inside the `impl FmuModel`.
+#[macro_export]
+macro_rules! table_accessors {
+    ($rows:expr) => {
+        fn get_real(&self, vr: $crate::ValueRef) -> ::std::result::Result<f64, $crate::FmuError> {
+            $rows.get_real(self, vr)
+        }
+        fn set_real(&mut self, vr: $crate::ValueRef, value: f64) -> ::std::result::Result<(), $crate::FmuError> {
+            $rows.set_real(self, vr, value)
+        }
+        fn get_integer(&self, vr: $crate::ValueRef) -> ::std::result::Result<i32, $crate::FmuError> {
+            $rows.get_integer(self, vr)
+        }
+        fn set_integer(&mut self, vr: $crate::ValueRef, value: i32) -> ::std::result::Result<(), $crate::FmuError> {
+            $rows.set_integer(self, vr, value)
+        }
+        fn get_boolean(&self, vr: $crate::ValueRef) -> ::std::result::Result<bool, $crate::FmuError> {
+            $rows.get_boolean(self, vr)
+        }
+        fn set_boolean(&mut self, vr: $crate::ValueRef, value: bool) -> ::std::result::Result<(), $crate::FmuError> {
+            $rows.set_boolean(self, vr, value)
+        }
+        fn get_string(&self, vr: $crate::ValueRef) -> ::std::result::Result<String, $crate::FmuError> {
+            $rows.get_string(self, vr)
+        }
+        fn set_string(&mut self, vr: $crate::ValueRef, value: &str) -> ::std::result::Result<(), $crate::FmuError> {
+            $rows.set_string(self, vr, value)
+        }
+    };
+}
+
+/// Where an instance is in its life cycle (the layer tracks the FMI state; this is what the
+/// model needs of it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Phase {
+    /// Before `fmi2EnterInitializationMode`: nothing built yet.
+    #[default]
+    Instantiated,
+    /// Initialization mode: the model is rebuilt whenever a parameter changes.
+    Initializing,
+    /// Initialized: fixed parameters are fixed, the model steps.
+    Running,
+}
+
+impl Phase {
+    /// The code in an FMU state payload.
+    pub fn code(self) -> u8 {
+        match self {
+            Phase::Instantiated => 0,
+            Phase::Initializing => 1,
+            Phase::Running => 2,
+        }
+    }
+    /// The phase of a payload code.
+    pub fn from_code(c: u8) -> Result<Phase, FmuError> {
+        match c {
+            0 => Ok(Phase::Instantiated),
+            1 => Ok(Phase::Initializing),
+            2 => Ok(Phase::Running),
+            _ => Err(FmuError::new(format!("FMU state: invalid phase code {c}"))),
+        }
+    }
+}
+
+/// The model an adapter builds from its parameters, with the life-cycle rules every adapter
+/// follows: nothing is built before initialization mode; in initialization mode the model
+/// follows each parameter change (an invalid value is remembered and reported by
+/// `fmi2ExitInitializationMode` and by the output getters, not by the setter); from
+/// `fmi2ExitInitializationMode` on it runs.
+#[derive(Debug, Clone, Default)]
+pub struct Built<S> {
+    phase: Phase,
+    built: Option<S>,
+    /// Why the model could not be built from the current parameters.
+    invalid: Option<String>,
+}
+
+impl<S> Built<S> {
+    /// Nothing built, [`Phase::Instantiated`].
+    pub fn new() -> Self {
+        Built {
+            phase: Phase::Instantiated,
+            built: None,
+            invalid: None,
+        }
+    }
+
+    /// Restored from an FMU state: `invalid` is asked only if nothing is built in
+    /// initialization mode (why the saved parameters did not build).
+    pub fn restored(phase: Phase, built: Option<S>, invalid: impl FnOnce() -> Option<String>) -> Self {
+        let invalid = match (&built, phase) {
+            (None, Phase::Initializing) => invalid(),
+            _ => None,
+        };
+        Built { phase, built, invalid }
+    }
+
+    /// The phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The built model, if any.
+    pub fn as_ref(&self) -> Option<&S> {
+        self.built.as_ref()
+    }
+
+    /// The built model, if any.
+    pub fn as_mut(&mut self) -> Option<&mut S> {
+        self.built.as_mut()
+    }
+
+    /// The built model, or why the outputs are unavailable.
+    pub fn get(&self) -> Result<&S, FmuError> {
+        self.built.as_ref().ok_or_else(|| {
+            FmuError::new(match &self.invalid {
+                Some(why) => format!("outputs unavailable: {why}"),
+                None => "outputs unavailable before initialization".to_string(),
+            })
+        })
+    }
+
+    /// Replaces the model by what `build` made (nothing, and the reason kept, on error).
+    pub fn rebuild(&mut self, build: Result<S, FmuError>) -> Result<(), FmuError> {
+        match build {
+            Ok(s) => {
+                self.built = Some(s);
+                self.invalid = None;
+                Ok(())
+            }
+            Err(e) => {
+                self.built = None;
+                self.invalid = Some(e.message().to_string());
+                Err(e)
+            }
+        }
+    }
+
+    /// A parameter changed: in initialization mode the model follows it (an invalid value
+    /// is reported later); otherwise nothing happens.
+    pub fn parameter_changed(&mut self, build: impl FnOnce() -> Result<S, FmuError>) {
+        if self.phase == Phase::Initializing {
+            let _ = self.rebuild(build());
+        }
+    }
+
+    /// `fmi2EnterInitializationMode`: builds the model; an invalid parameter is a warning
+    /// now (it may still be corrected) and an error at `fmi2ExitInitializationMode`.
+    pub fn enter_initialization(&mut self, logger: &Logger, build: Result<S, FmuError>) {
+        self.phase = Phase::Initializing;
+        if let Err(e) = self.rebuild(build) {
+            logger.warning(&format!(
+                "{e}; set a valid value before fmi2ExitInitializationMode (outputs are unavailable until then)"
+            ));
+        }
+    }
+
+    /// `fmi2ExitInitializationMode`: the model built from the final parameters runs.
+    pub fn exit_initialization(&mut self, build: Result<S, FmuError>) -> Result<(), FmuError> {
+        self.rebuild(build)?;
+        self.phase = Phase::Running;
+        Ok(())
+    }
+}
+
+/// The message of a caught panic's payload.
+pub fn panic_message(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "<non-string panic payload>".to_string()
+    }
+}
