@@ -46,6 +46,7 @@ pub mod config;
 pub mod controller;
 pub mod error;
 pub mod feedback;
+pub mod gains;
 pub mod gravity_comp;
 pub mod handover;
 pub mod impedance;

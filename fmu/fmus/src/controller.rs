@@ -67,8 +67,10 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
+use pathsnap_control::gains::GAINS;
 use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
+use pathsnap_fmu::adapter::{Built, Phase};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
@@ -155,139 +157,6 @@ fn mode_name(mode: Mode) -> String {
     }
 }
 
-/// The tunable gains: FMU variable, unit, meaning, and where it goes in [`ControllerParams`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Gain {
-    KPar,
-    KT,
-    KR,
-    DPar,
-    DT,
-    DR,
-    SnapD0T,
-    SnapCT,
-    SnapD0R,
-    SnapCR,
-    SwitchBTh,
-    SwitchEpsF,
-    SwitchEpsD,
-    KObserver,
-}
-
-const GAINS: [Gain; 14] = [
-    Gain::KPar,
-    Gain::KT,
-    Gain::KR,
-    Gain::DPar,
-    Gain::DT,
-    Gain::DR,
-    Gain::SnapD0T,
-    Gain::SnapCT,
-    Gain::SnapD0R,
-    Gain::SnapCR,
-    Gain::SwitchBTh,
-    Gain::SwitchEpsF,
-    Gain::SwitchEpsD,
-    Gain::KObserver,
-];
-
-impl Gain {
-    fn index(self) -> usize {
-        GAINS.iter().position(|g| *g == self).unwrap_or(0)
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Gain::KPar => "k_par",
-            Gain::KT => "k_t",
-            Gain::KR => "k_r",
-            Gain::DPar => "d_par",
-            Gain::DT => "d_t",
-            Gain::DR => "d_r",
-            Gain::SnapD0T => "snap_d0_t",
-            Gain::SnapCT => "snap_c_t",
-            Gain::SnapD0R => "snap_d0_r",
-            Gain::SnapCR => "snap_c_r",
-            Gain::SwitchBTh => "switch_b_th",
-            Gain::SwitchEpsF => "switch_eps_f",
-            Gain::SwitchEpsD => "switch_eps_d",
-            Gain::KObserver => "observer_gain",
-        }
-    }
-
-    fn unit(self) -> &'static str {
-        match self {
-            Gain::KPar | Gain::KT => "N/m",
-            Gain::KR => "N.m",
-            Gain::DPar | Gain::DT => "N.s/m",
-            Gain::DR => "N.m.s/rad",
-            Gain::SnapD0T => "m",
-            Gain::SnapCT | Gain::SnapD0R | Gain::SnapCR | Gain::SwitchBTh => "1",
-            Gain::SwitchEpsF => "1/(N.s)",
-            Gain::SwitchEpsD => "1/(m.s)",
-            Gain::KObserver => "1/s",
-        }
-    }
-
-    fn meaning(self) -> &'static str {
-        match self {
-            Gain::KPar => "Path impedance stiffness along the path K_par",
-            Gain::KT => "Transversal path impedance stiffness K_perp = K_bin",
-            Gain::KR => "Rotational path impedance stiffness (on the quaternion error vector), all three axes",
-            Gain::DPar => "Path impedance damping along the path D_par",
-            Gain::DT => "Transversal path impedance damping D_perp = D_bin",
-            Gain::DR => "Rotational path impedance damping, all three axes",
-            Gain::SnapD0T => "Path Snap-In distance d_0,t where the weight is 0.5 (4.5)",
-            Gain::SnapCT => "Path Snap-In weight slope c_t (4.5)",
-            Gain::SnapD0R => "Snap-In rotational distance d_0,r where the weight is 0.5 (4.5)",
-            Gain::SnapCR => "Snap-In rotational weight slope c_r (4.5)",
-            Gain::SwitchBTh => "Path Switch belief threshold b_th that starts a transition",
-            Gain::SwitchEpsF => "Path Switch force-based adaptation gain eps_f (4.38)",
-            Gain::SwitchEpsD => "Path Switch distance-based adaptation gain eps_d (4.34)",
-            Gain::KObserver => "Momentum observer gain K_O (4.25)",
-        }
-    }
-
-    fn get(self, p: &ControllerParams) -> f64 {
-        match self {
-            Gain::KPar => p.impedance.stiffness[0],
-            Gain::KT => p.impedance.stiffness[1],
-            Gain::KR => p.impedance.stiffness[3],
-            Gain::DPar => p.impedance.damping[0],
-            Gain::DT => p.impedance.damping[1],
-            Gain::DR => p.impedance.damping[3],
-            Gain::SnapD0T => p.snap.d0_t,
-            Gain::SnapCT => p.snap.c_t,
-            Gain::SnapD0R => p.snap.d0_r,
-            Gain::SnapCR => p.snap.c_r,
-            Gain::SwitchBTh => p.switch.b_th,
-            Gain::SwitchEpsF => p.switch.eps_f,
-            Gain::SwitchEpsD => p.switch.eps_d,
-            Gain::KObserver => p.observer.gain,
-        }
-    }
-
-    fn set(self, p: &mut ControllerParams, v: f64) {
-        let imp = &mut p.impedance;
-        match self {
-            Gain::KPar => imp.stiffness[0] = v,
-            Gain::KT => imp.stiffness[1..3].fill(v),
-            Gain::KR => imp.stiffness[3..6].fill(v),
-            Gain::DPar => imp.damping[0] = v,
-            Gain::DT => imp.damping[1..3].fill(v),
-            Gain::DR => imp.damping[3..6].fill(v),
-            Gain::SnapD0T => p.snap.d0_t = v,
-            Gain::SnapCT => p.snap.c_t = v,
-            Gain::SnapD0R => p.snap.d0_r = v,
-            Gain::SnapCR => p.snap.c_r = v,
-            Gain::SwitchBTh => p.switch.b_th = v,
-            Gain::SwitchEpsF => p.switch.eps_f = v,
-            Gain::SwitchEpsD => p.switch.eps_d = v,
-            Gain::KObserver => p.observer.gain = v,
-        }
-    }
-}
-
 /// What a value reference means (one entry per table row).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Slot {
@@ -300,7 +169,8 @@ enum Slot {
     NPaths,
     TauExtFeedback,
     TorqueSaturation,
-    Gain(Gain),
+    /// Index into [`GAINS`].
+    Gain(usize),
     Q(usize),
     Dq(usize),
     TauExtIn(usize),
@@ -400,13 +270,13 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .description("Saturate the commanded torques at the iiwa's torque limits"),
         Slot::TorqueSaturation,
     );
-    for g in GAINS {
+    for (k, g) in GAINS.iter().enumerate() {
         b.add(
-            Variable::real(g.name())
-                .tunable_parameter(d.gains[g.index()])
-                .unit(g.unit())
-                .description(format!("{}; negative = the preset's value", g.meaning())),
-            Slot::Gain(g),
+            Variable::real(g.name)
+                .tunable_parameter(d.gains[k])
+                .unit(g.unit)
+                .description(format!("{}; negative = the preset's value", g.meaning)),
+            Slot::Gain(k),
         );
     }
 
@@ -609,8 +479,7 @@ impl Params {
     /// The preset's parameters with the overrides of the tunable parameters.
     fn effective(&self, base: &ControllerParams) -> ControllerParams {
         let mut p = *base;
-        for g in GAINS {
-            let v = self.gains[g.index()];
+        for (g, &v) in GAINS.iter().zip(&self.gains) {
             if v >= 0.0 {
                 g.set(&mut p, v);
             }
@@ -623,10 +492,9 @@ impl Params {
     /// "preset 'snap_in', k_t = 5000": what the parameters came from, for messages.
     fn describe(&self) -> String {
         let mut s = format!("preset '{}'", self.preset);
-        for g in GAINS {
-            let v = self.gains[g.index()];
+        for (g, &v) in GAINS.iter().zip(&self.gains) {
             if v >= 0.0 {
-                s.push_str(&format!(", {} = {v}", g.name()));
+                s.push_str(&format!(", {} = {v}", g.name));
             }
         }
         s
@@ -660,18 +528,12 @@ impl Params {
             tool: r.string()?,
             tau_ext_feedback: r.bool()?,
             torque_saturation: r.bool()?,
-            gains: fixed(r, "gains")?,
+            gains: r.f64_array("gains")?,
             mode: r.i32()?,
             follow_path: r.i32()?,
             identified_model: if version >= 2 { r.string()? } else { String::new() },
         })
     }
-}
-
-fn fixed<const M: usize>(r: &mut StateReader<'_>, what: &str) -> Result<[f64; M], FmuError> {
-    let v = r.f64s()?;
-    <[f64; M]>::try_from(v.as_slice())
-        .map_err(|_| FmuError::new(format!("FMU state: {what} has {} entries, expected {M}", v.len())))
 }
 
 /// A file named by a String parameter: absolute, or relative to the resources directory.
@@ -990,32 +852,6 @@ pub fn default_controller(preset: &str, mode: Mode) -> Result<Controller<N>, Fmu
     Ok(Sim::build(&params, None)?.ctrl)
 }
 
-/// Where the instance is in its life cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    Instantiated,
-    Initializing,
-    Running,
-}
-
-impl Phase {
-    fn code(self) -> u8 {
-        match self {
-            Phase::Instantiated => 0,
-            Phase::Initializing => 1,
-            Phase::Running => 2,
-        }
-    }
-    fn from_code(c: u8) -> Result<Phase, FmuError> {
-        match c {
-            0 => Ok(Phase::Instantiated),
-            1 => Ok(Phase::Initializing),
-            2 => Ok(Phase::Running),
-            _ => Err(FmuError::new(format!("FMU state: invalid phase code {c}"))),
-        }
-    }
-}
-
 /// The controller part of the FMU state payload (CBOR).
 #[derive(Serialize, Deserialize)]
 struct SimPayload {
@@ -1037,12 +873,9 @@ pub struct ControllerFmu {
     q: [f64; N],
     dq: [f64; N],
     tau_ext: [f64; N],
-    phase: Phase,
     start_time: f64,
     resources: Option<PathBuf>,
-    sim: Option<Sim>,
-    /// Why the controller could not be built from the current parameters (initialization mode).
-    invalid: Option<String>,
+    life: Built<Sim>,
     /// The parameters the running controller was last configured with; `params` may hold
     /// changes set since, applied together at the next tick.
     applied: Params,
@@ -1063,36 +896,19 @@ impl ControllerFmu {
             .ok_or_else(|| FmuError::new(format!("pathsnap_controller: no variable {vr}")))
     }
 
-    fn rebuild(&mut self) -> Result<(), FmuError> {
-        match Sim::build(&self.params, self.resources.as_deref()) {
-            Ok(sim) => {
-                self.sim = Some(sim);
-                self.invalid = None;
-                Ok(())
-            }
-            Err(e) => {
-                self.sim = None;
-                self.invalid = Some(e.message().to_string());
-                Err(e)
-            }
-        }
+    fn build(&self) -> Result<Sim, FmuError> {
+        Sim::build(&self.params, self.resources.as_deref())
     }
 
     /// In initialization mode the controller follows the parameters (an invalid value is
     /// reported by fmi2ExitInitializationMode); before it nothing is built.
     fn parameter_changed(&mut self) {
-        if self.phase == Phase::Initializing {
-            let _ = self.rebuild();
-        }
+        self.life
+            .parameter_changed(|| Sim::build(&self.params, self.resources.as_deref()));
     }
 
     fn sim(&self) -> Result<&Sim, FmuError> {
-        self.sim.as_ref().ok_or_else(|| {
-            FmuError::new(match &self.invalid {
-                Some(why) => format!("outputs unavailable: {why}"),
-                None => "outputs unavailable before initialization".to_string(),
-            })
-        })
+        self.life.get()
     }
 
     fn outputs(&self) -> Result<ControllerOutputs, FmuError> {
@@ -1107,7 +923,7 @@ impl ControllerFmu {
     /// is validated (a mode and a preset set in either order, say). Before running, the
     /// controller follows the parameters.
     fn stage(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
-        if self.phase != Phase::Running || self.sim.is_none() {
+        if self.life.phase() != Phase::Running || self.life.as_ref().is_none() {
             self.parameter_changed();
             return Ok(());
         }
@@ -1145,7 +961,7 @@ impl ControllerFmu {
         if !std::mem::take(&mut self.pending) {
             return Ok(());
         }
-        let Some(sim) = self.sim.as_mut() else { return Ok(()) };
+        let Some(sim) = self.life.as_mut() else { return Ok(()) };
         let result = (|| -> Result<Mode, FmuError> {
             let base = if self.params.preset != self.applied.preset {
                 load_preset(&self.params.preset, self.resources.as_deref())?
@@ -1199,7 +1015,7 @@ impl ControllerFmu {
     }
 
     fn log_switch_events(&mut self, t: f64) {
-        let Some(sim) = self.sim.as_mut() else { return };
+        let Some(sim) = self.life.as_mut() else { return };
         let s = sim.ctrl.signals();
         if s.event_count == sim.events_logged {
             return;
@@ -1294,11 +1110,9 @@ impl FmuModel for ControllerFmu {
             q: [0.0; N],
             dq: [0.0; N],
             tau_ext: [0.0; N],
-            phase: Phase::Instantiated,
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
-            sim: None,
-            invalid: None,
+            life: Built::new(),
             applied: Params::default(),
             pending: false,
             logger: ctx.logger.clone(),
@@ -1308,7 +1122,7 @@ impl FmuModel for ControllerFmu {
     fn get_real(&self, vr: ValueRef) -> Result<f64, FmuError> {
         let slot = Self::slot(vr)?;
         Ok(match slot {
-            Slot::Gain(g) => self.params.gains[g.index()],
+            Slot::Gain(k) => self.params.gains[k],
             Slot::Q(i) => self.q[i],
             Slot::Dq(i) => self.dq[i],
             Slot::TauExtIn(i) => self.tau_ext[i],
@@ -1338,10 +1152,10 @@ impl FmuModel for ControllerFmu {
             Slot::Q(i) => self.q[i] = value,
             Slot::Dq(i) => self.dq[i] = value,
             Slot::TauExtIn(i) => self.tau_ext[i] = value,
-            Slot::Gain(g) => {
+            Slot::Gain(k) => {
                 let old = self.params.clone();
-                self.params.gains[g.index()] = value;
-                return self.tunable_changed(g.name(), &value.to_string(), old);
+                self.params.gains[k] = value;
+                return self.tunable_changed(GAINS[k].name, &value.to_string(), old);
             }
             _ => return Err(not_settable(vr)),
         }
@@ -1441,24 +1255,20 @@ impl FmuModel for ControllerFmu {
     }
 
     fn enter_initialization_mode(&mut self) -> Result<(), FmuError> {
-        self.phase = Phase::Initializing;
-        if let Err(e) = self.rebuild() {
-            self.logger.warning(&format!(
-                "{e}; set a valid value before fmi2ExitInitializationMode (outputs are unavailable until then)"
-            ));
-        }
+        let sim = self.build();
+        self.life.enter_initialization(&self.logger, sim);
         Ok(())
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
-        self.rebuild()?;
-        self.phase = Phase::Running;
+        let sim = self.build();
+        self.life.exit_initialization(sim)?;
         self.applied = self.params.clone();
         self.pending = false;
-        if let Some(sim) = &self.sim {
+        if let Some(sim) = self.life.as_ref() {
             let names: Vec<&str> = sim.ctrl.paths().iter().map(|p| p.name()).collect();
             let p = sim.ctrl.params();
-            let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name(), g.get(p))).collect();
+            let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
             self.logger.info(
                 pathsnap_fmu::logger::LOG_EVENTS,
                 &format!(
@@ -1485,11 +1295,11 @@ impl FmuModel for ControllerFmu {
     }
 
     fn tick(&mut self, tick: &Tick) -> Result<(), StepError> {
-        if self.sim.is_none() {
+        if self.life.as_ref().is_none() {
             return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
         }
         self.apply_staged()?;
-        let Some(sim) = self.sim.as_mut() else {
+        let Some(sim) = self.life.as_mut() else {
             return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
         };
         let input = ControllerInput {
@@ -1518,9 +1328,9 @@ impl FmuModel for ControllerFmu {
         w.f64s(&self.q)
             .f64s(&self.dq)
             .f64s(&self.tau_ext)
-            .u8(self.phase.code())
+            .u8(self.life.phase().code())
             .f64(self.start_time);
-        match &self.sim {
+        match self.life.as_ref() {
             None => {
                 w.bool(false);
             }
@@ -1553,9 +1363,9 @@ impl FmuModel for ControllerFmu {
             )));
         }
         let params = Params::read(&mut r, version)?;
-        let q = fixed::<N>(&mut r, "q")?;
-        let dq = fixed::<N>(&mut r, "dq")?;
-        let tau_ext = fixed::<N>(&mut r, "tau_ext")?;
+        let q = r.f64_array::<N>("q")?;
+        let dq = r.f64_array::<N>("dq")?;
+        let tau_ext = r.f64_array::<N>("tau_ext")?;
         let phase = Phase::from_code(r.u8()?)?;
         let start_time = r.f64()?;
         let sim = if r.bool()? {
@@ -1583,23 +1393,20 @@ impl FmuModel for ControllerFmu {
             r.finish()?;
             None
         };
-        let invalid = match (&sim, phase) {
-            (None, Phase::Initializing) => Sim::build(&params, self.resources.as_deref())
+        let life = Built::restored(phase, sim, || {
+            Sim::build(&params, self.resources.as_deref())
                 .err()
-                .map(|e| e.message().to_string()),
-            _ => None,
-        };
+                .map(|e| e.message().to_string())
+        });
         let params_applied = params.clone();
         *self = ControllerFmu {
             params,
             q,
             dq,
             tau_ext,
-            phase,
             start_time,
             resources: self.resources.clone(),
-            sim,
-            invalid,
+            life,
             applied: params_applied,
             pending: false,
             logger: self.logger.clone(),
