@@ -776,13 +776,6 @@ struct Job {
 
 type JobBody = Box<dyn FnOnce(Job, SyncSender<FromWorker>) -> FromWorker + Send>;
 
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "(no message)".to_string())
-}
-
 /// The scenario run on the worker thread: load, run with the sending hook, report the end.
 fn run_scenario(job: Job, tx: SyncSender<FromWorker>) -> FromWorker {
     let loaded = match &job.source {
@@ -856,7 +849,7 @@ impl Worker {
                     Ok(m) => m,
                     Err(p) => FromWorker::Failed(format!(
                         "the scenario worker thread panicked: {}",
-                        panic_message(p.as_ref())
+                        pathsnap_fmu::adapter::panic_message(p.as_ref())
                     )),
                 };
                 let _ = tx.send(last);

@@ -37,10 +37,10 @@
 //! Sensor noise is the plant's own (`PlantConfig::sensor_noise` from `noise_seed` and the
 //! three standard deviations): the adapter calls `Plant::step` and reports its output.
 //!
-//! FMU state payload (little-endian, [`pathsnap_fmu::StateWriter`]), version
-//! [`STATE_VERSION`]: `u32` version, every parameter, the current inputs, the phase, the start
-//! time, and if the plant exists its [`PlantSnapshot`] (state, output, last input and the noise
-//! generators' positions; CBOR, length-prefixed), so a restored plant continues bit for bit.
+//! FMU state payload, version [`STATE_VERSION`]: a little-endian `u32` version, then CBOR of
+//! every parameter, the current inputs, the phase, the start time, and if the plant exists its
+//! [`PlantSnapshot`] (state, output, last input and the noise generators' positions), so a
+//! restored plant continues bit for bit.
 
 use crate::slots::{WXYZ, XYZ};
 use std::cell::{Cell, RefCell};
@@ -56,6 +56,7 @@ use pathsnap_models::{iiwa14, spatial::quat_wxyz, Data, InertiaSet, RobotModel, 
 use pathsnap_plant::{
     EndStops, Integrator, Plant, PlantConfig, PlantInput, PlantOutput, PlantSnapshot, PlantState, SensorNoise,
 };
+use serde::{Deserialize, Serialize};
 
 const N: usize = IIWA_DOF;
 type Joints = SVector<f64, N>;
@@ -387,8 +388,9 @@ fn table() -> Rows<P> {
     b
 }
 
-/// The raw parameter values (validated when the plant is built).
-#[derive(Debug, Clone, PartialEq)]
+/// The raw parameter values (validated when the plant is built; the table's start values are
+/// applied right after instantiation).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 struct Params {
     q0: [f64; N],
     dq0: [f64; N],
@@ -408,28 +410,15 @@ struct Params {
     tau_ext_noise_std: f64,
 }
 
-impl Default for Params {
-    fn default() -> Self {
-        // Overwritten by the table's start values right after instantiation.
-        Self {
-            q0: DEFAULT_Q0,
-            dq0: [0.0; N],
-            tool: String::new(),
-            inertia_set: String::new(),
-            integrator: String::new(),
-            substeps: 1,
-            torque_saturation: true,
-            gravity_compensation: false,
-            end_stops: true,
-            end_stop_stiffness: 0.0,
-            end_stop_damping: 0.0,
-            friction: [0.0; N],
-            noise_seed: 0,
-            q_noise_std: 0.0,
-            dq_noise_std: 0.0,
-            tau_ext_noise_std: 0.0,
-        }
-    }
+/// The FMU state payload after its version.
+#[derive(Serialize, Deserialize)]
+struct Payload {
+    params: Params,
+    tau: [f64; N],
+    f_ext: [f64; 6],
+    phase: u8,
+    start_time: f64,
+    plant: Option<PlantSnapshot<N>>,
 }
 
 impl Params {
@@ -464,46 +453,6 @@ impl Params {
             .validate()
             .map_err(|e| FmuError::new(format!("plant configuration: {e}")))?;
         Ok((model, config))
-    }
-
-    fn write(&self, w: &mut StateWriter<'_>) {
-        w.f64s(&self.q0)
-            .f64s(&self.dq0)
-            .str(&self.tool)
-            .str(&self.inertia_set)
-            .str(&self.integrator)
-            .i32(self.substeps)
-            .bool(self.torque_saturation)
-            .bool(self.gravity_compensation)
-            .bool(self.end_stops)
-            .f64(self.end_stop_stiffness)
-            .f64(self.end_stop_damping)
-            .f64s(&self.friction)
-            .i32(self.noise_seed)
-            .f64(self.q_noise_std)
-            .f64(self.dq_noise_std)
-            .f64(self.tau_ext_noise_std);
-    }
-
-    fn read(r: &mut StateReader<'_>) -> Result<Params, FmuError> {
-        Ok(Params {
-            q0: r.f64_array("q0")?,
-            dq0: r.f64_array("dq0")?,
-            tool: r.string()?,
-            inertia_set: r.string()?,
-            integrator: r.string()?,
-            substeps: r.i32()?,
-            torque_saturation: r.bool()?,
-            gravity_compensation: r.bool()?,
-            end_stops: r.bool()?,
-            end_stop_stiffness: r.f64()?,
-            end_stop_damping: r.f64()?,
-            friction: r.f64_array("viscous_friction")?,
-            noise_seed: r.i32()?,
-            q_noise_std: r.f64()?,
-            dq_noise_std: r.f64()?,
-            tau_ext_noise_std: r.f64()?,
-        })
     }
 }
 
@@ -647,25 +596,16 @@ impl FmuModel for PlantFmu {
     }
 
     fn save_state(&self, out: &mut Vec<u8>) -> Result<(), FmuError> {
-        let mut w = StateWriter::new(out);
-        w.u32(STATE_VERSION);
-        self.params.write(&mut w);
-        w.f64s(self.input.tau.as_slice())
-            .f64s(self.input.tcp_wrench.as_slice())
-            .u8(self.life.phase().code())
-            .f64(self.start_time);
-        match self.life.as_ref() {
-            None => {
-                w.bool(false);
-            }
-            Some(sim) => {
-                let mut blob = Vec::new();
-                ciborium::ser::into_writer(&sim.plant.snapshot(), &mut blob)
-                    .map_err(|e| FmuError::new(format!("FMU state: encoding the plant: {e}")))?;
-                w.bool(true).u64(blob.len() as u64).bytes_raw(&blob);
-            }
-        }
-        Ok(())
+        StateWriter::new(out).u32(STATE_VERSION);
+        let payload = Payload {
+            params: self.params.clone(),
+            tau: self.input.tau.into(),
+            f_ext: self.input.tcp_wrench.into(),
+            phase: self.life.phase().code(),
+            start_time: self.start_time,
+            plant: self.life.as_ref().map(|sim| sim.plant.snapshot()),
+        };
+        ciborium::ser::into_writer(&payload, out).map_err(|e| FmuError::new(format!("FMU state: encoding: {e}")))
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), FmuError> {
@@ -676,35 +616,29 @@ impl FmuModel for PlantFmu {
                 "pathsnap_plant: FMU state payload version {version}, this binary reads {STATE_VERSION}"
             )));
         }
-        let params = Params::read(&mut r)?;
-        let tau = r.f64_array::<N>("tau")?;
-        let f_ext = r.f64_array::<6>("f_ext")?;
-        let phase = Phase::from_code(r.u8()?)?;
-        let start_time = r.f64()?;
-        let sim = if r.bool()? {
-            let len = usize::try_from(r.u64()?).map_err(|_| FmuError::new("FMU state: bad plant length"))?;
-            let blob = r.bytes_raw(len)?;
-            r.finish()?;
-            let snap: PlantSnapshot<N> = ciborium::de::from_reader(blob)
-                .map_err(|e| FmuError::new(format!("FMU state: decoding the plant: {e}")))?;
-            let mut sim = Sim::new(&params, start_time).map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
-            sim.plant
-                .restore(&snap)
-                .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
-            Some(sim)
-        } else {
-            r.finish()?;
-            None
+        let p: Payload = ciborium::de::from_reader(r.bytes_raw(bytes.len() - 4)?)
+            .map_err(|e| FmuError::new(format!("FMU state: decoding: {e}")))?;
+        let phase = Phase::from_code(p.phase)?;
+        let sim = match &p.plant {
+            None => None,
+            Some(snap) => {
+                let mut sim =
+                    Sim::new(&p.params, p.start_time).map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
+                sim.plant
+                    .restore(snap)
+                    .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
+                Some(sim)
+            }
         };
-        let life = Built::restored(phase, sim, || params.resolve().err().map(|e| e.message().to_string()));
+        let life = Built::restored(phase, sim, || p.params.resolve().err().map(|e| e.message().to_string()));
         *self = PlantFmu {
-            params,
+            params: p.params,
             input: PlantInput {
-                tau: Joints::from(tau),
-                tcp_wrench: f_ext.into(),
+                tau: Joints::from(p.tau),
+                tcp_wrench: p.f_ext.into(),
                 ..PlantInput::default()
             },
-            start_time,
+            start_time: p.start_time,
             life,
             logger: self.logger.clone(),
         };
