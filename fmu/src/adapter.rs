@@ -13,7 +13,7 @@
 //!     ROWS.get_or_init(|| {
 //!         let mut r = Rows::new("pathsnap_plant");
 //!         let tau = Access::real_set(|m, i| Ok(m.input.tau[i]), |m, i, v| { m.input.tau[i] = v; Ok(()) });
-//!         r.array(Variable::real("tau").input(0.0), 7, |_, v| v, tau);
+//!         r.array(Variable::real("tau").input(0.0), 7, tau, |_, v| v);
 //!         r
 //!     })
 //! }
@@ -124,14 +124,20 @@ impl<M> Rows<M> {
         self.access.push((access, 0));
     }
 
+    /// A scalar variable of a family sharing accessors: they get `index`.
+    pub fn add_at(&mut self, var: Variable, index: usize, access: Access<M>) {
+        self.table.add(var);
+        self.access.push((access, index));
+    }
+
     /// `name[1..=n]` from `template`, `each` adjusting element `i` (0-based); the accessors
     /// get `i`.
     pub fn array(
         &mut self,
         template: Variable,
         n: usize,
-        each: impl Fn(usize, Variable) -> Variable,
         access: Access<M>,
+        each: impl Fn(usize, Variable) -> Variable,
     ) {
         self.table.add_array_with(template, n, each);
         self.access.extend((0..n).map(|i| (access, i)));
@@ -406,5 +412,76 @@ pub fn panic_message(payload: &(dyn Any + Send)) -> String {
         s.clone()
     } else {
         "<non-string panic payload>".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Default)]
+    struct Toy {
+        x: [f64; 3],
+        n: i32,
+    }
+
+    fn rows() -> Rows<Toy> {
+        let mut r = Rows::new("toy");
+        r.add(Variable::real("time").independent(), Access::Independent);
+        let x = Access::real_set(
+            |m: &Toy, i| Ok(m.x[i]),
+            |m: &mut Toy, i, v| {
+                m.x[i] = v;
+                Ok(())
+            },
+        );
+        r.array(Variable::real("x").input(0.0), 3, x, |_, v| v);
+        r.add(Variable::integer("n").output(), Access::integer(|m: &Toy, _| Ok(m.n)));
+        r
+    }
+
+    #[test]
+    fn rows_dispatch_by_value_reference_and_name_the_variable_in_errors() {
+        let r = rows();
+        assert_eq!(r.table().len(), 5);
+        let mut m = Toy::default();
+        r.set_real(&mut m, 3, 2.5).expect("x[3] is settable");
+        assert_eq!(m.x, [0.0, 0.0, 2.5]);
+        assert_eq!(r.get_real(&m, 3), Ok(2.5));
+        m.n = 7;
+        assert_eq!(r.get_integer(&m, 4), Ok(7));
+        let e = r.set_integer(&mut m, 4, 1).expect_err("an output");
+        assert_eq!(e.message(), "toy: n (value reference 4) is not settable");
+        let e = r.get_real(&m, 4).expect_err("an Integer");
+        assert_eq!(e.message(), "toy: n (value reference 4) is not a Real");
+        assert!(r.get_real(&m, 0).is_err(), "the layer answers time");
+        assert_eq!(r.get_real(&m, 5).expect_err("no row").message(), "toy: no variable 5");
+    }
+
+    #[test]
+    fn built_follows_parameters_only_in_initialization_mode() {
+        let mut b: Built<i32> = Built::new();
+        b.parameter_changed(|| Ok(1));
+        assert_eq!(
+            b.get().expect_err("nothing built").message(),
+            "outputs unavailable before initialization"
+        );
+        b.enter_initialization(&Logger::disabled(), Err(FmuError::new("parameter 'k': bad")));
+        assert_eq!(
+            b.get().expect_err("invalid").message(),
+            "outputs unavailable: parameter 'k': bad"
+        );
+        b.parameter_changed(|| Ok(2));
+        assert_eq!(b.get(), Ok(&2));
+        assert!(b.exit_initialization(Err(FmuError::new("no"))).is_err());
+        assert_eq!(b.phase(), Phase::Initializing);
+        b.exit_initialization(Ok(3)).expect("valid");
+        assert_eq!(b.phase(), Phase::Running);
+        b.parameter_changed(|| Ok(4));
+        assert_eq!(b.get(), Ok(&3), "a running model is not rebuilt");
+        for p in [Phase::Instantiated, Phase::Initializing, Phase::Running] {
+            assert_eq!(Phase::from_code(p.code()), Ok(p));
+        }
+        assert!(Phase::from_code(3).is_err());
     }
 }

@@ -70,16 +70,16 @@ use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
 use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
-use pathsnap_fmu::adapter::{Built, Phase};
+use pathsnap_fmu::adapter::{Access, Built, Phase, Rows};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
-    StepError, Tick, ValueRef, Variable, VariableTable,
+    StepError, Tick, Variable,
 };
 use pathsnap_models::{iiwa14, InertiaSet, RobotModel, ToolKind, IIWA_DOF};
 use serde::{Deserialize, Serialize};
 
-use crate::slots::{SlotTable, WXYZ, XYZ};
+use crate::slots::{WXYZ, XYZ};
 use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
 
 const N: usize = IIWA_DOF;
@@ -157,52 +157,33 @@ fn mode_name(mode: Mode) -> String {
     }
 }
 
-/// What a value reference means (one entry per table row).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Slot {
-    Time,
-    Tasks,
-    Preset,
-    InertiaSet,
-    Tool,
-    IdentifiedModel,
-    NPaths,
-    TauExtFeedback,
-    TorqueSaturation,
-    /// Index into [`GAINS`].
-    Gain(usize),
-    Q(usize),
-    Dq(usize),
-    TauExtIn(usize),
-    Mode,
-    FollowPath,
-    Tau(usize),
-    ActivePath,
-    ActiveOrientation,
-    Mu(usize),
-    Belief(usize),
-    InTransition,
-    TransitionProgress,
-    FEst(usize),
-    FEstValid,
-    NuT,
-    NuR,
-    TcpPos(usize),
-    TcpQuat(usize),
-    TransversalError,
-    RotationError,
-    Manipulability,
+type A = Access<ControllerFmu>;
+
+/// The variable table with every row's getter and setter, built once.
+fn rows() -> &'static Rows<ControllerFmu> {
+    static ROWS: std::sync::OnceLock<Rows<ControllerFmu>> = std::sync::OnceLock::new();
+    ROWS.get_or_init(table)
 }
 
-fn table() -> (VariableTable, Vec<Slot>) {
+/// `follow_path` is a mode input only in mode 4; otherwise the next mode 4 takes it.
+fn set_follow_path(m: &mut ControllerFmu, _: usize, v: i32) -> Result<(), FmuError> {
+    if m.params.mode != 4 {
+        m.params.follow_path = v;
+        m.parameter_changed();
+        return Ok(());
+    }
+    m.tune("follow_path", &v.to_string(), |p| p.follow_path = v)
+}
+
+fn table() -> Rows<ControllerFmu> {
     let d = Params::default();
-    let mut b = SlotTable::new();
+    let mut b = Rows::new("pathsnap_controller");
     b.add(
         Variable::real("time")
             .independent()
             .unit("s")
             .description("Simulation time"),
-        Slot::Time,
+        A::Independent,
     );
 
     // Fixed parameters.
@@ -214,7 +195,10 @@ fn table() -> (VariableTable, Vec<Slot>) {
              if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
              hole1..hole3); at most {MAX_PATHS} paths"
             )),
-        Slot::Tasks,
+        A::string_set(
+            |m, _| Ok(m.params.tasks.clone()),
+            |m, _, v| m.fixed(|p| p.tasks = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("preset")
@@ -224,19 +208,28 @@ fn table() -> (VariableTable, Vec<Slot>) {
              ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running is \
              applied with the mode and gains set at the same communication point, as one bumpless change",
             ),
-        Slot::Preset,
+        A::string_set(
+            |m, _| Ok(m.params.preset.clone()),
+            |m, _, v| m.tune("preset", v, |p| p.preset = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("inertia_set")
             .fixed_parameter(d.inertia_set.as_str())
             .description("Link inertias of the controller's own model: lbrstack_cad or drake_menagerie"),
-        Slot::InertiaSet,
+        A::string_set(
+            |m, _| Ok(m.params.inertia_set.clone()),
+            |m, _, v| m.fixed(|p| p.inertia_set = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("tool")
             .fixed_parameter(d.tool.as_str())
             .description("Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)"),
-        Slot::Tool,
+        A::string_set(
+            |m, _| Ok(m.params.tool.clone()),
+            |m, _, v| m.fixed(|p| p.tool = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("identified_model")
@@ -247,14 +240,17 @@ fn table() -> (VariableTable, Vec<Slot>) {
                  (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
                  model",
             ),
-        Slot::IdentifiedModel,
+        A::string_set(
+            |m, _| Ok(m.params.identified_model.clone()),
+            |m, _, v| m.fixed(|p| p.identified_model = v.to_string()),
+        ),
     );
     b.add(
         Variable::integer("n_paths")
             .calculated_parameter()
             .initial_depends_on(["tasks"])
             .description("Number of task paths (the used entries of mu[..] and belief[..])"),
-        Slot::NPaths,
+        A::integer(|m, _| Ok(i32::try_from(m.sim()?.ctrl.paths().len()).unwrap_or(i32::MAX))),
     );
 
     // Tunable parameters.
@@ -262,35 +258,69 @@ fn table() -> (VariableTable, Vec<Slot>) {
         Variable::boolean("tau_ext_feedback")
             .tunable_parameter(d.tau_ext_feedback)
             .description("Feed the measured external torque back ((3.32), (3.38)); the thesis ran without"),
-        Slot::TauExtFeedback,
+        A::boolean_set(
+            |m, _| Ok(m.params.tau_ext_feedback),
+            |m, _, v| m.tune("tau_ext_feedback", &v.to_string(), |p| p.tau_ext_feedback = v),
+        ),
     );
     b.add(
         Variable::boolean("torque_saturation")
             .tunable_parameter(d.torque_saturation)
             .description("Saturate the commanded torques at the iiwa's torque limits"),
-        Slot::TorqueSaturation,
+        A::boolean_set(
+            |m, _| Ok(m.params.torque_saturation),
+            |m, _, v| m.tune("torque_saturation", &v.to_string(), |p| p.torque_saturation = v),
+        ),
     );
     for (k, g) in GAINS.iter().enumerate() {
-        b.add(
+        b.add_at(
             Variable::real(g.name)
                 .tunable_parameter(d.gains[k])
                 .unit(g.unit)
                 .description(format!("{}; negative = the preset's value", g.meaning)),
-            Slot::Gain(k),
+            k,
+            A::real_set(
+                |m, k| Ok(m.params.gains[k]),
+                |m, k, v| m.tune(GAINS[k].name, &v.to_string(), |p| p.gains[k] = v),
+            ),
         );
     }
 
     // Inputs.
-    b.array(Variable::real("q").input(0.0).unit("rad"), N, Slot::Q, |i, v| {
-        v.description(format!("Measured position of joint {}", i + 1))
-    });
-    b.array(Variable::real("dq").input(0.0).unit("rad/s"), N, Slot::Dq, |i, v| {
-        v.description(format!("Measured velocity of joint {}", i + 1))
-    });
+    b.array(
+        Variable::real("q").input(0.0).unit("rad"),
+        N,
+        A::real_set(
+            |m, i| Ok(m.q[i]),
+            |m, i, v| {
+                m.q[i] = v;
+                Ok(())
+            },
+        ),
+        |i, v| v.description(format!("Measured position of joint {}", i + 1)),
+    );
+    b.array(
+        Variable::real("dq").input(0.0).unit("rad/s"),
+        N,
+        A::real_set(
+            |m, i| Ok(m.dq[i]),
+            |m, i, v| {
+                m.dq[i] = v;
+                Ok(())
+            },
+        ),
+        |i, v| v.description(format!("Measured velocity of joint {}", i + 1)),
+    );
     b.array(
         Variable::real("tau_ext").input(0.0).unit("N.m"),
         N,
-        Slot::TauExtIn,
+        A::real_set(
+            |m, i| Ok(m.tau_ext[i]),
+            |m, i, v| {
+                m.tau_ext[i] = v;
+                Ok(())
+            },
+        ),
         |i, v| {
             v.description(format!(
                 "Measured external torque of joint {} (used with tau_ext_feedback)",
@@ -307,7 +337,10 @@ fn table() -> (VariableTable, Vec<Slot>) {
                 "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
                  path follow_path (validated when set, acts from the next tick)",
             ),
-        Slot::Mode,
+        A::integer_set(
+            |m, _| Ok(m.params.mode),
+            |m, _, v| m.tune("mode", &v.to_string(), |p| p.mode = v),
+        ),
     );
     b.add(
         Variable::integer("follow_path")
@@ -315,7 +348,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .min(1)
             .max(MAX_PATHS as i32)
             .description("The path (1-based) of mode 4"),
-        Slot::FollowPath,
+        A::integer_set(|m, _| Ok(m.params.follow_path), set_follow_path),
     );
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
@@ -326,9 +359,12 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .depends_on_none()
             .initial_depends_on(Vec::<String>::new())
     };
-    b.array(out("tau").unit("N.m"), N, Slot::Tau, |i, v| {
-        v.description(format!("Commanded torque of joint {}", i + 1))
-    });
+    b.array(
+        out("tau").unit("N.m"),
+        N,
+        A::real(|m, i| Ok(m.outputs()?.tau[i])),
+        |i, v| v.description(format!("Commanded torque of joint {}", i + 1)),
+    );
     let int_out = |name: &str| {
         Variable::integer(name)
             .output()
@@ -340,25 +376,35 @@ fn table() -> (VariableTable, Vec<Slot>) {
             "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
              followed (0 during a transition), path following its path",
         ),
-        Slot::ActivePath,
+        A::integer(|m, _| Ok(m.outputs()?.active_path)),
     );
     b.add(
         int_out("active_orientation")
             .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
-        Slot::ActiveOrientation,
+        A::integer(|m, _| Ok(m.outputs()?.active_orientation)),
     );
-    b.array(out("mu").unit("1"), MAX_PATHS, Slot::Mu, |i, v| {
-        v.description(format!(
-            "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
-            i + 1
-        ))
-    });
-    b.array(out("belief").unit("1"), MAX_PATHS, Slot::Belief, |i, v| {
-        v.description(format!(
-            "Path Switch belief of path {} (0 in other modes and if unused)",
-            i + 1
-        ))
-    });
+    b.array(
+        out("mu").unit("1"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs()?.mu[i])),
+        |i, v| {
+            v.description(format!(
+                "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
+                i + 1
+            ))
+        },
+    );
+    b.array(
+        out("belief").unit("1"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs()?.belief[i])),
+        |i, v| {
+            v.description(format!(
+                "Path Switch belief of path {} (0 in other modes and if unused)",
+                i + 1
+            ))
+        },
+    );
     let bool_out = |name: &str| {
         Variable::boolean(name)
             .output()
@@ -368,15 +414,15 @@ fn table() -> (VariableTable, Vec<Slot>) {
     };
     b.add(
         bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        Slot::InTransition,
+        A::boolean(|m, _| Ok(m.outputs()?.in_transition)),
     );
     b.add(
         out("transition_progress")
             .unit("1")
             .description("Path Switch: progress of the running transition in [0, 1] (0 when none)"),
-        Slot::TransitionProgress,
+        A::real(|m, _| Ok(m.outputs()?.transition_progress)),
     );
-    b.array(out("f_est"), 6, Slot::FEst, |i, v| {
+    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs()?.f_est[i])), |i, v| {
         let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
         v.unit(unit).description(format!(
             "Momentum-observer estimate of the external TCP wrench, {what} {} in the base frame",
@@ -385,57 +431,61 @@ fn table() -> (VariableTable, Vec<Slot>) {
     });
     b.add(
         bool_out("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
-        Slot::FEstValid,
+        A::boolean(|m, _| Ok(m.outputs()?.f_est_valid)),
     );
     b.add(
         out("nu_t")
             .unit("1")
             .description("Translational damping weight nu_t (4.10)"),
-        Slot::NuT,
+        A::real(|m, _| Ok(m.outputs()?.nu_t)),
     );
     b.add(
         out("nu_r")
             .unit("1")
             .description("Rotational damping weight nu_r (4.10)"),
-        Slot::NuR,
+        A::real(|m, _| Ok(m.outputs()?.nu_r)),
     );
-    b.array(out("tcp_pos").unit("m"), 3, Slot::TcpPos, |i, v| {
-        v.description(format!(
-            "TCP position {} in the base frame (controller's model at the input q)",
-            XYZ[i]
-        ))
-    });
-    b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
-        v.description(format!(
-            "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
-            WXYZ[i]
-        ))
-    });
+    b.array(
+        out("tcp_pos").unit("m"),
+        3,
+        A::real(|m, i| Ok(m.outputs()?.tcp_pos[i])),
+        |i, v| {
+            v.description(format!(
+                "TCP position {} in the base frame (controller's model at the input q)",
+                XYZ[i]
+            ))
+        },
+    );
+    b.array(
+        out("tcp_quat").unit("1"),
+        4,
+        A::real(|m, i| Ok(m.outputs()?.tcp_quat[i])),
+        |i, v| {
+            v.description(format!(
+                "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
+                WXYZ[i]
+            ))
+        },
+    );
     b.add(
         out("transversal_error")
             .unit("m")
             .description("Transversal distance of the TCP from the active path (0 when none)"),
-        Slot::TransversalError,
+        A::real(|m, _| Ok(m.outputs()?.transversal_error)),
     );
     b.add(
         out("rotation_error")
             .unit("1")
             .description("Rotation error ||eps|| to the active path's orientation (0 when none)"),
-        Slot::RotationError,
+        A::real(|m, _| Ok(m.outputs()?.rotation_error)),
     );
     b.add(
         out("manipulability")
             .unit("1")
             .description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
-        Slot::Manipulability,
+        A::real(|m, _| Ok(m.outputs()?.manipulability)),
     );
-    b.finish()
-}
-
-/// The slot of every value reference, built once.
-fn slots() -> &'static [Slot] {
-    static SLOTS: std::sync::OnceLock<Vec<Slot>> = std::sync::OnceLock::new();
-    SLOTS.get_or_init(|| table().1)
+    b
 }
 
 /// The raw parameter values and inputs (validated when the controller is built).
@@ -884,18 +934,7 @@ pub struct ControllerFmu {
     logger: Logger,
 }
 
-fn not_settable(vr: ValueRef) -> FmuError {
-    FmuError::new(format!("pathsnap_controller: value reference {vr} is not settable"))
-}
-
 impl ControllerFmu {
-    fn slot(vr: ValueRef) -> Result<Slot, FmuError> {
-        usize::try_from(vr)
-            .ok()
-            .and_then(|i| slots().get(i).copied())
-            .ok_or_else(|| FmuError::new(format!("pathsnap_controller: no variable {vr}")))
-    }
-
     fn build(&self) -> Result<Sim, FmuError> {
         Sim::build(&self.params, self.resources.as_deref())
     }
@@ -1004,14 +1043,19 @@ impl ControllerFmu {
         }
     }
 
-    /// A tunable parameter changed (see [`ControllerFmu::stage`]).
-    fn tunable_changed(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
+    /// Changes a tunable parameter or a mode input `name` (shown as `shown` in messages) and
+    /// stages the change (see [`ControllerFmu::stage`]).
+    fn tune(&mut self, name: &str, shown: &str, change: impl FnOnce(&mut Params)) -> Result<(), FmuError> {
+        let old = self.params.clone();
+        change(&mut self.params);
         self.stage(name, shown, old)
     }
 
-    /// `mode`/`follow_path` changed (see [`ControllerFmu::stage`]).
-    fn mode_changed(&mut self, name: &str, value: i32, old: Params) -> Result<(), FmuError> {
-        self.stage(name, &value.to_string(), old)
+    /// Changes a fixed parameter; in initialization mode the controller follows.
+    fn fixed(&mut self, change: impl FnOnce(&mut Params)) -> Result<(), FmuError> {
+        change(&mut self.params);
+        self.parameter_changed();
+        Ok(())
     }
 
     fn log_switch_events(&mut self, t: f64) {
@@ -1084,8 +1128,10 @@ fn extra_units() -> [UnitDefinition; 2] {
 impl FmuModel for ControllerFmu {
     const MODEL_IDENTIFIER: &'static str = "pathsnap_controller";
 
+    pathsnap_fmu::table_accessors!(rows());
+
     fn model_info() -> ModelInfo {
-        let mut info = ModelInfo::new("pathsnap iiwa 14 controller", TICK, table().0)
+        let mut info = ModelInfo::new("pathsnap iiwa 14 controller", TICK, rows().table().clone())
             .with_description(
                 "Path-following impedance control with gravity compensation, Path Snap-In, Orientation Snap and \
                  Path Switch for the KUKA LBR iiwa 14 (pathsnap-control): measured joint state in, joint torques \
@@ -1117,136 +1163,6 @@ impl FmuModel for ControllerFmu {
             pending: false,
             logger: ctx.logger.clone(),
         })
-    }
-
-    fn get_real(&self, vr: ValueRef) -> Result<f64, FmuError> {
-        let slot = Self::slot(vr)?;
-        Ok(match slot {
-            Slot::Gain(k) => self.params.gains[k],
-            Slot::Q(i) => self.q[i],
-            Slot::Dq(i) => self.dq[i],
-            Slot::TauExtIn(i) => self.tau_ext[i],
-            _ => {
-                let o = self.outputs()?;
-                match slot {
-                    Slot::Tau(i) => o.tau[i],
-                    Slot::Mu(i) => o.mu[i],
-                    Slot::Belief(i) => o.belief[i],
-                    Slot::TransitionProgress => o.transition_progress,
-                    Slot::FEst(i) => o.f_est[i],
-                    Slot::NuT => o.nu_t,
-                    Slot::NuR => o.nu_r,
-                    Slot::TcpPos(i) => o.tcp_pos[i],
-                    Slot::TcpQuat(i) => o.tcp_quat[i],
-                    Slot::TransversalError => o.transversal_error,
-                    Slot::RotationError => o.rotation_error,
-                    Slot::Manipulability => o.manipulability,
-                    s => return Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a Real"))),
-                }
-            }
-        })
-    }
-
-    fn set_real(&mut self, vr: ValueRef, value: f64) -> Result<(), FmuError> {
-        match Self::slot(vr)? {
-            Slot::Q(i) => self.q[i] = value,
-            Slot::Dq(i) => self.dq[i] = value,
-            Slot::TauExtIn(i) => self.tau_ext[i] = value,
-            Slot::Gain(k) => {
-                let old = self.params.clone();
-                self.params.gains[k] = value;
-                return self.tunable_changed(GAINS[k].name, &value.to_string(), old);
-            }
-            _ => return Err(not_settable(vr)),
-        }
-        Ok(())
-    }
-
-    fn get_integer(&self, vr: ValueRef) -> Result<i32, FmuError> {
-        match Self::slot(vr)? {
-            Slot::Mode => Ok(self.params.mode),
-            Slot::FollowPath => Ok(self.params.follow_path),
-            Slot::NPaths => Ok(i32::try_from(self.sim()?.ctrl.paths().len()).unwrap_or(i32::MAX)),
-            Slot::ActivePath => Ok(self.outputs()?.active_path),
-            Slot::ActiveOrientation => Ok(self.outputs()?.active_orientation),
-            s => Err(FmuError::new(format!("pathsnap_controller: {s:?} is not an Integer"))),
-        }
-    }
-
-    fn set_integer(&mut self, vr: ValueRef, value: i32) -> Result<(), FmuError> {
-        let old = self.params.clone();
-        let name = match Self::slot(vr)? {
-            Slot::Mode => {
-                self.params.mode = value;
-                "mode"
-            }
-            Slot::FollowPath => {
-                self.params.follow_path = value;
-                if self.params.mode != 4 {
-                    self.parameter_changed();
-                    return Ok(());
-                }
-                "follow_path"
-            }
-            _ => return Err(not_settable(vr)),
-        };
-        self.mode_changed(name, value, old)
-    }
-
-    fn get_boolean(&self, vr: ValueRef) -> Result<bool, FmuError> {
-        match Self::slot(vr)? {
-            Slot::TauExtFeedback => Ok(self.params.tau_ext_feedback),
-            Slot::TorqueSaturation => Ok(self.params.torque_saturation),
-            Slot::InTransition => Ok(self.outputs()?.in_transition),
-            Slot::FEstValid => Ok(self.outputs()?.f_est_valid),
-            s => Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a Boolean"))),
-        }
-    }
-
-    fn set_boolean(&mut self, vr: ValueRef, value: bool) -> Result<(), FmuError> {
-        let old = self.params.clone();
-        let name = match Self::slot(vr)? {
-            Slot::TauExtFeedback => {
-                self.params.tau_ext_feedback = value;
-                "tau_ext_feedback"
-            }
-            Slot::TorqueSaturation => {
-                self.params.torque_saturation = value;
-                "torque_saturation"
-            }
-            _ => return Err(not_settable(vr)),
-        };
-        self.tunable_changed(name, &value.to_string(), old)
-    }
-
-    fn get_string(&self, vr: ValueRef) -> Result<String, FmuError> {
-        let p = &self.params;
-        Ok(match Self::slot(vr)? {
-            Slot::Tasks => p.tasks.clone(),
-            Slot::Preset => p.preset.clone(),
-            Slot::InertiaSet => p.inertia_set.clone(),
-            Slot::Tool => p.tool.clone(),
-            Slot::IdentifiedModel => p.identified_model.clone(),
-            s => return Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a String"))),
-        })
-    }
-
-    fn set_string(&mut self, vr: ValueRef, value: &str) -> Result<(), FmuError> {
-        if let Slot::Preset = Self::slot(vr)? {
-            let old = self.params.clone();
-            self.params.preset = value.to_string();
-            return self.stage("preset", value, old);
-        }
-        let p = &mut self.params;
-        match Self::slot(vr)? {
-            Slot::Tasks => p.tasks = value.to_string(),
-            Slot::InertiaSet => p.inertia_set = value.to_string(),
-            Slot::Tool => p.tool = value.to_string(),
-            Slot::IdentifiedModel => p.identified_model = value.to_string(),
-            _ => return Err(not_settable(vr)),
-        }
-        self.parameter_changed();
-        Ok(())
     }
 
     fn setup_experiment(&mut self, experiment: &Experiment) -> Result<(), FmuError> {

@@ -114,17 +114,17 @@ fn table() -> Rows<P> {
     b.array(
         Variable::real("q0").fixed_parameter(0.0).unit("rad"),
         N,
+        A::real_set(|m, i| Ok(m.params.q0[i]), |m, i, v| m.set(|p| p.q0[i] = v)),
         |i, v| {
             v.start(DEFAULT_Q0[i])
                 .description(format!("Initial position of joint {}", i + 1))
         },
-        A::real_set(|m, i| Ok(m.params.q0[i]), |m, i, v| m.set(|p| p.q0[i] = v)),
     );
     b.array(
         Variable::real("dq0").fixed_parameter(0.0).unit("rad/s"),
         N,
-        |i, v| v.description(format!("Initial velocity of joint {}", i + 1)),
         A::real_set(|m, i| Ok(m.params.dq0[i]), |m, i, v| m.set(|p| p.dq0[i] = v)),
+        |i, v| v.description(format!("Initial velocity of joint {}", i + 1)),
     );
     b.add(
         Variable::string("tool")
@@ -192,11 +192,11 @@ fn table() -> Rows<P> {
             .unit("N.m.s/rad")
             .min(0.0),
         N,
+        A::real_set(|m, i| Ok(m.params.friction[i]), |m, i, v| m.set(|p| p.friction[i] = v)),
         |i, v| {
             v.start(cfg.viscous_friction[i])
                 .description(format!("Viscous friction of joint {}", i + 1))
         },
-        A::real_set(|m, i| Ok(m.params.friction[i]), |m, i, v| m.set(|p| p.friction[i] = v)),
     );
     b.add(
         Variable::integer("noise_seed")
@@ -234,12 +234,6 @@ fn table() -> Rows<P> {
     b.array(
         Variable::real("tau").input(0.0).unit("N.m"),
         N,
-        |i, v| {
-            v.description(format!(
-                "Commanded torque of joint {} (held during the step; saturated if torque_saturation)",
-                i + 1
-            ))
-        },
         A::real_set(
             |m, i| Ok(m.input.tau[i]),
             |m, i, v| {
@@ -247,17 +241,16 @@ fn table() -> Rows<P> {
                 Ok(())
             },
         ),
+        |i, v| {
+            v.description(format!(
+                "Commanded torque of joint {} (held during the step; saturated if torque_saturation)",
+                i + 1
+            ))
+        },
     );
     b.array(
         Variable::real("f_ext").input(0.0),
         6,
-        |i, v| {
-            let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
-            v.unit(unit).description(format!(
-                "External wrench at the TCP, {what} {} in the base frame (held during the step)",
-                XYZ[i % 3]
-            ))
-        },
         A::real_set(
             |m, i| Ok(m.input.tcp_wrench[i]),
             |m, i, v| {
@@ -265,6 +258,13 @@ fn table() -> Rows<P> {
                 Ok(())
             },
         ),
+        |i, v| {
+            let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
+            v.unit(unit).description(format!(
+                "External wrench at the TCP, {what} {} in the base frame (held during the step)",
+                XYZ[i % 3]
+            ))
+        },
     );
 
     // Outputs: functions of the state at the communication point, no direct feed-through.
@@ -272,36 +272,32 @@ fn table() -> Rows<P> {
     let dq0 = names("dq0", N);
     let pose_deps: Vec<String> = q0.iter().cloned().chain(["tool".to_string()]).collect();
     let out = |name: &str| Variable::real(name).output().depends_on_none();
-    b.array(
-        out("q").unit("rad"),
-        N,
-        |i, v| {
-            v.description(format!("Measured position of joint {} (with noise)", i + 1))
-                .initial_depends_on([q0[i].as_str(), "noise_seed", "q_noise_std"])
-        },
-        A::real(|m, i| Ok(m.out()?.q[i])),
-    );
+    b.array(out("q").unit("rad"), N, A::real(|m, i| Ok(m.out()?.q[i])), |i, v| {
+        v.description(format!("Measured position of joint {} (with noise)", i + 1))
+            .initial_depends_on([q0[i].as_str(), "noise_seed", "q_noise_std"])
+    });
     b.array(
         out("dq").unit("rad/s"),
         N,
+        A::real(|m, i| Ok(m.out()?.qd[i])),
         |i, v| {
             v.description(format!("Measured velocity of joint {} (with noise)", i + 1))
                 .initial_depends_on([dq0[i].as_str(), "noise_seed", "dq_noise_std"])
         },
-        A::real(|m, i| Ok(m.out()?.qd[i])),
     );
     b.array(
         out("tcp_pos").unit("m"),
         3,
+        A::real(|m, i| Ok(m.out()?.tcp_pos[i])),
         |i, v| {
             v.description(format!("TCP position {} in the base frame", XYZ[i]))
                 .initial_depends_on(&pose_deps)
         },
-        A::real(|m, i| Ok(m.out()?.tcp_pos[i])),
     );
     b.array(
         out("tcp_quat").unit("1"),
         4,
+        A::real(|m, i| Ok(quat_wxyz(&m.out()?.tcp_rot)[i])),
         |i, v| {
             v.description(format!(
                 "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), base frame",
@@ -309,11 +305,11 @@ fn table() -> Rows<P> {
             ))
             .initial_depends_on(&pose_deps)
         },
-        A::real(|m, i| Ok(quat_wxyz(&m.out()?.tcp_rot)[i])),
     );
     b.array(
         out("tau_ext").unit("N.m"),
         N,
+        A::real(|m, i| Ok(m.out()?.tau_ext[i])),
         |i, v| {
             v.description(format!(
                 "External torque of joint {} caused by f_ext during the last step, at the state reached \
@@ -322,12 +318,12 @@ fn table() -> Rows<P> {
             ))
             .initial_depends_on(["noise_seed", "tau_ext_noise_std"])
         },
-        A::real(|m, i| Ok(m.out()?.tau_ext[i])),
     );
     let twist_deps: Vec<String> = pose_deps.iter().cloned().chain(dq0.iter().cloned()).collect();
     b.array(
         out("tcp_twist"),
         6,
+        A::real(|m, i| Ok(m.out()?.tcp_twist[i])),
         |i, v| {
             let (unit, what) = if i < 3 {
                 ("m/s", "linear velocity")
@@ -338,11 +334,11 @@ fn table() -> Rows<P> {
                 .description(format!("TCP {what} {} in the base frame", XYZ[i % 3]))
                 .initial_depends_on(&twist_deps)
         },
-        A::real(|m, i| Ok(m.out()?.tcp_twist[i])),
     );
     b.array(
         out("tau_applied").unit("N.m"),
         N,
+        A::real(|m, i| Ok(m.out()?.tau_applied[i])),
         |i, v| {
             v.description(format!(
                 "Motor torque of joint {} at the last integration stage of the last step (after saturation)",
@@ -350,7 +346,6 @@ fn table() -> Rows<P> {
             ))
             .initial_depends_on(Vec::<String>::new())
         },
-        A::real(|m, i| Ok(m.out()?.tau_applied[i])),
     );
     let energy_deps: Vec<String> = pose_deps.iter().cloned().chain(["inertia_set".to_string()]).collect();
     b.add(
