@@ -1,9 +1,10 @@
 //! `pathsnap_controller`: the path-following / Path Snap-In / Orientation Snap / Path Switch
 //! controller ([`pathsnap_control::Controller`]) as an FMI 2.0 Co-Simulation FMU.
 //!
-//! The variable table (built by `table()`) is the single source of the value references, the
-//! `modelDescription.xml`, the GUID and the start values (taken from `Params::default()`, so
-//! [`default_controller`] builds exactly what an FMU with default parameters builds).
+//! The variable table (built by `table()`, each row with its getter and setter) is the single
+//! source of the value references, the `modelDescription.xml`, the GUID and the start values
+//! (taken from `Params::default()`, so [`default_controller`] builds exactly what an FMU with
+//! default parameters builds).
 //! Variables (docs/interfaces.md; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
 //! slots, entries beyond the task's paths are 0:
 //!
@@ -16,7 +17,7 @@
 //! | `identified_model` | fixed parameter | String | an identified model (the JSON `pathsnap identify` writes) installed at initialisation: inline JSON if it starts with `{`, else a file (absolute; relative: the working directory, then the resources directory); empty (default) = the nominal model |
 //! | `n_paths` | calculated parameter | Integer | number of task paths |
 //! | `tau_ext_feedback`, `torque_saturation` | tunable parameter | Boolean | always override the preset (false, true) |
-//! | `k_par`, `k_t`, `k_r`, `d_par`, `d_t`, `d_r`, `snap_d0_t`, `snap_c_t`, `snap_d0_r`, `snap_c_r`, `switch_b_th`, `switch_eps_f`, `switch_eps_d`, `observer_gain` | tunable parameter | Real | gains; a negative value (the default, -1) keeps the preset's value |
+//! | `k_par`, `k_t`, `k_r`, `d_par`, `d_t`, `d_r`, `snap_d0_t`, `snap_c_t`, `snap_d0_r`, `snap_c_r`, `switch_b_th`, `switch_eps_f`, `switch_eps_d`, `observer_gain` | tunable parameter | Real | gains ([`pathsnap_control::gains::GAINS`]: dotted path, axes, unit); a negative value (the default, -1) keeps the preset's value; `k_t`/`d_t` set both transversal entries, `k_r`/`d_r` the three rotational ones |
 //! | `q[1..7]`, `dq[1..7]`, `tau_ext[1..7]` | input | rad, rad/s, N.m | measured joint state and external joint torques |
 //! | `mode` | input | Integer 0..4 | 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on path `follow_path` |
 //! | `follow_path` | input | Integer 1..N | the path of mode 4 |
