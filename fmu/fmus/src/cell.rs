@@ -73,10 +73,10 @@ use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
 use nalgebra::SVector;
+use pathsnap_fmu::adapter::{Access, Rows};
 use pathsnap_fmu::ffi::fmi2Status;
 use pathsnap_fmu::{
-    DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
-    VariableTable,
+    Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, Variable,
 };
 use pathsnap_models::{iiwa14, spatial::quat_wxyz};
 use pathsnap_plant::{Plant, PlantState};
@@ -84,7 +84,7 @@ use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Sce
 use pathsnap_sim::{Cell, EventLevel};
 
 use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
-use crate::slots::{SlotTable, WXYZ, XYZ};
+use crate::slots::{WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
@@ -321,40 +321,22 @@ impl CellOutputs {
     /// Every output as `(name, value)` in the order of the FMU's variable table (Integers and
     /// Booleans as numbers), e.g. for CSV files.
     pub fn named_values(&self) -> Vec<(String, f64)> {
+        let fmu = CellFmu::showing(*self);
+        let r = rows();
         let mut out = Vec::new();
-        for (i, slot) in slots().iter().enumerate() {
-            if let Some(v) = self.value(*slot) {
-                let name = table_names()[i].clone();
-                out.push((name, v));
+        for (vr, v) in (0..).zip(r.table().iter()) {
+            if v.causality != Causality::Output {
+                continue;
+            }
+            let value = r
+                .get_real(&fmu, vr)
+                .or_else(|_| r.get_integer(&fmu, vr).map(f64::from))
+                .or_else(|_| r.get_boolean(&fmu, vr).map(|b| f64::from(u8::from(b))));
+            if let Ok(x) = value {
+                out.push((v.name.clone(), x));
             }
         }
         out
-    }
-
-    fn value(&self, slot: Slot) -> Option<f64> {
-        let b = |x: bool| f64::from(u8::from(x));
-        Some(match slot {
-            Slot::TcpPos(i) => self.tcp_pos[i],
-            Slot::TcpQuat(i) => self.tcp_quat[i],
-            Slot::Q(i) => self.q[i],
-            Slot::Mode => f64::from(self.mode),
-            Slot::ActivePath => f64::from(self.active_path),
-            Slot::NPaths => f64::from(self.n_paths),
-            Slot::Mu(i) => self.mu[i],
-            Slot::Belief(i) => self.belief[i],
-            Slot::Distance(i) => self.distance[i],
-            Slot::Attraction(i) => self.attraction[i],
-            Slot::InTransition => b(self.in_transition),
-            Slot::FOperator(i) => self.f_operator[i],
-            Slot::FDrill(i) => self.f_drill[i],
-            Slot::FEst(i) => self.f_est[i],
-            Slot::HolesDrilled => f64::from(self.holes_drilled),
-            Slot::SwitchCount => f64::from(self.switch_count),
-            Slot::SnapCount => f64::from(self.snap_count),
-            Slot::ExpectationsFailed => f64::from(self.expectations_failed),
-            Slot::ScenarioDone => b(self.scenario_done),
-            Slot::Time | Slot::Scenario | Slot::Set | Slot::Seed | Slot::OutDir => return None,
-        })
     }
 }
 
@@ -485,33 +467,12 @@ pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>)
 
 // ------------------------------------------------------------------------------- variables
 
-/// What a value reference means (one entry per table row).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Slot {
-    Time,
-    Scenario,
-    Set,
-    Seed,
-    OutDir,
-    TcpPos(usize),
-    TcpQuat(usize),
-    Q(usize),
-    Mode,
-    ActivePath,
-    NPaths,
-    Mu(usize),
-    Belief(usize),
-    Distance(usize),
-    Attraction(usize),
-    InTransition,
-    FOperator(usize),
-    FDrill(usize),
-    FEst(usize),
-    HolesDrilled,
-    SwitchCount,
-    SnapCount,
-    ExpectationsFailed,
-    ScenarioDone,
+type A = Access<CellFmu>;
+
+/// The variable table with every row's getter and setter, built once.
+fn rows() -> &'static Rows<CellFmu> {
+    static ROWS: std::sync::OnceLock<Rows<CellFmu>> = std::sync::OnceLock::new();
+    ROWS.get_or_init(table)
 }
 
 fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
@@ -519,14 +480,14 @@ fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
     (unit, format!("{whose}, {what} {} in the base frame", XYZ[i % 3]))
 }
 
-fn table() -> (VariableTable, Vec<Slot>) {
-    let mut b = SlotTable::new();
+fn table() -> Rows<CellFmu> {
+    let mut b = Rows::new("pathsnap_cell");
     b.add(
         Variable::real("time")
             .independent()
             .unit("s")
             .description("Simulation time (the scenario's clock starts at the start time)"),
-        Slot::Time,
+        A::Independent,
     );
     b.add(
         Variable::string("scenario").fixed_parameter("").description(format!(
@@ -534,28 +495,52 @@ fn table() -> (VariableTable, Vec<Slot>) {
              repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
             SWEEP_SCENARIO.0
         )),
-        Slot::Scenario,
+        A::string_set(
+            |m, _| Ok(m.params.scenario.clone()),
+            |m, _, v| {
+                m.params.scenario = v.to_string();
+                Ok(())
+            },
+        ),
     );
     b.add(
         Variable::string("set").fixed_parameter("").description(
             "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
              switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
         ),
-        Slot::Set,
+        A::string_set(
+            |m, _| Ok(m.params.set.clone()),
+            |m, _, v| {
+                m.params.set = v.to_string();
+                Ok(())
+            },
+        ),
     );
     b.add(
         Variable::integer("seed")
             .fixed_parameter(0)
             .min(0)
             .description("Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`"),
-        Slot::Seed,
+        A::integer_set(
+            |m, _| Ok(m.params.seed),
+            |m, _, v| {
+                m.params.seed = v;
+                Ok(())
+            },
+        ),
     );
     b.add(
         Variable::string("out_dir").fixed_parameter("").description(
             "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
              run.mcap, summary.json and the files the script writes",
         ),
-        Slot::OutDir,
+        A::string_set(
+            |m, _| Ok(m.params.out_dir.clone()),
+            |m, _, v| {
+                m.params.out_dir = v.to_string();
+                Ok(())
+            },
+        ),
     );
 
     // No output depends on an input (the cell has none). The initial outputs (after
@@ -581,16 +566,24 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .depends_on_none()
             .initial_depends_on(initial())
     };
-    b.array(out("tcp_pos").unit("m"), 3, Slot::TcpPos, |i, v| {
-        v.description(format!("Plant TCP position {} in the base frame", XYZ[i]))
-    });
-    b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
-        v.description(format!(
-            "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
-            WXYZ[i]
-        ))
-    });
-    b.array(out("q").unit("rad"), 7, Slot::Q, |i, v| {
+    b.array(
+        out("tcp_pos").unit("m"),
+        3,
+        A::real(|m, i| Ok(m.outputs.tcp_pos[i])),
+        |i, v| v.description(format!("Plant TCP position {} in the base frame", XYZ[i])),
+    );
+    b.array(
+        out("tcp_quat").unit("1"),
+        4,
+        A::real(|m, i| Ok(m.outputs.tcp_quat[i])),
+        |i, v| {
+            v.description(format!(
+                "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
+                WXYZ[i]
+            ))
+        },
+    );
+    b.array(out("q").unit("rad"), 7, A::real(|m, i| Ok(m.outputs.q[i])), |i, v| {
         v.description(format!("Plant position of joint {}", i + 1))
     });
     b.add(
@@ -598,98 +591,113 @@ fn table() -> (VariableTable, Vec<Slot>) {
             "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
              Switch, 4 path following (the controller FMU's encoding)",
         ),
-        Slot::Mode,
+        A::integer(|m, _| Ok(m.outputs.mode)),
     );
     b.add(
         int_out("active_path").description(
             "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds 0.5, \
              Path Switch the path followed (0 during a transition), path following its path",
         ),
-        Slot::ActivePath,
+        A::integer(|m, _| Ok(m.outputs.active_path)),
     );
     b.add(
         int_out("n_paths").description("Number of the cell's task paths (the used entries of the per-path outputs)"),
-        Slot::NPaths,
+        A::integer(|m, _| Ok(m.outputs.n_paths)),
     );
-    b.array(out("mu").unit("1"), MAX_PATHS, Slot::Mu, |i, v| {
-        v.description(format!(
-            "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
-            i + 1
-        ))
-    });
-    b.array(out("belief").unit("1"), MAX_PATHS, Slot::Belief, |i, v| {
-        v.description(format!(
-            "Path Switch belief of path {} (0 in other modes and if unused)",
-            i + 1
-        ))
-    });
-    b.array(out("distance").unit("m"), MAX_PATHS, Slot::Distance, |i, v| {
-        v.description(format!(
-            "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)",
-            i + 1
-        ))
-    });
-    b.array(out("attraction").unit("N"), MAX_PATHS, Slot::Attraction, |i, v| {
-        v.description(format!(
-            "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path modes; \
+    b.array(
+        out("mu").unit("1"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs.mu[i])),
+        |i, v| {
+            v.description(format!(
+                "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
+                i + 1
+            ))
+        },
+    );
+    b.array(
+        out("belief").unit("1"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs.belief[i])),
+        |i, v| {
+            v.description(format!(
+                "Path Switch belief of path {} (0 in other modes and if unused)",
+                i + 1
+            ))
+        },
+    );
+    b.array(
+        out("distance").unit("m"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs.distance[i])),
+        |i, v| {
+            v.description(format!(
+                "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)",
+                i + 1
+            ))
+        },
+    );
+    b.array(
+        out("attraction").unit("N"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs.attraction[i])),
+        |i, v| {
+            v.description(format!(
+                "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path modes; \
              0 otherwise)",
-            i + 1
-        ))
-    });
+                i + 1
+            ))
+        },
+    );
     b.add(
         bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        Slot::InTransition,
+        A::boolean(|m, _| Ok(m.outputs.in_transition)),
     );
-    b.array(out("f_operator"), 6, Slot::FOperator, |i, v| {
-        let (unit, what) = wrench_element(
-            i,
-            "Operator's wrench at the TCP during the last step (grip, pushes, tremor)",
-        );
-        v.unit(unit).description(what)
-    });
-    b.array(out("f_drill"), 6, Slot::FDrill, |i, v| {
+    b.array(
+        out("f_operator"),
+        6,
+        A::real(|m, i| Ok(m.outputs.f_operator[i])),
+        |i, v| {
+            let (unit, what) = wrench_element(
+                i,
+                "Operator's wrench at the TCP during the last step (grip, pushes, tremor)",
+            );
+            v.unit(unit).description(what)
+        },
+    );
+    b.array(out("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
         v.unit(unit).description(what)
     });
-    b.array(out("f_est"), 6, Slot::FEst, |i, v| {
+    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
         v.unit(unit).description(what)
     });
     b.add(
         int_out("holes_drilled").description("Holes drilled through so far"),
-        Slot::HolesDrilled,
+        A::integer(|m, _| Ok(m.outputs.holes_drilled)),
     );
     b.add(
         int_out("switch_count").description("Completed Path Switches so far"),
-        Slot::SwitchCount,
+        A::integer(|m, _| Ok(m.outputs.switch_count)),
     );
     b.add(
         int_out("snap_count").description("Snap-Ins so far (a path's weight rose above 0.95)"),
-        Slot::SnapCount,
+        A::integer(|m, _| Ok(m.outputs.snap_count)),
     );
     b.add(
         int_out("expectations_failed")
             .description("Failed expectations of the script so far (at the scenario's last step: the final count)"),
-        Slot::ExpectationsFailed,
+        A::integer(|m, _| Ok(m.outputs.expectations_failed)),
     );
     b.add(
         bool_out("scenario_done").description(
             "The script has ended after this step: the scenario's last communication point (later steps are \
              discarded)",
         ),
-        Slot::ScenarioDone,
+        A::boolean(|m, _| Ok(m.outputs.scenario_done)),
     );
-    b.finish()
-}
-
-fn slots() -> &'static [Slot] {
-    static SLOTS: std::sync::OnceLock<Vec<Slot>> = std::sync::OnceLock::new();
-    SLOTS.get_or_init(|| table().1)
-}
-
-fn table_names() -> &'static [String] {
-    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
-    NAMES.get_or_init(|| table().0.iter().map(|v| v.name.clone()).collect())
+    b
 }
 
 // ---------------------------------------------------------------------------------- worker
@@ -924,10 +932,6 @@ impl std::fmt::Debug for CellFmu {
     }
 }
 
-fn not_settable(vr: ValueRef) -> FmuError {
-    FmuError::new(format!("pathsnap_cell: value reference {vr} is not settable"))
-}
-
 /// Where the scenario `rel` comes from, and how it was found (for the log):
 ///
 /// 1. an absolute path: that file;
@@ -988,17 +992,17 @@ fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> 
 }
 
 impl CellFmu {
-    fn slot(vr: ValueRef) -> Result<Slot, FmuError> {
-        usize::try_from(vr)
-            .ok()
-            .and_then(|i| slots().get(i).copied())
-            .ok_or_else(|| FmuError::new(format!("pathsnap_cell: no variable {vr}")))
-    }
-
-    fn output(&self, vr: ValueRef) -> Result<f64, FmuError> {
-        self.outputs
-            .value(Self::slot(vr)?)
-            .ok_or_else(|| FmuError::new(format!("pathsnap_cell: variable {vr} is not an output")))
+    /// An FMU at rest (nothing running) that shows `outputs`.
+    fn showing(outputs: CellOutputs) -> CellFmu {
+        CellFmu {
+            params: Params::default(),
+            resources: None,
+            logger: Logger::disabled(),
+            outputs,
+            run: None,
+            finished: None,
+            body: None,
+        }
     }
 
     /// The scenario source, the overrides and the output directory from the parameters.
@@ -1079,8 +1083,10 @@ impl CellFmu {
 impl FmuModel for CellFmu {
     const MODEL_IDENTIFIER: &'static str = "pathsnap_cell";
 
+    pathsnap_fmu::table_accessors!(rows());
+
     fn model_info() -> ModelInfo {
-        ModelInfo::new("pathsnap drilling cell", TICK, table().0)
+        ModelInfo::new("pathsnap drilling cell", TICK, rows().table().clone())
             .with_description(
                 "The pathsnap drilling cell -- KUKA LBR iiwa 14 plant with drill, path-following impedance \
                  controller (Path Snap-In, Orientation Snap, Path Switch), synthetic operator and drill model -- \
@@ -1110,62 +1116,6 @@ impl FmuModel for CellFmu {
             finished: None,
             body: None,
         })
-    }
-
-    fn get_real(&self, vr: ValueRef) -> Result<f64, FmuError> {
-        self.output(vr)
-    }
-
-    fn get_integer(&self, vr: ValueRef) -> Result<i32, FmuError> {
-        let o = &self.outputs;
-        Ok(match Self::slot(vr)? {
-            Slot::Seed => self.params.seed,
-            Slot::Mode => o.mode,
-            Slot::ActivePath => o.active_path,
-            Slot::NPaths => o.n_paths,
-            Slot::HolesDrilled => o.holes_drilled,
-            Slot::SwitchCount => o.switch_count,
-            Slot::SnapCount => o.snap_count,
-            Slot::ExpectationsFailed => o.expectations_failed,
-            s => return Err(FmuError::new(format!("pathsnap_cell: {s:?} is not an Integer"))),
-        })
-    }
-
-    fn set_integer(&mut self, vr: ValueRef, value: i32) -> Result<(), FmuError> {
-        match Self::slot(vr)? {
-            Slot::Seed => self.params.seed = value,
-            _ => return Err(not_settable(vr)),
-        }
-        Ok(())
-    }
-
-    fn get_boolean(&self, vr: ValueRef) -> Result<bool, FmuError> {
-        match Self::slot(vr)? {
-            Slot::InTransition => Ok(self.outputs.in_transition),
-            Slot::ScenarioDone => Ok(self.outputs.scenario_done),
-            s => Err(FmuError::new(format!("pathsnap_cell: {s:?} is not a Boolean"))),
-        }
-    }
-
-    fn get_string(&self, vr: ValueRef) -> Result<String, FmuError> {
-        let p = &self.params;
-        Ok(match Self::slot(vr)? {
-            Slot::Scenario => p.scenario.clone(),
-            Slot::Set => p.set.clone(),
-            Slot::OutDir => p.out_dir.clone(),
-            s => return Err(FmuError::new(format!("pathsnap_cell: {s:?} is not a String"))),
-        })
-    }
-
-    fn set_string(&mut self, vr: ValueRef, value: &str) -> Result<(), FmuError> {
-        let p = &mut self.params;
-        match Self::slot(vr)? {
-            Slot::Scenario => p.scenario = value.to_string(),
-            Slot::Set => p.set = value.to_string(),
-            Slot::OutDir => p.out_dir = value.to_string(),
-            _ => return Err(not_settable(vr)),
-        }
-        Ok(())
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
@@ -1369,8 +1319,8 @@ mod tests {
     #[test]
     fn every_output_has_a_value_and_the_names_follow_the_table() {
         let named = CellOutputs::initial().named_values();
-        let outputs = table()
-            .0
+        let outputs = rows()
+            .table()
             .iter()
             .filter(|v| v.causality == pathsnap_fmu::Causality::Output)
             .count();
