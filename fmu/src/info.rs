@@ -31,8 +31,8 @@ pub struct DefaultExperiment {
 }
 
 /// Static description of a model type: metadata, variable table, timing and
-/// capabilities. Returned by [`FmuModel::model_info`] and validated into a
-/// [`ModelSpec`](crate::ModelSpec).
+/// capabilities. Returned by [`FmuModel::model_info`](crate::FmuModel::model_info) and
+/// validated into a [`ModelSpec`](crate::ModelSpec).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelInfo {
     /// `modelName`.
@@ -58,8 +58,9 @@ pub struct ModelInfo {
     pub step_policy: StepPolicy,
     /// `<DefaultExperiment>`; if `step_size` is `None` the tick is written.
     pub default_experiment: DefaultExperiment,
-    /// `canGetAndSetFMUstate`: the model implements [`FmuModel::save_state`] /
-    /// [`FmuModel::load_state`].
+    /// `canGetAndSetFMUstate`: the model implements
+    /// [`FmuModel::save_state`](crate::FmuModel::save_state) /
+    /// [`FmuModel::load_state`](crate::FmuModel::load_state).
     pub can_get_and_set_fmu_state: bool,
     /// `canSerializeFMUstate` (requires `can_get_and_set_fmu_state`).
     pub can_serialize_fmu_state: bool,
