@@ -1,9 +1,10 @@
 //! `pathsnap_controller`: the path-following / Path Snap-In / Orientation Snap / Path Switch
 //! controller ([`pathsnap_control::Controller`]) as an FMI 2.0 Co-Simulation FMU.
 //!
-//! The variable table (built by `table()`) is the single source of the value references, the
-//! `modelDescription.xml`, the GUID and the start values (taken from `Params::default()`, so
-//! [`default_controller`] builds exactly what an FMU with default parameters builds).
+//! The variable table (built by `table()`, each row with its getter and setter) is the single
+//! source of the value references, the `modelDescription.xml`, the GUID and the start values
+//! (taken from `Params::default()`, so [`default_controller`] builds exactly what an FMU with
+//! default parameters builds).
 //! Variables (docs/interfaces.md; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
 //! slots, entries beyond the task's paths are 0:
 //!
@@ -16,7 +17,7 @@
 //! | `identified_model` | fixed parameter | String | an identified model (the JSON `pathsnap identify` writes) installed at initialisation: inline JSON if it starts with `{`, else a file (absolute; relative: the working directory, then the resources directory); empty (default) = the nominal model |
 //! | `n_paths` | calculated parameter | Integer | number of task paths |
 //! | `tau_ext_feedback`, `torque_saturation` | tunable parameter | Boolean | always override the preset (false, true) |
-//! | `k_par`, `k_t`, `k_r`, `d_par`, `d_t`, `d_r`, `snap_d0_t`, `snap_c_t`, `snap_d0_r`, `snap_c_r`, `switch_b_th`, `switch_eps_f`, `switch_eps_d`, `observer_gain` | tunable parameter | Real | gains; a negative value (the default, -1) keeps the preset's value |
+//! | `k_par`, `k_t`, `k_r`, `d_par`, `d_t`, `d_r`, `snap_d0_t`, `snap_c_t`, `snap_d0_r`, `snap_c_r`, `switch_b_th`, `switch_eps_f`, `switch_eps_d`, `observer_gain` | tunable parameter | Real | gains ([`pathsnap_control::gains::GAINS`]: dotted path, axes, unit); a negative value (the default, -1) keeps the preset's value; `k_t`/`d_t` set both transversal entries, `k_r`/`d_r` the three rotational ones |
 //! | `q[1..7]`, `dq[1..7]`, `tau_ext[1..7]` | input | rad, rad/s, N.m | measured joint state and external joint torques |
 //! | `mode` | input | Integer 0..4 | 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on path `follow_path` |
 //! | `follow_path` | input | Integer 1..N | the path of mode 4 |
@@ -67,17 +68,19 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
+use pathsnap_control::gains::GAINS;
 use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
+use pathsnap_fmu::adapter::{Access, Built, Phase, Rows};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
-    StepError, Tick, ValueRef, Variable, VariableTable,
+    StepError, Tick, Variable,
 };
 use pathsnap_models::{iiwa14, InertiaSet, RobotModel, ToolKind, IIWA_DOF};
 use serde::{Deserialize, Serialize};
 
-use crate::slots::{SlotTable, WXYZ, XYZ};
+use crate::slots::{WXYZ, XYZ};
 use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
 
 const N: usize = IIWA_DOF;
@@ -155,184 +158,33 @@ fn mode_name(mode: Mode) -> String {
     }
 }
 
-/// The tunable gains: FMU variable, unit, meaning, and where it goes in [`ControllerParams`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Gain {
-    KPar,
-    KT,
-    KR,
-    DPar,
-    DT,
-    DR,
-    SnapD0T,
-    SnapCT,
-    SnapD0R,
-    SnapCR,
-    SwitchBTh,
-    SwitchEpsF,
-    SwitchEpsD,
-    KObserver,
+type A = Access<ControllerFmu>;
+
+/// The variable table with every row's getter and setter, built once.
+fn rows() -> &'static Rows<ControllerFmu> {
+    static ROWS: std::sync::OnceLock<Rows<ControllerFmu>> = std::sync::OnceLock::new();
+    ROWS.get_or_init(table)
 }
 
-const GAINS: [Gain; 14] = [
-    Gain::KPar,
-    Gain::KT,
-    Gain::KR,
-    Gain::DPar,
-    Gain::DT,
-    Gain::DR,
-    Gain::SnapD0T,
-    Gain::SnapCT,
-    Gain::SnapD0R,
-    Gain::SnapCR,
-    Gain::SwitchBTh,
-    Gain::SwitchEpsF,
-    Gain::SwitchEpsD,
-    Gain::KObserver,
-];
-
-impl Gain {
-    fn index(self) -> usize {
-        GAINS.iter().position(|g| *g == self).unwrap_or(0)
+/// `follow_path` is a mode input only in mode 4; otherwise the next mode 4 takes it.
+fn set_follow_path(m: &mut ControllerFmu, _: usize, v: i32) -> Result<(), FmuError> {
+    if m.params.mode != 4 {
+        m.params.follow_path = v;
+        m.parameter_changed();
+        return Ok(());
     }
-
-    fn name(self) -> &'static str {
-        match self {
-            Gain::KPar => "k_par",
-            Gain::KT => "k_t",
-            Gain::KR => "k_r",
-            Gain::DPar => "d_par",
-            Gain::DT => "d_t",
-            Gain::DR => "d_r",
-            Gain::SnapD0T => "snap_d0_t",
-            Gain::SnapCT => "snap_c_t",
-            Gain::SnapD0R => "snap_d0_r",
-            Gain::SnapCR => "snap_c_r",
-            Gain::SwitchBTh => "switch_b_th",
-            Gain::SwitchEpsF => "switch_eps_f",
-            Gain::SwitchEpsD => "switch_eps_d",
-            Gain::KObserver => "observer_gain",
-        }
-    }
-
-    fn unit(self) -> &'static str {
-        match self {
-            Gain::KPar | Gain::KT => "N/m",
-            Gain::KR => "N.m",
-            Gain::DPar | Gain::DT => "N.s/m",
-            Gain::DR => "N.m.s/rad",
-            Gain::SnapD0T => "m",
-            Gain::SnapCT | Gain::SnapD0R | Gain::SnapCR | Gain::SwitchBTh => "1",
-            Gain::SwitchEpsF => "1/(N.s)",
-            Gain::SwitchEpsD => "1/(m.s)",
-            Gain::KObserver => "1/s",
-        }
-    }
-
-    fn meaning(self) -> &'static str {
-        match self {
-            Gain::KPar => "Path impedance stiffness along the path K_par",
-            Gain::KT => "Transversal path impedance stiffness K_perp = K_bin",
-            Gain::KR => "Rotational path impedance stiffness (on the quaternion error vector), all three axes",
-            Gain::DPar => "Path impedance damping along the path D_par",
-            Gain::DT => "Transversal path impedance damping D_perp = D_bin",
-            Gain::DR => "Rotational path impedance damping, all three axes",
-            Gain::SnapD0T => "Path Snap-In distance d_0,t where the weight is 0.5 (4.5)",
-            Gain::SnapCT => "Path Snap-In weight slope c_t (4.5)",
-            Gain::SnapD0R => "Snap-In rotational distance d_0,r where the weight is 0.5 (4.5)",
-            Gain::SnapCR => "Snap-In rotational weight slope c_r (4.5)",
-            Gain::SwitchBTh => "Path Switch belief threshold b_th that starts a transition",
-            Gain::SwitchEpsF => "Path Switch force-based adaptation gain eps_f (4.38)",
-            Gain::SwitchEpsD => "Path Switch distance-based adaptation gain eps_d (4.34)",
-            Gain::KObserver => "Momentum observer gain K_O (4.25)",
-        }
-    }
-
-    fn get(self, p: &ControllerParams) -> f64 {
-        match self {
-            Gain::KPar => p.impedance.stiffness[0],
-            Gain::KT => p.impedance.stiffness[1],
-            Gain::KR => p.impedance.stiffness[3],
-            Gain::DPar => p.impedance.damping[0],
-            Gain::DT => p.impedance.damping[1],
-            Gain::DR => p.impedance.damping[3],
-            Gain::SnapD0T => p.snap.d0_t,
-            Gain::SnapCT => p.snap.c_t,
-            Gain::SnapD0R => p.snap.d0_r,
-            Gain::SnapCR => p.snap.c_r,
-            Gain::SwitchBTh => p.switch.b_th,
-            Gain::SwitchEpsF => p.switch.eps_f,
-            Gain::SwitchEpsD => p.switch.eps_d,
-            Gain::KObserver => p.observer.gain,
-        }
-    }
-
-    fn set(self, p: &mut ControllerParams, v: f64) {
-        let imp = &mut p.impedance;
-        match self {
-            Gain::KPar => imp.stiffness[0] = v,
-            Gain::KT => imp.stiffness[1..3].fill(v),
-            Gain::KR => imp.stiffness[3..6].fill(v),
-            Gain::DPar => imp.damping[0] = v,
-            Gain::DT => imp.damping[1..3].fill(v),
-            Gain::DR => imp.damping[3..6].fill(v),
-            Gain::SnapD0T => p.snap.d0_t = v,
-            Gain::SnapCT => p.snap.c_t = v,
-            Gain::SnapD0R => p.snap.d0_r = v,
-            Gain::SnapCR => p.snap.c_r = v,
-            Gain::SwitchBTh => p.switch.b_th = v,
-            Gain::SwitchEpsF => p.switch.eps_f = v,
-            Gain::SwitchEpsD => p.switch.eps_d = v,
-            Gain::KObserver => p.observer.gain = v,
-        }
-    }
+    m.tune("follow_path", &v.to_string(), |p| p.follow_path = v)
 }
 
-/// What a value reference means (one entry per table row).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Slot {
-    Time,
-    Tasks,
-    Preset,
-    InertiaSet,
-    Tool,
-    IdentifiedModel,
-    NPaths,
-    TauExtFeedback,
-    TorqueSaturation,
-    Gain(Gain),
-    Q(usize),
-    Dq(usize),
-    TauExtIn(usize),
-    Mode,
-    FollowPath,
-    Tau(usize),
-    ActivePath,
-    ActiveOrientation,
-    Mu(usize),
-    Belief(usize),
-    InTransition,
-    TransitionProgress,
-    FEst(usize),
-    FEstValid,
-    NuT,
-    NuR,
-    TcpPos(usize),
-    TcpQuat(usize),
-    TransversalError,
-    RotationError,
-    Manipulability,
-}
-
-fn table() -> (VariableTable, Vec<Slot>) {
+fn table() -> Rows<ControllerFmu> {
     let d = Params::default();
-    let mut b = SlotTable::new();
+    let mut b = Rows::new("pathsnap_controller");
     b.add(
         Variable::real("time")
             .independent()
             .unit("s")
             .description("Simulation time"),
-        Slot::Time,
+        A::Independent,
     );
 
     // Fixed parameters.
@@ -344,7 +196,10 @@ fn table() -> (VariableTable, Vec<Slot>) {
              if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
              hole1..hole3); at most {MAX_PATHS} paths"
             )),
-        Slot::Tasks,
+        A::string_set(
+            |m, _| Ok(m.params.tasks.clone()),
+            |m, _, v| m.fixed(|p| p.tasks = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("preset")
@@ -354,19 +209,28 @@ fn table() -> (VariableTable, Vec<Slot>) {
              ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running is \
              applied with the mode and gains set at the same communication point, as one bumpless change",
             ),
-        Slot::Preset,
+        A::string_set(
+            |m, _| Ok(m.params.preset.clone()),
+            |m, _, v| m.tune("preset", v, |p| p.preset = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("inertia_set")
             .fixed_parameter(d.inertia_set.as_str())
             .description("Link inertias of the controller's own model: lbrstack_cad or drake_menagerie"),
-        Slot::InertiaSet,
+        A::string_set(
+            |m, _| Ok(m.params.inertia_set.clone()),
+            |m, _, v| m.fixed(|p| p.inertia_set = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("tool")
             .fixed_parameter(d.tool.as_str())
             .description("Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)"),
-        Slot::Tool,
+        A::string_set(
+            |m, _| Ok(m.params.tool.clone()),
+            |m, _, v| m.fixed(|p| p.tool = v.to_string()),
+        ),
     );
     b.add(
         Variable::string("identified_model")
@@ -377,14 +241,17 @@ fn table() -> (VariableTable, Vec<Slot>) {
                  (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
                  model",
             ),
-        Slot::IdentifiedModel,
+        A::string_set(
+            |m, _| Ok(m.params.identified_model.clone()),
+            |m, _, v| m.fixed(|p| p.identified_model = v.to_string()),
+        ),
     );
     b.add(
         Variable::integer("n_paths")
             .calculated_parameter()
             .initial_depends_on(["tasks"])
             .description("Number of task paths (the used entries of mu[..] and belief[..])"),
-        Slot::NPaths,
+        A::integer(|m, _| Ok(i32::try_from(m.sim()?.ctrl.paths().len()).unwrap_or(i32::MAX))),
     );
 
     // Tunable parameters.
@@ -392,35 +259,69 @@ fn table() -> (VariableTable, Vec<Slot>) {
         Variable::boolean("tau_ext_feedback")
             .tunable_parameter(d.tau_ext_feedback)
             .description("Feed the measured external torque back ((3.32), (3.38)); the thesis ran without"),
-        Slot::TauExtFeedback,
+        A::boolean_set(
+            |m, _| Ok(m.params.tau_ext_feedback),
+            |m, _, v| m.tune("tau_ext_feedback", &v.to_string(), |p| p.tau_ext_feedback = v),
+        ),
     );
     b.add(
         Variable::boolean("torque_saturation")
             .tunable_parameter(d.torque_saturation)
             .description("Saturate the commanded torques at the iiwa's torque limits"),
-        Slot::TorqueSaturation,
+        A::boolean_set(
+            |m, _| Ok(m.params.torque_saturation),
+            |m, _, v| m.tune("torque_saturation", &v.to_string(), |p| p.torque_saturation = v),
+        ),
     );
-    for g in GAINS {
-        b.add(
-            Variable::real(g.name())
-                .tunable_parameter(d.gains[g.index()])
-                .unit(g.unit())
-                .description(format!("{}; negative = the preset's value", g.meaning())),
-            Slot::Gain(g),
+    for (k, g) in GAINS.iter().enumerate() {
+        b.add_at(
+            Variable::real(g.name)
+                .tunable_parameter(d.gains[k])
+                .unit(g.unit)
+                .description(format!("{}; negative = the preset's value", g.meaning)),
+            k,
+            A::real_set(
+                |m, k| Ok(m.params.gains[k]),
+                |m, k, v| m.tune(GAINS[k].name, &v.to_string(), |p| p.gains[k] = v),
+            ),
         );
     }
 
     // Inputs.
-    b.array(Variable::real("q").input(0.0).unit("rad"), N, Slot::Q, |i, v| {
-        v.description(format!("Measured position of joint {}", i + 1))
-    });
-    b.array(Variable::real("dq").input(0.0).unit("rad/s"), N, Slot::Dq, |i, v| {
-        v.description(format!("Measured velocity of joint {}", i + 1))
-    });
+    b.array(
+        Variable::real("q").input(0.0).unit("rad"),
+        N,
+        A::real_set(
+            |m, i| Ok(m.q[i]),
+            |m, i, v| {
+                m.q[i] = v;
+                Ok(())
+            },
+        ),
+        |i, v| v.description(format!("Measured position of joint {}", i + 1)),
+    );
+    b.array(
+        Variable::real("dq").input(0.0).unit("rad/s"),
+        N,
+        A::real_set(
+            |m, i| Ok(m.dq[i]),
+            |m, i, v| {
+                m.dq[i] = v;
+                Ok(())
+            },
+        ),
+        |i, v| v.description(format!("Measured velocity of joint {}", i + 1)),
+    );
     b.array(
         Variable::real("tau_ext").input(0.0).unit("N.m"),
         N,
-        Slot::TauExtIn,
+        A::real_set(
+            |m, i| Ok(m.tau_ext[i]),
+            |m, i, v| {
+                m.tau_ext[i] = v;
+                Ok(())
+            },
+        ),
         |i, v| {
             v.description(format!(
                 "Measured external torque of joint {} (used with tau_ext_feedback)",
@@ -437,7 +338,10 @@ fn table() -> (VariableTable, Vec<Slot>) {
                 "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
                  path follow_path (validated when set, acts from the next tick)",
             ),
-        Slot::Mode,
+        A::integer_set(
+            |m, _| Ok(m.params.mode),
+            |m, _, v| m.tune("mode", &v.to_string(), |p| p.mode = v),
+        ),
     );
     b.add(
         Variable::integer("follow_path")
@@ -445,7 +349,7 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .min(1)
             .max(MAX_PATHS as i32)
             .description("The path (1-based) of mode 4"),
-        Slot::FollowPath,
+        A::integer_set(|m, _| Ok(m.params.follow_path), set_follow_path),
     );
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
@@ -456,9 +360,12 @@ fn table() -> (VariableTable, Vec<Slot>) {
             .depends_on_none()
             .initial_depends_on(Vec::<String>::new())
     };
-    b.array(out("tau").unit("N.m"), N, Slot::Tau, |i, v| {
-        v.description(format!("Commanded torque of joint {}", i + 1))
-    });
+    b.array(
+        out("tau").unit("N.m"),
+        N,
+        A::real(|m, i| Ok(m.outputs()?.tau[i])),
+        |i, v| v.description(format!("Commanded torque of joint {}", i + 1)),
+    );
     let int_out = |name: &str| {
         Variable::integer(name)
             .output()
@@ -470,25 +377,35 @@ fn table() -> (VariableTable, Vec<Slot>) {
             "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
              followed (0 during a transition), path following its path",
         ),
-        Slot::ActivePath,
+        A::integer(|m, _| Ok(m.outputs()?.active_path)),
     );
     b.add(
         int_out("active_orientation")
             .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
-        Slot::ActiveOrientation,
+        A::integer(|m, _| Ok(m.outputs()?.active_orientation)),
     );
-    b.array(out("mu").unit("1"), MAX_PATHS, Slot::Mu, |i, v| {
-        v.description(format!(
-            "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
-            i + 1
-        ))
-    });
-    b.array(out("belief").unit("1"), MAX_PATHS, Slot::Belief, |i, v| {
-        v.description(format!(
-            "Path Switch belief of path {} (0 in other modes and if unused)",
-            i + 1
-        ))
-    });
+    b.array(
+        out("mu").unit("1"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs()?.mu[i])),
+        |i, v| {
+            v.description(format!(
+                "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
+                i + 1
+            ))
+        },
+    );
+    b.array(
+        out("belief").unit("1"),
+        MAX_PATHS,
+        A::real(|m, i| Ok(m.outputs()?.belief[i])),
+        |i, v| {
+            v.description(format!(
+                "Path Switch belief of path {} (0 in other modes and if unused)",
+                i + 1
+            ))
+        },
+    );
     let bool_out = |name: &str| {
         Variable::boolean(name)
             .output()
@@ -498,15 +415,15 @@ fn table() -> (VariableTable, Vec<Slot>) {
     };
     b.add(
         bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        Slot::InTransition,
+        A::boolean(|m, _| Ok(m.outputs()?.in_transition)),
     );
     b.add(
         out("transition_progress")
             .unit("1")
             .description("Path Switch: progress of the running transition in [0, 1] (0 when none)"),
-        Slot::TransitionProgress,
+        A::real(|m, _| Ok(m.outputs()?.transition_progress)),
     );
-    b.array(out("f_est"), 6, Slot::FEst, |i, v| {
+    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs()?.f_est[i])), |i, v| {
         let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
         v.unit(unit).description(format!(
             "Momentum-observer estimate of the external TCP wrench, {what} {} in the base frame",
@@ -515,57 +432,61 @@ fn table() -> (VariableTable, Vec<Slot>) {
     });
     b.add(
         bool_out("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
-        Slot::FEstValid,
+        A::boolean(|m, _| Ok(m.outputs()?.f_est_valid)),
     );
     b.add(
         out("nu_t")
             .unit("1")
             .description("Translational damping weight nu_t (4.10)"),
-        Slot::NuT,
+        A::real(|m, _| Ok(m.outputs()?.nu_t)),
     );
     b.add(
         out("nu_r")
             .unit("1")
             .description("Rotational damping weight nu_r (4.10)"),
-        Slot::NuR,
+        A::real(|m, _| Ok(m.outputs()?.nu_r)),
     );
-    b.array(out("tcp_pos").unit("m"), 3, Slot::TcpPos, |i, v| {
-        v.description(format!(
-            "TCP position {} in the base frame (controller's model at the input q)",
-            XYZ[i]
-        ))
-    });
-    b.array(out("tcp_quat").unit("1"), 4, Slot::TcpQuat, |i, v| {
-        v.description(format!(
-            "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
-            WXYZ[i]
-        ))
-    });
+    b.array(
+        out("tcp_pos").unit("m"),
+        3,
+        A::real(|m, i| Ok(m.outputs()?.tcp_pos[i])),
+        |i, v| {
+            v.description(format!(
+                "TCP position {} in the base frame (controller's model at the input q)",
+                XYZ[i]
+            ))
+        },
+    );
+    b.array(
+        out("tcp_quat").unit("1"),
+        4,
+        A::real(|m, i| Ok(m.outputs()?.tcp_quat[i])),
+        |i, v| {
+            v.description(format!(
+                "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
+                WXYZ[i]
+            ))
+        },
+    );
     b.add(
         out("transversal_error")
             .unit("m")
             .description("Transversal distance of the TCP from the active path (0 when none)"),
-        Slot::TransversalError,
+        A::real(|m, _| Ok(m.outputs()?.transversal_error)),
     );
     b.add(
         out("rotation_error")
             .unit("1")
             .description("Rotation error ||eps|| to the active path's orientation (0 when none)"),
-        Slot::RotationError,
+        A::real(|m, _| Ok(m.outputs()?.rotation_error)),
     );
     b.add(
         out("manipulability")
             .unit("1")
             .description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
-        Slot::Manipulability,
+        A::real(|m, _| Ok(m.outputs()?.manipulability)),
     );
-    b.finish()
-}
-
-/// The slot of every value reference, built once.
-fn slots() -> &'static [Slot] {
-    static SLOTS: std::sync::OnceLock<Vec<Slot>> = std::sync::OnceLock::new();
-    SLOTS.get_or_init(|| table().1)
+    b
 }
 
 /// The raw parameter values and inputs (validated when the controller is built).
@@ -609,8 +530,7 @@ impl Params {
     /// The preset's parameters with the overrides of the tunable parameters.
     fn effective(&self, base: &ControllerParams) -> ControllerParams {
         let mut p = *base;
-        for g in GAINS {
-            let v = self.gains[g.index()];
+        for (g, &v) in GAINS.iter().zip(&self.gains) {
             if v >= 0.0 {
                 g.set(&mut p, v);
             }
@@ -623,10 +543,9 @@ impl Params {
     /// "preset 'snap_in', k_t = 5000": what the parameters came from, for messages.
     fn describe(&self) -> String {
         let mut s = format!("preset '{}'", self.preset);
-        for g in GAINS {
-            let v = self.gains[g.index()];
+        for (g, &v) in GAINS.iter().zip(&self.gains) {
             if v >= 0.0 {
-                s.push_str(&format!(", {} = {v}", g.name()));
+                s.push_str(&format!(", {} = {v}", g.name));
             }
         }
         s
@@ -660,18 +579,12 @@ impl Params {
             tool: r.string()?,
             tau_ext_feedback: r.bool()?,
             torque_saturation: r.bool()?,
-            gains: fixed(r, "gains")?,
+            gains: r.f64_array("gains")?,
             mode: r.i32()?,
             follow_path: r.i32()?,
             identified_model: if version >= 2 { r.string()? } else { String::new() },
         })
     }
-}
-
-fn fixed<const M: usize>(r: &mut StateReader<'_>, what: &str) -> Result<[f64; M], FmuError> {
-    let v = r.f64s()?;
-    <[f64; M]>::try_from(v.as_slice())
-        .map_err(|_| FmuError::new(format!("FMU state: {what} has {} entries, expected {M}", v.len())))
 }
 
 /// A file named by a String parameter: absolute, or relative to the resources directory.
@@ -990,32 +903,6 @@ pub fn default_controller(preset: &str, mode: Mode) -> Result<Controller<N>, Fmu
     Ok(Sim::build(&params, None)?.ctrl)
 }
 
-/// Where the instance is in its life cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    Instantiated,
-    Initializing,
-    Running,
-}
-
-impl Phase {
-    fn code(self) -> u8 {
-        match self {
-            Phase::Instantiated => 0,
-            Phase::Initializing => 1,
-            Phase::Running => 2,
-        }
-    }
-    fn from_code(c: u8) -> Result<Phase, FmuError> {
-        match c {
-            0 => Ok(Phase::Instantiated),
-            1 => Ok(Phase::Initializing),
-            2 => Ok(Phase::Running),
-            _ => Err(FmuError::new(format!("FMU state: invalid phase code {c}"))),
-        }
-    }
-}
-
 /// The controller part of the FMU state payload (CBOR).
 #[derive(Serialize, Deserialize)]
 struct SimPayload {
@@ -1037,12 +924,9 @@ pub struct ControllerFmu {
     q: [f64; N],
     dq: [f64; N],
     tau_ext: [f64; N],
-    phase: Phase,
     start_time: f64,
     resources: Option<PathBuf>,
-    sim: Option<Sim>,
-    /// Why the controller could not be built from the current parameters (initialization mode).
-    invalid: Option<String>,
+    life: Built<Sim>,
     /// The parameters the running controller was last configured with; `params` may hold
     /// changes set since, applied together at the next tick.
     applied: Params,
@@ -1051,48 +935,20 @@ pub struct ControllerFmu {
     logger: Logger,
 }
 
-fn not_settable(vr: ValueRef) -> FmuError {
-    FmuError::new(format!("pathsnap_controller: value reference {vr} is not settable"))
-}
-
 impl ControllerFmu {
-    fn slot(vr: ValueRef) -> Result<Slot, FmuError> {
-        usize::try_from(vr)
-            .ok()
-            .and_then(|i| slots().get(i).copied())
-            .ok_or_else(|| FmuError::new(format!("pathsnap_controller: no variable {vr}")))
-    }
-
-    fn rebuild(&mut self) -> Result<(), FmuError> {
-        match Sim::build(&self.params, self.resources.as_deref()) {
-            Ok(sim) => {
-                self.sim = Some(sim);
-                self.invalid = None;
-                Ok(())
-            }
-            Err(e) => {
-                self.sim = None;
-                self.invalid = Some(e.message().to_string());
-                Err(e)
-            }
-        }
+    fn build(&self) -> Result<Sim, FmuError> {
+        Sim::build(&self.params, self.resources.as_deref())
     }
 
     /// In initialization mode the controller follows the parameters (an invalid value is
     /// reported by fmi2ExitInitializationMode); before it nothing is built.
     fn parameter_changed(&mut self) {
-        if self.phase == Phase::Initializing {
-            let _ = self.rebuild();
-        }
+        self.life
+            .parameter_changed(|| Sim::build(&self.params, self.resources.as_deref()));
     }
 
     fn sim(&self) -> Result<&Sim, FmuError> {
-        self.sim.as_ref().ok_or_else(|| {
-            FmuError::new(match &self.invalid {
-                Some(why) => format!("outputs unavailable: {why}"),
-                None => "outputs unavailable before initialization".to_string(),
-            })
-        })
+        self.life.get()
     }
 
     fn outputs(&self) -> Result<ControllerOutputs, FmuError> {
@@ -1107,7 +963,7 @@ impl ControllerFmu {
     /// is validated (a mode and a preset set in either order, say). Before running, the
     /// controller follows the parameters.
     fn stage(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
-        if self.phase != Phase::Running || self.sim.is_none() {
+        if self.life.phase() != Phase::Running || self.life.as_ref().is_none() {
             self.parameter_changed();
             return Ok(());
         }
@@ -1145,7 +1001,7 @@ impl ControllerFmu {
         if !std::mem::take(&mut self.pending) {
             return Ok(());
         }
-        let Some(sim) = self.sim.as_mut() else { return Ok(()) };
+        let Some(sim) = self.life.as_mut() else { return Ok(()) };
         let result = (|| -> Result<Mode, FmuError> {
             let base = if self.params.preset != self.applied.preset {
                 load_preset(&self.params.preset, self.resources.as_deref())?
@@ -1188,18 +1044,23 @@ impl ControllerFmu {
         }
     }
 
-    /// A tunable parameter changed (see [`ControllerFmu::stage`]).
-    fn tunable_changed(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
+    /// Changes a tunable parameter or a mode input `name` (shown as `shown` in messages) and
+    /// stages the change (see [`ControllerFmu::stage`]).
+    fn tune(&mut self, name: &str, shown: &str, change: impl FnOnce(&mut Params)) -> Result<(), FmuError> {
+        let old = self.params.clone();
+        change(&mut self.params);
         self.stage(name, shown, old)
     }
 
-    /// `mode`/`follow_path` changed (see [`ControllerFmu::stage`]).
-    fn mode_changed(&mut self, name: &str, value: i32, old: Params) -> Result<(), FmuError> {
-        self.stage(name, &value.to_string(), old)
+    /// Changes a fixed parameter; in initialization mode the controller follows.
+    fn fixed(&mut self, change: impl FnOnce(&mut Params)) -> Result<(), FmuError> {
+        change(&mut self.params);
+        self.parameter_changed();
+        Ok(())
     }
 
     fn log_switch_events(&mut self, t: f64) {
-        let Some(sim) = self.sim.as_mut() else { return };
+        let Some(sim) = self.life.as_mut() else { return };
         let s = sim.ctrl.signals();
         if s.event_count == sim.events_logged {
             return;
@@ -1268,8 +1129,10 @@ fn extra_units() -> [UnitDefinition; 2] {
 impl FmuModel for ControllerFmu {
     const MODEL_IDENTIFIER: &'static str = "pathsnap_controller";
 
+    pathsnap_fmu::table_accessors!(rows());
+
     fn model_info() -> ModelInfo {
-        let mut info = ModelInfo::new("pathsnap iiwa 14 controller", TICK, table().0)
+        let mut info = ModelInfo::new("pathsnap iiwa 14 controller", TICK, rows().table().clone())
             .with_description(
                 "Path-following impedance control with gravity compensation, Path Snap-In, Orientation Snap and \
                  Path Switch for the KUKA LBR iiwa 14 (pathsnap-control): measured joint state in, joint torques \
@@ -1294,145 +1157,13 @@ impl FmuModel for ControllerFmu {
             q: [0.0; N],
             dq: [0.0; N],
             tau_ext: [0.0; N],
-            phase: Phase::Instantiated,
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
-            sim: None,
-            invalid: None,
+            life: Built::new(),
             applied: Params::default(),
             pending: false,
             logger: ctx.logger.clone(),
         })
-    }
-
-    fn get_real(&self, vr: ValueRef) -> Result<f64, FmuError> {
-        let slot = Self::slot(vr)?;
-        Ok(match slot {
-            Slot::Gain(g) => self.params.gains[g.index()],
-            Slot::Q(i) => self.q[i],
-            Slot::Dq(i) => self.dq[i],
-            Slot::TauExtIn(i) => self.tau_ext[i],
-            _ => {
-                let o = self.outputs()?;
-                match slot {
-                    Slot::Tau(i) => o.tau[i],
-                    Slot::Mu(i) => o.mu[i],
-                    Slot::Belief(i) => o.belief[i],
-                    Slot::TransitionProgress => o.transition_progress,
-                    Slot::FEst(i) => o.f_est[i],
-                    Slot::NuT => o.nu_t,
-                    Slot::NuR => o.nu_r,
-                    Slot::TcpPos(i) => o.tcp_pos[i],
-                    Slot::TcpQuat(i) => o.tcp_quat[i],
-                    Slot::TransversalError => o.transversal_error,
-                    Slot::RotationError => o.rotation_error,
-                    Slot::Manipulability => o.manipulability,
-                    s => return Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a Real"))),
-                }
-            }
-        })
-    }
-
-    fn set_real(&mut self, vr: ValueRef, value: f64) -> Result<(), FmuError> {
-        match Self::slot(vr)? {
-            Slot::Q(i) => self.q[i] = value,
-            Slot::Dq(i) => self.dq[i] = value,
-            Slot::TauExtIn(i) => self.tau_ext[i] = value,
-            Slot::Gain(g) => {
-                let old = self.params.clone();
-                self.params.gains[g.index()] = value;
-                return self.tunable_changed(g.name(), &value.to_string(), old);
-            }
-            _ => return Err(not_settable(vr)),
-        }
-        Ok(())
-    }
-
-    fn get_integer(&self, vr: ValueRef) -> Result<i32, FmuError> {
-        match Self::slot(vr)? {
-            Slot::Mode => Ok(self.params.mode),
-            Slot::FollowPath => Ok(self.params.follow_path),
-            Slot::NPaths => Ok(i32::try_from(self.sim()?.ctrl.paths().len()).unwrap_or(i32::MAX)),
-            Slot::ActivePath => Ok(self.outputs()?.active_path),
-            Slot::ActiveOrientation => Ok(self.outputs()?.active_orientation),
-            s => Err(FmuError::new(format!("pathsnap_controller: {s:?} is not an Integer"))),
-        }
-    }
-
-    fn set_integer(&mut self, vr: ValueRef, value: i32) -> Result<(), FmuError> {
-        let old = self.params.clone();
-        let name = match Self::slot(vr)? {
-            Slot::Mode => {
-                self.params.mode = value;
-                "mode"
-            }
-            Slot::FollowPath => {
-                self.params.follow_path = value;
-                if self.params.mode != 4 {
-                    self.parameter_changed();
-                    return Ok(());
-                }
-                "follow_path"
-            }
-            _ => return Err(not_settable(vr)),
-        };
-        self.mode_changed(name, value, old)
-    }
-
-    fn get_boolean(&self, vr: ValueRef) -> Result<bool, FmuError> {
-        match Self::slot(vr)? {
-            Slot::TauExtFeedback => Ok(self.params.tau_ext_feedback),
-            Slot::TorqueSaturation => Ok(self.params.torque_saturation),
-            Slot::InTransition => Ok(self.outputs()?.in_transition),
-            Slot::FEstValid => Ok(self.outputs()?.f_est_valid),
-            s => Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a Boolean"))),
-        }
-    }
-
-    fn set_boolean(&mut self, vr: ValueRef, value: bool) -> Result<(), FmuError> {
-        let old = self.params.clone();
-        let name = match Self::slot(vr)? {
-            Slot::TauExtFeedback => {
-                self.params.tau_ext_feedback = value;
-                "tau_ext_feedback"
-            }
-            Slot::TorqueSaturation => {
-                self.params.torque_saturation = value;
-                "torque_saturation"
-            }
-            _ => return Err(not_settable(vr)),
-        };
-        self.tunable_changed(name, &value.to_string(), old)
-    }
-
-    fn get_string(&self, vr: ValueRef) -> Result<String, FmuError> {
-        let p = &self.params;
-        Ok(match Self::slot(vr)? {
-            Slot::Tasks => p.tasks.clone(),
-            Slot::Preset => p.preset.clone(),
-            Slot::InertiaSet => p.inertia_set.clone(),
-            Slot::Tool => p.tool.clone(),
-            Slot::IdentifiedModel => p.identified_model.clone(),
-            s => return Err(FmuError::new(format!("pathsnap_controller: {s:?} is not a String"))),
-        })
-    }
-
-    fn set_string(&mut self, vr: ValueRef, value: &str) -> Result<(), FmuError> {
-        if let Slot::Preset = Self::slot(vr)? {
-            let old = self.params.clone();
-            self.params.preset = value.to_string();
-            return self.stage("preset", value, old);
-        }
-        let p = &mut self.params;
-        match Self::slot(vr)? {
-            Slot::Tasks => p.tasks = value.to_string(),
-            Slot::InertiaSet => p.inertia_set = value.to_string(),
-            Slot::Tool => p.tool = value.to_string(),
-            Slot::IdentifiedModel => p.identified_model = value.to_string(),
-            _ => return Err(not_settable(vr)),
-        }
-        self.parameter_changed();
-        Ok(())
     }
 
     fn setup_experiment(&mut self, experiment: &Experiment) -> Result<(), FmuError> {
@@ -1441,24 +1172,20 @@ impl FmuModel for ControllerFmu {
     }
 
     fn enter_initialization_mode(&mut self) -> Result<(), FmuError> {
-        self.phase = Phase::Initializing;
-        if let Err(e) = self.rebuild() {
-            self.logger.warning(&format!(
-                "{e}; set a valid value before fmi2ExitInitializationMode (outputs are unavailable until then)"
-            ));
-        }
+        let sim = self.build();
+        self.life.enter_initialization(&self.logger, sim);
         Ok(())
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
-        self.rebuild()?;
-        self.phase = Phase::Running;
+        let sim = self.build();
+        self.life.exit_initialization(sim)?;
         self.applied = self.params.clone();
         self.pending = false;
-        if let Some(sim) = &self.sim {
+        if let Some(sim) = self.life.as_ref() {
             let names: Vec<&str> = sim.ctrl.paths().iter().map(|p| p.name()).collect();
             let p = sim.ctrl.params();
-            let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name(), g.get(p))).collect();
+            let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
             self.logger.info(
                 pathsnap_fmu::logger::LOG_EVENTS,
                 &format!(
@@ -1485,11 +1212,11 @@ impl FmuModel for ControllerFmu {
     }
 
     fn tick(&mut self, tick: &Tick) -> Result<(), StepError> {
-        if self.sim.is_none() {
+        if self.life.as_ref().is_none() {
             return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
         }
         self.apply_staged()?;
-        let Some(sim) = self.sim.as_mut() else {
+        let Some(sim) = self.life.as_mut() else {
             return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
         };
         let input = ControllerInput {
@@ -1518,9 +1245,9 @@ impl FmuModel for ControllerFmu {
         w.f64s(&self.q)
             .f64s(&self.dq)
             .f64s(&self.tau_ext)
-            .u8(self.phase.code())
+            .u8(self.life.phase().code())
             .f64(self.start_time);
-        match &self.sim {
+        match self.life.as_ref() {
             None => {
                 w.bool(false);
             }
@@ -1553,9 +1280,9 @@ impl FmuModel for ControllerFmu {
             )));
         }
         let params = Params::read(&mut r, version)?;
-        let q = fixed::<N>(&mut r, "q")?;
-        let dq = fixed::<N>(&mut r, "dq")?;
-        let tau_ext = fixed::<N>(&mut r, "tau_ext")?;
+        let q = r.f64_array::<N>("q")?;
+        let dq = r.f64_array::<N>("dq")?;
+        let tau_ext = r.f64_array::<N>("tau_ext")?;
         let phase = Phase::from_code(r.u8()?)?;
         let start_time = r.f64()?;
         let sim = if r.bool()? {
@@ -1583,23 +1310,20 @@ impl FmuModel for ControllerFmu {
             r.finish()?;
             None
         };
-        let invalid = match (&sim, phase) {
-            (None, Phase::Initializing) => Sim::build(&params, self.resources.as_deref())
+        let life = Built::restored(phase, sim, || {
+            Sim::build(&params, self.resources.as_deref())
                 .err()
-                .map(|e| e.message().to_string()),
-            _ => None,
-        };
+                .map(|e| e.message().to_string())
+        });
         let params_applied = params.clone();
         *self = ControllerFmu {
             params,
             q,
             dq,
             tau_ext,
-            phase,
             start_time,
             resources: self.resources.clone(),
-            sim,
-            invalid,
+            life,
             applied: params_applied,
             pending: false,
             logger: self.logger.clone(),
