@@ -201,7 +201,7 @@ pub fn gain(name: &str) -> Option<&'static Gain> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Preset;
+    use crate::presets::Preset;
 
     /// The value at a dotted path with `[i]` entries, read from the serde JSON of `p`: the
     /// addressing `--set` uses, independent of the table's field accessors.
