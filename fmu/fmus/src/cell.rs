@@ -89,7 +89,7 @@ use crate::slots::{WXYZ, XYZ};
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
-/// The default experiment's stop time [s]: just inside [`DEFAULT_SCENARIO`], which ends at
+/// The default experiment's stop time \[s\]: just inside [`DEFAULT_SCENARIO`], which ends at
 /// 61.08 s (after the third hole's retract), so that a default run ends with `fmi2OK`: a step
 /// past the scenario's end is `fmi2Discard`, which FMU checkers count as an error, and a stop
 /// time on the last step itself would depend on how a master accumulates its time. Run to
@@ -178,7 +178,9 @@ pub fn parse_set(value: &str) -> Result<Vec<Override>, String> {
 /// A message for the FMU's log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogLine {
+    /// The FMI log category the message goes to.
     pub level: EventLevel,
+    /// The message.
     pub text: String,
 }
 
@@ -195,26 +197,45 @@ impl LogLine {
 /// Every output of the cell FMU at one communication point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellOutputs {
-    /// Cell time [s] (0 at the start of the scenario).
+    /// Cell time \[s\] (0 at the start of the scenario).
     pub t: f64,
+    /// TCP position \[m\] (base frame).
     pub tcp_pos: [f64; 3],
+    /// TCP orientation (w, x, y, z), w >= 0.
     pub tcp_quat: [f64; 4],
+    /// Joint positions \[rad\] (the plant's measurement).
     pub q: [f64; 7],
+    /// The controller's mode code (the `mode` codes of the controller FMU).
     pub mode: i32,
+    /// The active path, 1-based, 0 = none.
     pub active_path: i32,
+    /// Number of paths of the scenario.
     pub n_paths: i32,
+    /// Each path's Snap-In weight `mu_i` (4.11) (entries beyond `n_paths` are 0).
     pub mu: [f64; MAX_PATHS],
+    /// Each path's Path Switch belief (4.35).
     pub belief: [f64; MAX_PATHS],
+    /// Each path's distance `d_t` from the TCP \[m\].
     pub distance: [f64; MAX_PATHS],
+    /// Each path's weighted transversal spring force `mu_t |K_t e_t|` \[N\] (Snap-In; 0 otherwise).
     pub attraction: [f64; MAX_PATHS],
+    /// A Path Switch transition is running.
     pub in_transition: bool,
+    /// The operator's wrench on the TCP `[force; torque]` [N, Nm] (base frame).
     pub f_operator: [f64; 6],
+    /// The drill's wrench on the TCP `[force; torque]` [N, Nm] (base frame).
     pub f_drill: [f64; 6],
+    /// The controller's estimate of the external TCP wrench [N, Nm].
     pub f_est: [f64; 6],
+    /// Holes drilled through so far.
     pub holes_drilled: i32,
+    /// Completed Path Switches so far.
     pub switch_count: i32,
+    /// Snap-Ins (a weight above 0.95) so far.
     pub snap_count: i32,
+    /// The scenario's expectations that failed so far.
     pub expectations_failed: i32,
+    /// The scenario's script has ended.
     pub scenario_done: bool,
 }
 
@@ -345,6 +366,7 @@ impl CellOutputs {
 pub struct Observation {
     /// The outputs at `t = 0` (on the first step only).
     pub start: Option<CellOutputs>,
+    /// The outputs after the step.
     pub outputs: CellOutputs,
     /// The cell's events since the previous step.
     pub events: Vec<LogLine>,
@@ -423,7 +445,9 @@ pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Resu
 /// finished with [`CellOutputs::finish`] if the script ended by itself.
 #[derive(Debug)]
 pub struct NativeRun {
+    /// The outputs at `t = 0` and after every step.
     pub rows: Vec<CellOutputs>,
+    /// The run's report (summary, events, why it stopped).
     pub report: RunReport,
 }
 

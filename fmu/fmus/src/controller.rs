@@ -790,22 +790,37 @@ impl Sim {
 /// signals of the last step and the mode that step ran in (`None`: no step yet).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerOutputs {
+    /// Joint torque command \[Nm\].
     pub tau: [f64; N],
     /// 1-based, 0 = none.
     pub active_path: i32,
+    /// Orientation Snap: the grid orientation with weight above 0.5, 1-based, 0 = none.
     pub active_orientation: i32,
+    /// Each path's Snap-In weight `mu_i` (4.11).
     pub mu: [f64; MAX_PATHS],
+    /// Each path's Path Switch belief (4.35).
     pub belief: [f64; MAX_PATHS],
+    /// A transition is running.
     pub in_transition: bool,
+    /// Its progress in [0, 1].
     pub transition_progress: f64,
+    /// The estimated external TCP wrench `[force; torque]` [N, Nm] (4.27).
     pub f_est: [f64; 6],
+    /// The force estimate passed the belief system's threshold.
     pub f_est_valid: bool,
+    /// Translational damping weight `nu_t` (4.10).
     pub nu_t: f64,
+    /// Rotational damping weight `nu_r` (4.10).
     pub nu_r: f64,
+    /// TCP position \[m\] (the controller's model, base frame).
     pub tcp_pos: [f64; 3],
+    /// TCP orientation (w, x, y, z), w >= 0.
     pub tcp_quat: [f64; 4],
+    /// Transversal distance from the active path \[m\] (0 when none).
     pub transversal_error: f64,
+    /// Rotation error `||eps||` from the active path (0 when none).
     pub rotation_error: f64,
+    /// Manipulability `sqrt(det(J J^T))` of the TCP Jacobian.
     pub manipulability: f64,
 }
 

@@ -83,7 +83,7 @@ pub struct CosimSetup {
     /// The controller FMU's `preset`; empty = the thesis's preset for the mode
     /// ([`thesis_preset`]).
     pub preset: String,
-    /// The plant's `q0` [rad] (at rest).
+    /// The plant's `q0` \[rad\] (at rest).
     pub q0: [f64; 7],
 }
 
@@ -113,7 +113,9 @@ impl CosimSetup {
 /// The native closed loop.
 #[derive(Debug, Clone)]
 pub struct NativeCosim {
+    /// The plant, as the plant FMU runs it.
     pub plant: Plant<7>,
+    /// The controller, as the controller FMU runs it.
     pub controller: Controller<7>,
     stepped: Option<Mode>,
     steps: u64,
@@ -140,7 +142,7 @@ impl NativeCosim {
         })
     }
 
-    /// Time of the current communication point [s].
+    /// Time of the current communication point \[s\].
     pub fn time(&self) -> f64 {
         self.steps as f64 * TICK
     }

@@ -33,6 +33,7 @@
 //! ([`locate_library`]), so binary and library always come from the same build. Each FMU
 //! contains a copy of the same library under its own model identifier
 //! (`binaries/linux64/pathsnap_plant.so`); [`write_fmus`] packs them all.
+#![deny(missing_docs)]
 
 use std::path::{Path, PathBuf};
 

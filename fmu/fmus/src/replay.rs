@@ -51,7 +51,7 @@ use crate::controller::{mode_code, MAX_PATHS, TICK};
 pub struct ReplaySetup {
     /// The scenario file the recording came from (for messages).
     pub scenario: String,
-    /// The plant FMU's `q0` [rad] (at rest).
+    /// The plant FMU's `q0` \[rad\] (at rest).
     pub q0: [f64; 7],
     /// The plant FMU's `inertia_set`.
     pub plant_inertia_set: String,
@@ -69,6 +69,7 @@ pub struct ReplaySetup {
     pub torque_saturation: bool,
     /// The controller FMU's `mode` and `follow_path` inputs of the first step.
     pub mode: i32,
+    /// The controller FMU's `follow_path` input during the step (1-based).
     pub follow_path: i32,
     /// Number of recorded steps.
     pub steps: usize,
@@ -81,19 +82,24 @@ pub struct RecordedStep {
     pub wrench: [f64; 6],
     /// The controller FMU's `mode` and `follow_path` inputs during the step.
     pub mode: i32,
+    /// The controller FMU's `follow_path` input of the first step.
     pub follow_path: i32,
-    /// The plant's TCP position [m] and quaternion (w, x, y, z) after the step.
+    /// The plant's TCP position \[m\] and quaternion (w, x, y, z) after the step.
     pub tcp_pos: [f64; 3],
+    /// The plant's TCP quaternion (w, x, y, z) after the step.
     pub tcp_quat: [f64; 4],
 }
 
 /// A recorded scenario run.
 #[derive(Debug, Clone)]
 pub struct Recording {
+    /// What the plant and controller FMUs are set up with.
     pub setup: ReplaySetup,
     /// The plant's TCP pose at `t = 0`.
     pub tcp0: ([f64; 3], [f64; 4]),
+    /// Every control step.
     pub steps: Vec<RecordedStep>,
+    /// The run's report.
     pub report: RunReport,
 }
 
@@ -250,7 +256,7 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, String
 }
 
 impl Recording {
-    /// Time at the start of step `k` [s] (the FMUs' communication points).
+    /// Time at the start of step `k` \[s\] (the FMUs' communication points).
     pub fn time(k: usize) -> f64 {
         k as f64 * TICK
     }

@@ -13,12 +13,12 @@ use pathsnap_control::{ControllerParams, PathSpec, Preset, TaskFile};
 /// One hole of the reference cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hole {
-    /// Hole position on the panel's front surface [m], base frame.
+    /// Hole position on the panel's front surface \[m\], base frame.
     pub position: [f64; 3],
-    /// Drill orientation `R = Rz(phi) Ry(theta) Rz(psi)`, `(phi, theta, psi)` [deg]; the drill
+    /// Drill orientation `R = Rz(phi) Ry(theta) Rz(psi)`, `(phi, theta, psi)` \[deg\]; the drill
     /// axis (into the panel) is the TCP's z axis.
     pub euler_zyz_deg: [f64; 3],
-    /// Joint angles 4 cm before the hole [deg] (rounded to 0.1 deg in the table).
+    /// Joint angles 4 cm before the hole \[deg\] (rounded to 0.1 deg in the table).
     pub joints_before_deg: [f64; 7],
 }
 
@@ -42,9 +42,9 @@ pub const CELL: [Hole; 3] = [
     },
 ];
 
-/// Where a drilling path starts before the hole, along the drill axis [m].
+/// Where a drilling path starts before the hole, along the drill axis \[m\].
 pub const APPROACH: f64 = 0.06;
-/// How far a drilling path goes past the panel's front surface [m].
+/// How far a drilling path goes past the panel's front surface \[m\].
 pub const DEPTH: f64 = 0.04;
 
 /// File name of the bundled tasks file in the FMU's resources.
