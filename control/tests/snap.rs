@@ -226,3 +226,44 @@ fn orientation_snap_pulls_the_tool_into_the_nearest_grid_orientation() {
     let (settled, moved, mu_r, d_r) = orientation_snap_run(true);
     assert!(settled < 5e-3 && moved > 0.05 && mu_r > 0.99 && d_r < 5e-3);
 }
+
+#[test]
+fn orientation_snap_reports_weights_that_follow_4_12() {
+    // Decoupled (4.12) over the grid: mu_r = sum of the grid weights, nu_r = nu(mu_r) and
+    // nu_t = nu(0) (no translational path), while the operator turns the tool through the
+    // nearest grid orientation's tube.
+    let mut l = Loop::new(q_start(), params(Preset::TeachIn, false), vec![], Mode::OrientationSnap);
+    let sp = l.ctrl.params().snap;
+    let (p, q) = l.tcp();
+    let nearest = l
+        .ctrl
+        .grid()
+        .iter()
+        .map(|g| g.start_orientation())
+        .min_by(|a, b| a.angle_to(&q).total_cmp(&b.angle_to(&q)))
+        .expect("grid");
+    let mut op = Operator::new();
+    op.move_to(&l, 2.0, p, nearest);
+    let (mut inside, mut worst) = (0, 0.0f64);
+    for _ in 0..2500 {
+        let w = op.wrench(&l);
+        l.step(w);
+        let s = l.ctrl.signals();
+        let sum: f64 = s.orientation_mu_r.iter().sum();
+        let errs = [
+            (s.mu_r - sum).abs(),
+            (s.nu_r - pathsnap_control::weights::damping_weight(sum, sp.c_dam_r)).abs(),
+            (s.nu_t - pathsnap_control::weights::damping_weight(0.0, sp.c_dam_t)).abs(),
+        ];
+        worst = worst.max(errs.iter().cloned().fold(0.0, f64::max));
+        assert!(
+            errs.iter().all(|e| *e < 1e-12),
+            "{errs:?} (sum of the grid weights {sum})"
+        );
+        if sum > 0.5 {
+            inside += 1;
+        }
+    }
+    println!("orientation snap weights vs (4.12): {worst:.1e}; {inside} steps with sum mu_r > 0.5");
+    assert!(inside > 100, "the run must enter the tube");
+}
