@@ -14,17 +14,7 @@ use serde::{Deserialize, Deserializer};
 
 use crate::PlotError;
 
-/// The recorded topics the plotter reads.
-pub(crate) mod topics {
-    pub const TCP: &str = "/robot/tcp";
-    pub const CONTROLLER: &str = "/controller/state";
-    pub const PATHS: &str = "/controller/paths";
-    pub const SWITCH: &str = "/controller/switch";
-    pub const ORIENTATION_SNAP: &str = "/controller/orientation_snap";
-    pub const WRENCHES: &str = "/wrenches";
-    pub const DRILL: &str = "/drill";
-    pub const SETUP: &str = "/setup";
-}
+use pathsnap_recorder::topics;
 
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 

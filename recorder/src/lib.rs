@@ -40,6 +40,7 @@ pub mod foxglove;
 mod options;
 mod recorder;
 mod time;
+pub mod topics;
 
 pub use error::{Error, Result};
 pub use options::{Compression, RecorderOptions, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, LIBRARY};

@@ -14,27 +14,8 @@ use pathsnap_plant::DrillPhase;
 use pathsnap_recorder::schemars::{self, JsonSchema};
 use serde::{Deserialize, Serialize};
 
-/// Topic names.
-pub mod topics {
-    pub const JOINTS: &str = "/robot/joints";
-    pub const TCP: &str = "/robot/tcp";
-    pub const CONTROLLER: &str = "/controller/state";
-    pub const PATHS: &str = "/controller/paths";
-    pub const SWITCH: &str = "/controller/switch";
-    pub const ORIENTATION_SNAP: &str = "/controller/orientation_snap";
-    pub const WRENCHES: &str = "/wrenches";
-    pub const OPERATOR: &str = "/operator";
-    pub const DRILL: &str = "/drill";
-    /// foxglove.FrameTransforms of the links and the TCP (every 10th step, 100 Hz).
-    pub const TF: &str = "/tf";
-    /// foxglove.SceneUpdate: the force arrows (every 20th step, 50 Hz).
-    pub const SCENE: &str = "/scene";
-    /// foxglove.SceneUpdate: the static scene (paths, panels, the robot's geometry locked to its
-    /// link frames), at t = 0 and again every second.
-    pub const SCENE_STATIC: &str = "/scene/static";
-    /// Static description of the run (once at t = 0): path names, panel poses, parameters.
-    pub const SETUP: &str = "/setup";
-}
+/// The topic names (one list for the recording and its readers).
+pub use pathsnap_recorder::topics;
 
 /// `/robot/joints`: the plant's joint state and torques.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
