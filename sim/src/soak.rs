@@ -127,16 +127,13 @@ pub const GAINS: [&str; 6] = [
     "observer.gain",
 ];
 
+/// The mode of [`MODES`]`[i]` ([`Mode::from_name`]; `path_following` on `path`, wrapped to
+/// the paths there are).
 fn mode_of(i: usize, path: usize, n_paths: usize) -> Mode {
-    match MODES[i % MODES.len()] {
-        "gravity_compensation" => Mode::GravityCompensation,
-        "snap_in" => Mode::SnapIn,
-        "orientation_snap" => Mode::OrientationSnap,
-        "path_switch" => Mode::PathSwitch,
-        _ => Mode::PathFollowing {
-            path: path % n_paths.max(1),
-        },
-    }
+    let name = MODES[i % MODES.len()];
+    let path = (name == "path_following").then_some(path % n_paths.max(1));
+    // Every name of MODES is a mode's name.
+    Mode::from_name(name, path).unwrap_or(Mode::GravityCompensation)
 }
 
 fn scaled(p: &ControllerParams, which: usize, scale: f64) -> ControllerParams {
