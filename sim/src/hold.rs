@@ -103,3 +103,37 @@ impl Override {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_minimum_jerk_move_is_smooth_and_its_rates_are_the_derivatives() {
+        let a = V7::from_fn(|i, _| 0.1 * i as f64 - 0.3);
+        let b = V7::from_fn(|i, _| 0.5 - 0.07 * i as f64);
+        let t_move = 2.0;
+        // Starts and ends at rest, exactly at the end points.
+        let (p0, v0, acc0) = min_jerk(&a, &b, t_move, 0.0);
+        assert_eq!((p0, v0, acc0), (a, V7::zeros(), V7::zeros()));
+        let (p1, v1, acc1) = min_jerk(&a, &b, t_move, t_move);
+        assert_eq!((p1, v1, acc1), (b, V7::zeros(), V7::zeros()));
+        // Central differences (step 1e-5 s: truncation ~1e-10, rounding ~1e-11).
+        let h = 1e-5;
+        for k in 1..20 {
+            let t = t_move * k as f64 / 20.0;
+            let (_, v, acc) = min_jerk(&a, &b, t_move, t);
+            let (pm, vm, _) = min_jerk(&a, &b, t_move, t - h);
+            let (pp, vp, _) = min_jerk(&a, &b, t_move, t + h);
+            assert!(((pp - pm) / (2.0 * h) - v).amax() < 1e-8, "velocity at {t}");
+            assert!(((vp - vm) / (2.0 * h) - acc).amax() < 1e-7, "acceleration at {t}");
+        }
+        // The peak speed, at mid-move, is 1.875 times the mean speed: what move_duration uses.
+        let (_, v_mid, _) = min_jerk(&a, &b, t_move, 0.5 * t_move);
+        let mean = (b - a) / t_move;
+        assert!((v_mid - mean * 1.875).amax() < 1e-12);
+        let d = move_duration(&a, &b, 0.1);
+        let (_, v_peak, _) = min_jerk(&a, &b, d, 0.5 * d);
+        assert!((v_peak.amax() - 0.5).abs() < 1e-12, "peak {} rad/s", v_peak.amax());
+    }
+}
