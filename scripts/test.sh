@@ -16,6 +16,9 @@ cargo fmt --all -- --check
 step "cargo clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --locked --features pathsnap-python/python -- -D warnings
 
+step "cargo doc (every crate's documentation builds; warnings, e.g. broken links, are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
+
 step "cargo test (workspace)"
 cargo test --workspace --locked
 

@@ -26,15 +26,15 @@ pub struct Limits {
     pub max_expr_depth: usize,
     /// Expression nesting depth inside functions.
     pub max_function_expr_depth: usize,
-    /// Longest string [bytes].
+    /// Longest string \[bytes\].
     pub max_string_size: usize,
-    /// Largest array [entries].
+    /// Largest array \[entries\].
     pub max_array_size: usize,
-    /// Largest object map [entries].
+    /// Largest object map \[entries\].
     pub max_map_size: usize,
-    /// Simulated time a run may reach [s].
+    /// Simulated time a run may reach \[s\].
     pub max_sim_time: f64,
-    /// Largest script file [bytes].
+    /// Largest script file \[bytes\].
     pub max_script_bytes: u64,
 }
 

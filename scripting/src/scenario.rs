@@ -39,11 +39,11 @@ pub struct RunOptions {
     pub progress: Option<ProgressFn>,
     /// Called after every control step (see [`StepHook`]).
     pub step_hook: Option<StepHook>,
-    /// Simulated time a run may reach [s] (default: the scenario's [`Limits::max_sim_time`]).
+    /// Simulated time a run may reach \[s\] (default: the scenario's [`Limits::max_sim_time`]).
     pub max_sim_time: Option<f64>,
-    /// Wall-clock time a run may take [s] (default: no limit).
+    /// Wall-clock time a run may take \[s\] (default: no limit).
     pub max_wall_time: Option<f64>,
-    /// Size the MCAP recording may reach [bytes] (default: no limit).
+    /// Size the MCAP recording may reach \[bytes\] (default: no limit).
     pub max_recording_bytes: Option<u64>,
     /// Also hand every recorded message to this sink (a live viewer); needs `record`.
     pub live: Option<Box<dyn pathsnap_sim::recording::LiveSink>>,

@@ -19,9 +19,9 @@ use crate::settings::{self, Override};
 /// Progress of a run, for a progress display.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
-    /// Simulated time so far [s].
+    /// Simulated time so far \[s\].
     pub sim_time_s: f64,
-    /// Wall time so far [s].
+    /// Wall time so far \[s\].
     pub wall_time_s: f64,
 }
 

@@ -57,7 +57,7 @@ pub struct CellConfig {
     pub tool: ToolKind,
     /// The plant's integration, limits, friction and sensor noise.
     pub plant: PlantConfig<7>,
-    /// Initial joint angles [rad] (at rest).
+    /// Initial joint angles \[rad\] (at rest).
     pub q0: [f64; 7],
     /// The plywood panels the drill can meet.
     pub panels: Vec<Panel>,
@@ -75,7 +75,7 @@ pub struct CellConfig {
     pub operator: OperatorParams,
     /// Seeds the drill noise, the operator's tremor and the sensor noise.
     pub seed: u64,
-    /// Control period = communication step [s].
+    /// Control period = communication step \[s\].
     pub dt: f64,
     /// Identify the tool's load data and the gravity model before the scenario's first step
     /// and install them in the controller ([`Cell::identify_load`] with default options).
@@ -129,7 +129,7 @@ pub enum EventLevel {
 /// Something that happened (also written to `/log`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// How severe it is.
     pub level: EventLevel,
@@ -299,11 +299,11 @@ impl Cell {
     pub fn config(&self) -> &CellConfig {
         &self.config
     }
-    /// Simulated time now [s] (the plant's).
+    /// Simulated time now \[s\] (the plant's).
     pub fn t(&self) -> f64 {
         self.plant.output().t
     }
-    /// The control period = communication step [s].
+    /// The control period = communication step \[s\].
     pub fn dt(&self) -> f64 {
         self.config.dt
     }
@@ -502,7 +502,7 @@ impl Cell {
         self.steps += 1;
         Ok(())
     }
-    /// The orientation of the TCP as `R_z(phi) R_y(theta) R_z(psi)` angles [deg].
+    /// The orientation of the TCP as `R_z(phi) R_y(theta) R_z(psi)` angles \[deg\].
     pub fn tcp_euler_zyz_deg(&self) -> [f64; 3] {
         euler_zyz_of(&self.tcp().rot)
     }

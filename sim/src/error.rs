@@ -30,10 +30,10 @@ pub enum SimError {
     #[error("recording: {0}")]
     Record(String),
     /// The run was stopped from outside (Ctrl-C).
-    /// The run was stopped from outside (Ctrl-C) at `t` [s].
+    /// The run was stopped from outside (Ctrl-C) at `t` \[s\].
     #[error("interrupted at t = {t:.3} s")]
     Interrupted {
-        /// Simulated time of the interrupt [s].
+        /// Simulated time of the interrupt \[s\].
         t: f64,
     },
 }

@@ -7,8 +7,9 @@
 
 // The message structs keep the documentation they have: `schemars` writes each doc comment
 // into the channel's JSON Schema, which the recording carries, so documenting a field here
-// would change every recording's bytes. docs/interfaces.md lists each channel's fields.
-#![allow(missing_docs)]
+// would change every recording's bytes. docs/interfaces.md lists each channel's fields. For
+// the same reason their unit brackets (`[m]`, read by rustdoc as links) stay unescaped.
+#![allow(missing_docs, rustdoc::broken_intra_doc_links)]
 
 use pathsnap_plant::DrillPhase;
 use pathsnap_recorder::schemars::{self, JsonSchema};

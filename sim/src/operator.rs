@@ -48,15 +48,15 @@ pub use profile::{Profile, ProfileFrame};
 pub struct OperatorParams {
     /// The hand's grip impedance and limits.
     pub hand: HandParams,
-    /// Standard deviation of the tremor force per axis [N]. Default 0.5 N. Allowed 0 ..= 20.
+    /// Standard deviation of the tremor force per axis \[N\]. Default 0.5 N. Allowed 0 ..= 20.
     pub tremor_std: f64,
-    /// Tremor low-pass cut-off [Hz]. Default 10 Hz. Allowed 0.1 ..= 100.
+    /// Tremor low-pass cut-off \[Hz\]. Default 10 Hz. Allowed 0.1 ..= 100.
     pub tremor_hz: f64,
-    /// Reaction time to a haptic event (breakthrough, the robot starting a transition) [s].
+    /// Reaction time to a haptic event (breakthrough, the robot starting a transition) \[s\].
     /// Default 0.2 s (simple reaction times to unexpected haptic stimuli are 0.15-0.25 s).
     /// Allowed 0 ..= 5.
     pub reaction_time: f64,
-    /// Reflex time after the drill breaks through [s]: the arm pushing against the thrust
+    /// Reflex time after the drill breaks through \[s\]: the arm pushing against the thrust
     /// stops when the load gives way (the long-latency response to an unloading of the arm is
     /// 50-100 ms). Default 0.08 s. Allowed 0 ..= 2.
     pub release_reflex_time: f64,
@@ -74,7 +74,7 @@ pub struct OperatorParams {
     pub brace_rot_stiffness: f64,
     /// Rotational damping of the brace [Nms/rad].
     pub brace_rot_damping: f64,
-    /// Time a change of grip takes [s]: grasping the drill elsewhere, letting go, bracing or
+    /// Time a change of grip takes \[s\]: grasping the drill elsewhere, letting go, bracing or
     /// relaxing. The hand's wrench blends from the old grip's to the new one's over it
     /// (C2 smoothstep) instead of jumping: opening or closing the hand and co-contracting the
     /// arm take 50-150 ms (muscle activation and deactivation time constants of tens of ms).
@@ -183,7 +183,7 @@ impl Activity {
 /// TCP pose and twist as the operator feels them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TcpState {
-    /// TCP position, base frame [m].
+    /// TCP position, base frame \[m\].
     pub pos: Vector3<f64>,
     /// TCP orientation, base frame.
     pub rot: UnitQuaternion<f64>,
@@ -213,7 +213,7 @@ pub struct OperatorWrench {
     pub grip: Vector6<f64>,
     /// The sum of the explicit profiles [N, Nm].
     pub profiles: Vector6<f64>,
-    /// The physiological tremor [N].
+    /// The physiological tremor \[N\].
     pub tremor: Vector6<f64>,
     /// Everything the operator applies to the TCP [N, Nm].
     pub total: Vector6<f64>,

@@ -10,11 +10,11 @@ use pathsnap_plant::REFERENCE_PANEL_CENTERS;
 /// One hole of the reference cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceHole {
-    /// Hole position on the panel's front surface, base frame [m].
+    /// Hole position on the panel's front surface, base frame \[m\].
     pub pos: [f64; 3],
-    /// Drill orientation `R_z(phi) R_y(theta) R_z(psi)` [deg]; the drill axis is its z axis.
+    /// Drill orientation `R_z(phi) R_y(theta) R_z(psi)` \[deg\]; the drill axis is its z axis.
     pub euler_zyz_deg: [f64; 3],
-    /// Joint angles with the drill tip 4 cm before the hole [deg].
+    /// Joint angles with the drill tip 4 cm before the hole \[deg\].
     pub q_before_deg: [f64; 7],
 }
 
@@ -39,9 +39,9 @@ pub const HOLES: [ReferenceHole; 3] = [
 ];
 
 /// A drilling path starts this far before the taught point (the drill tip on the panel's
-/// front surface) along the drill axis [m] (Section 5.1; `docs/cell.md`).
+/// front surface) along the drill axis \[m\] (Section 5.1; `docs/cell.md`).
 pub const PATH_BEFORE: f64 = 0.06;
-/// ... and ends this far past it [m].
+/// ... and ends this far past it \[m\].
 pub const PATH_AFTER: f64 = 0.04;
 
 /// The orientation of Euler angles `R_z(phi) R_y(theta) R_z(psi)` given in degrees.
@@ -72,12 +72,12 @@ pub fn reference_paths() -> Result<Vec<Path>, ControlError> {
         .collect()
 }
 
-/// Joint angles 4 cm before hole `i` (0-based) [rad].
+/// Joint angles 4 cm before hole `i` (0-based) \[rad\].
 pub fn q_before_hole(i: usize) -> Option<[f64; 7]> {
     HOLES.get(i).map(|h| h.q_before_deg.map(f64::to_radians))
 }
 
-/// `(phi, theta, psi)` [deg] with `R = R_z(phi) R_y(theta) R_z(psi)`, theta in [0, 180].
+/// `(phi, theta, psi)` \[deg\] with `R = R_z(phi) R_y(theta) R_z(psi)`, theta in [0, 180].
 pub fn euler_zyz_of(q: &UnitQuaternion<f64>) -> [f64; 3] {
     let r = q.to_rotation_matrix().into_inner();
     let theta = r[(2, 2)].clamp(-1.0, 1.0).acos();

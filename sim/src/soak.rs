@@ -16,50 +16,50 @@ use crate::operator::ProfileFrame;
 /// One thing the operator (or the script) does, then lets the cell run for a while.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Action {
-    /// Move the grip by `delta` [m] over `secs` (grabbing first if the hand is free).
+    /// Move the grip by `delta` \[m\] over `secs` (grabbing first if the hand is free).
     Move {
-        /// Displacement of the grip [m].
+        /// Displacement of the grip \[m\].
         delta: [f64; 3],
-        /// Duration [s].
+        /// Duration \[s\].
         secs: f64,
     },
-    /// Turn the grip by the rotation vector `deg` [deg] over `secs`.
+    /// Turn the grip by the rotation vector `deg` \[deg\] over `secs`.
     Turn {
-        /// Rotation vector [deg].
+        /// Rotation vector \[deg\].
         deg: [f64; 3],
-        /// Duration [s].
+        /// Duration \[s\].
         secs: f64,
     },
-    /// A force profile [N] at the TCP: ramp up, hold, ramp down [s] (with a hand on the drill:
+    /// A force profile \[N\] at the TCP: ramp up, hold, ramp down \[s\] (with a hand on the drill:
     /// the operator takes hold first if the hand is free).
     Push {
-        /// Force at full level [N].
+        /// Force at full level \[N\].
         force: [f64; 3],
-        /// Ramp-up time [s].
+        /// Ramp-up time \[s\].
         ramp: f64,
-        /// Hold time [s].
+        /// Hold time \[s\].
         hold: f64,
-        /// Ramp-down time [s].
+        /// Ramp-down time \[s\].
         down: f64,
     },
-    /// A torque profile [Nm] at the TCP.
+    /// A torque profile \[Nm\] at the TCP.
     Twist {
-        /// Torque at full level [Nm].
+        /// Torque at full level \[Nm\].
         torque: [f64; 3],
-        /// Ramp-up time [s].
+        /// Ramp-up time \[s\].
         ramp: f64,
-        /// Hold time [s].
+        /// Hold time \[s\].
         hold: f64,
-        /// Ramp-down time [s].
+        /// Ramp-down time \[s\].
         down: f64,
     },
-    /// A zero-mean sinusoidal force of amplitude `amp` [N] at `hz`, for `secs`.
+    /// A zero-mean sinusoidal force of amplitude `amp` \[N\] at `hz`, for `secs`.
     Vibrate {
-        /// Amplitude [N].
+        /// Amplitude \[N\].
         amp: [f64; 3],
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         hz: f64,
-        /// Duration [s].
+        /// Duration \[s\].
         secs: f64,
     },
     /// Take hold of the drill where it is.
@@ -103,7 +103,7 @@ pub enum Action {
     Feedback(bool),
     /// Just run for `secs`.
     Wait {
-        /// Duration [s].
+        /// Duration \[s\].
         secs: f64,
     },
 }
@@ -149,7 +149,7 @@ fn scaled(p: &ControllerParams, which: usize, scale: f64) -> ControllerParams {
     p
 }
 
-/// Median, 99.9th percentile and largest of step times [ns] (sorts `ns`).
+/// Median, 99.9th percentile and largest of step times \[ns\] (sorts `ns`).
 pub fn percentiles(ns: &mut [u64]) -> (u64, u64, u64) {
     if ns.is_empty() {
         return (0, 0, 0);
@@ -192,25 +192,25 @@ pub fn fastest_of(fastest: &mut [u64], run: &[u64]) -> Result<(), NotTheSameRun>
 pub struct SoakStats {
     /// Control steps simulated.
     pub steps: u64,
-    /// Largest `|tau_k - tau_{k-1}|` of any joint [Nm] (the first step excluded).
+    /// Largest `|tau_k - tau_{k-1}|` of any joint \[Nm\] (the first step excluded).
     pub max_torque_step: f64,
     /// Largest per-step torque change beyond what the operator's own wrench accounts for: its
     /// change fed through the measured external torque ([`SoakStats::feedthrough`]) and the
-    /// law's damper answering the acceleration it causes ([`SoakStats::damper_response`]) [Nm].
+    /// law's damper answering the acceleration it causes ([`SoakStats::damper_response`]) \[Nm\].
     pub max_excess_step: f64,
-    /// Smallest distance of any joint to its limit [deg].
+    /// Smallest distance of any joint to its limit \[deg\].
     pub min_joint_margin_deg: f64,
     /// Controller changes accepted and refused (a refusal names why and changes nothing).
     pub changes: u64,
     /// Controller changes refused.
     pub refusals: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_time: f64,
-    /// When the largest excess step happened [s].
+    /// When the largest excess step happened \[s\].
     pub worst_t: f64,
     /// Record every controller step's wall time into `step_ns` (step-time statistics).
     pub time_steps: bool,
-    /// The controller steps' wall times [ns] when `time_steps`.
+    /// The controller steps' wall times \[ns\] when `time_steps`.
     pub step_ns: Vec<u64>,
     /// Print every step in this time window (debugging).
     pub dump: Option<(f64, f64)>,

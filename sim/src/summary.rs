@@ -43,15 +43,15 @@ pub struct Expectations {
 pub struct PathSummary {
     /// The path's name.
     pub name: String,
-    /// Time the path was active [s].
+    /// Time the path was active \[s\].
     pub active_time_s: f64,
-    /// Time the path was active in a drilling window [s].
+    /// Time the path was active in a drilling window \[s\].
     pub drilling_time_s: f64,
-    /// Largest transversal error while drilling on the path (over all active steps if never drilled) [m].
+    /// Largest transversal error while drilling on the path (over all active steps if never drilled) \[m\].
     pub max_transversal_error_m: f64,
     /// Largest rotation error `||eps||` while drilling on the path (over all active steps if never drilled).
     pub max_rotation_error: f64,
-    /// Largest transversal error over all active steps [m].
+    /// Largest transversal error over all active steps \[m\].
     pub max_transversal_error_active_m: f64,
     /// Largest rotation error `||eps||` over all active steps.
     pub max_rotation_error_active: f64,
@@ -62,9 +62,9 @@ pub struct PathSummary {
 /// A Path Switch transition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SwitchSummary {
-    /// When the transition started [s].
+    /// When the transition started \[s\].
     pub t0_s: f64,
-    /// When the new path's controller took over (the planned end while it runs) [s].
+    /// When the new path's controller took over (the planned end while it runs) \[s\].
     pub t1_s: f64,
     /// The path switched from.
     pub from: String,
@@ -77,7 +77,7 @@ pub struct SwitchSummary {
 /// A snap event.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SnapSummary {
-    /// When it happened [s].
+    /// When it happened \[s\].
     pub t_s: f64,
     /// The path (or grid orientation) snapped.
     pub path: String,
@@ -90,17 +90,17 @@ pub struct SnapSummary {
 pub struct TaughtPath {
     /// The taught path's name.
     pub name: String,
-    /// When it was taught [s].
+    /// When it was taught \[s\].
     pub t_s: f64,
-    /// The taught TCP position [m].
+    /// The taught TCP position \[m\].
     pub pos: [f64; 3],
     /// The taught TCP orientation (w, x, y, z).
     pub quat: [f64; 4],
     /// The closest reference hole (1-based) and the distance / angle to its drill point.
     pub reference_hole: usize,
-    /// Distance to the closest reference hole's drill point [m].
+    /// Distance to the closest reference hole's drill point \[m\].
     pub position_error_m: f64,
-    /// Angle to the closest reference hole's drill orientation [deg].
+    /// Angle to the closest reference hole's drill orientation \[deg\].
     pub orientation_error_deg: f64,
 }
 
@@ -111,9 +111,9 @@ pub struct Summary {
     pub scenario: String,
     /// The seed of the run.
     pub seed: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_time_s: f64,
-    /// Wall time of the run [s].
+    /// Wall time of the run \[s\].
     pub wall_time_s: f64,
     /// Control periods stepped.
     pub steps: u64,
@@ -127,14 +127,14 @@ pub struct Summary {
     pub switches: Vec<SwitchSummary>,
     /// The snaps, in order.
     pub snaps: Vec<SnapSummary>,
-    /// The largest per-step change of any joint's torque command [Nm].
+    /// The largest per-step change of any joint's torque command \[Nm\].
     pub max_torque_step_nm: f64,
-    /// The smallest distance of any joint to its limit over the run [deg].
+    /// The smallest distance of any joint to its limit over the run \[deg\].
     #[serde(default)]
     pub min_joint_margin_deg: f64,
-    /// The largest norm of the operator's force [N].
+    /// The largest norm of the operator's force \[N\].
     pub max_operator_force_n: f64,
-    /// The largest norm of the drill's workpiece force [N].
+    /// The largest norm of the drill's workpiece force \[N\].
     pub max_drill_force_n: f64,
     /// The paths taught in, in order.
     pub taught_paths: Vec<TaughtPath>,
@@ -146,7 +146,7 @@ pub struct Summary {
     pub error: Option<String>,
     /// The MCAP file written, if any.
     pub mcap: Option<String>,
-    /// Its size [bytes].
+    /// Its size \[bytes\].
     pub mcap_bytes: Option<u64>,
     /// Its message count.
     pub mcap_messages: Option<u64>,

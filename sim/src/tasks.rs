@@ -18,21 +18,21 @@ use crate::error::{check_finite, SimError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrillTaskParams {
-    /// Push along the drill axis [N], 1 ..= 200.
+    /// Push along the drill axis \[N\], 1 ..= 200.
     pub force: f64,
-    /// Ramp-up time of the push [s], 0 ..= 10.
+    /// Ramp-up time of the push \[s\], 0 ..= 10.
     pub ramp: f64,
     /// Peak speed of the approach [m/s], 0.005 ..= 1.
     pub approach_speed: f64,
-    /// Where the approach stops before the front surface [m], 0 ..= 0.05.
+    /// Where the approach stops before the front surface \[m\], 0 ..= 0.05.
     pub standoff: f64,
     /// Peak speed of the retract [m/s], 0.005 ..= 1.
     pub retract_speed: f64,
-    /// Pause between stopping after the breakthrough and retracting [s], 0 ..= 10.
+    /// Pause between stopping after the breakthrough and retracting \[s\], 0 ..= 10.
     pub dwell: f64,
-    /// Give up when the bit has not broken through after this long [s], 1 ..= 600.
+    /// Give up when the bit has not broken through after this long \[s\], 1 ..= 600.
     pub timeout: f64,
-    /// Farthest panel ahead of the drill tip the operator drills [m], 0.01 ..= 1.
+    /// Farthest panel ahead of the drill tip the operator drills \[m\], 0.01 ..= 1.
     pub max_reach: f64,
     /// Switch the spindle off after the retract.
     pub spindle_off_after: bool,
@@ -85,31 +85,31 @@ impl DrillTaskParams {
 pub enum DrillStage {
     /// Moving the tip to the panel; the move ends at `until`.
     Approach {
-        /// End of the move [s].
+        /// End of the move \[s\].
         until: f64,
     },
     /// Pushing with the spindle on; the push profile, since when.
     Push {
         /// The push profile's id.
         profile: u64,
-        /// Start of the push [s].
+        /// Start of the push \[s\].
         since: f64,
     },
     /// Broke through at `at`; still pushing until the reaction time has passed.
     Breakthrough {
-        /// When the bit broke through [s].
+        /// When the bit broke through \[s\].
         at: f64,
         /// The push profile's id.
         profile: u64,
     },
     /// Holding still until `until`.
     Dwell {
-        /// End of the pause [s].
+        /// End of the pause \[s\].
         until: f64,
     },
     /// Pulling back; the move ends at `until`.
     Retract {
-        /// End of the move [s].
+        /// End of the move \[s\].
         until: f64,
     },
     /// Finished (`through`: the bit broke through).
@@ -144,13 +144,13 @@ pub struct DrillTask {
     pub panel: usize,
     /// Where the operation is.
     pub stage: DrillStage,
-    /// When it started [s].
+    /// When it started \[s\].
     pub started: f64,
-    /// The TCP position at the start, where the retract ends [m].
+    /// The TCP position at the start, where the retract ends \[m\].
     pub start_pos: Vector3<f64>,
     /// The drill axis at the start (unit vector).
     pub axis: Vector3<f64>,
-    /// When the bit broke through [s].
+    /// When the bit broke through \[s\].
     pub breakthrough_at: Option<f64>,
     /// Holes the panel had when the push started (a breakthrough into an existing hole is no
     /// new hole).
@@ -168,15 +168,15 @@ pub struct DrillTask {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PushParams {
-    /// Peak push [N], 1 ..= 150.
+    /// Peak push \[N\], 1 ..= 150.
     pub force: f64,
     /// Ramp rate [N/s], 1 ..= 1000.
     pub rate: f64,
-    /// Time the push is kept after the transition started [s], 0 ..= 10.
+    /// Time the push is kept after the transition started \[s\], 0 ..= 10.
     pub keep: f64,
-    /// Ramp-down time [s], 0 ..= 10.
+    /// Ramp-down time \[s\], 0 ..= 10.
     pub ramp_down: f64,
-    /// Give up without a switch after [s], 0.1 ..= 120.
+    /// Give up without a switch after \[s\], 0.1 ..= 120.
     pub timeout: f64,
     /// Brace the drill along the active path and in rotation while pushing.
     pub brace: bool,
@@ -213,12 +213,12 @@ pub enum PushStage {
     Pushing,
     /// The transition started at `at`.
     Switching {
-        /// When the transition started [s].
+        /// When the transition started \[s\].
         at: f64,
     },
     /// Ramping down since `at`.
     Releasing {
-        /// When the ramp-down started [s].
+        /// When the ramp-down started \[s\].
         at: f64,
     },
     /// Finished.
@@ -239,7 +239,7 @@ pub struct PushTask {
     pub direction: Vector3<f64>,
     /// The push profile's id.
     pub profile: u64,
-    /// When the push started [s].
+    /// When the push started \[s\].
     pub started: f64,
     /// Where the push is.
     pub stage: PushStage,

@@ -14,7 +14,7 @@ use crate::tasks::DrillStage;
 
 impl Cell {
     /// The smallest distance of any joint to its limit now (measured joints, the plant's
-    /// limits) [rad].
+    /// limits) \[rad\].
     pub fn joint_margin(&self) -> f64 {
         let q = self.plant.output().q;
         let m = self.plant.model();
@@ -23,12 +23,12 @@ impl Cell {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Wall time the last controller step took [ns] (`Controller::step` alone).
+    /// Wall time the last controller step took \[ns\] (`Controller::step` alone).
     pub fn controller_step_ns(&self) -> u64 {
         self.ctrl_step_ns
     }
 
-    /// The largest per-step torque change since the last reset (or the start) [Nm].
+    /// The largest per-step torque change since the last reset (or the start) \[Nm\].
     pub fn torque_step_window(&self) -> f64 {
         self.window_torque_step
     }

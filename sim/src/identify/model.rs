@@ -13,16 +13,16 @@ use crate::error::SimError;
 pub struct IdentifyOptions {
     /// Number of measurement poses, 3 ..= 40.
     pub poses: usize,
-    /// Time to settle at a pose before measuring [s], 0.2 ..= 10.
+    /// Time to settle at a pose before measuring \[s\], 0.2 ..= 10.
     pub settle_time: f64,
-    /// Time over which the torques are averaged [s], 0.05 ..= 10.
+    /// Time over which the torques are averaged \[s\], 0.05 ..= 10.
     pub average_time: f64,
-    /// Shortest move between poses [s], 0.5 ..= 20 (longer moves keep 0.5 rad/s peak speed).
+    /// Shortest move between poses \[s\], 0.5 ..= 20 (longer moves keep 0.5 rad/s peak speed).
     pub move_time: f64,
     /// Pole of the joint-space hold's PID, `(s + omega)^3` [rad/s], 5 ..= 40.
     pub omega: f64,
     /// Smallest distance of the robot and drill to a panel, and of the links to the floor, at
-    /// and between the poses [m], 0.02 ..= 0.5.
+    /// and between the poses \[m\], 0.02 ..= 0.5.
     pub clearance: f64,
     /// Install the identified load data (tool mass and centre of mass) in the controller.
     pub install_load: bool,
@@ -76,13 +76,13 @@ impl IdentifyOptions {
 /// What the identification found (and what it installed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IdentifyReport {
-    /// Tool mass [kg] and its standard deviation.
+    /// Tool mass \[kg\] and its standard deviation.
     pub mass: f64,
-    /// Standard deviation of the tool mass [kg].
+    /// Standard deviation of the tool mass \[kg\].
     pub mass_std: f64,
-    /// Tool centre of mass in the flange frame [m] and its standard deviations.
+    /// Tool centre of mass in the flange frame \[m\] and its standard deviations.
     pub cog: [f64; 3],
-    /// Standard deviations of the centre of mass [m].
+    /// Standard deviations of the centre of mass \[m\].
     pub cog_std: [f64; 3],
     /// Base gravity parameters (names in `base_names`) [kg m].
     pub base_params: Vec<f64>,
@@ -90,19 +90,19 @@ pub struct IdentifyReport {
     pub base_std: Vec<f64>,
     /// The base gravity parameters' names.
     pub base_names: Vec<String>,
-    /// RMS residual of the base-parameter fit [Nm].
+    /// RMS residual of the base-parameter fit \[Nm\].
     pub residual_nm: f64,
-    /// RMS residual of the load-data fit (includes the arm model's error) [Nm].
+    /// RMS residual of the load-data fit (includes the arm model's error) \[Nm\].
     pub load_residual_nm: f64,
     /// Condition number of the base regressor of the poses.
     pub condition: f64,
     /// Condition number of the load-data regressor.
     pub load_condition: f64,
-    /// The poses [rad].
+    /// The poses \[rad\].
     pub poses: Vec<[f64; 7]>,
     /// Largest joint speed while measuring [rad/s] (how still "at rest" was).
     pub max_speed_measuring: f64,
-    /// Simulated time the identification took [s].
+    /// Simulated time the identification took \[s\].
     pub duration: f64,
     /// Whether the load data were installed in the controller.
     pub installed_load: bool,
@@ -118,9 +118,9 @@ pub struct IdentifyReport {
 pub struct IdentifiedModel {
     /// `"pathsnap-identified-model/1"`.
     pub format: String,
-    /// Tool mass [kg].
+    /// Tool mass \[kg\].
     pub tool_mass: f64,
-    /// Tool centre of mass in the flange frame [m].
+    /// Tool centre of mass in the flange frame \[m\].
     pub tool_cog: [f64; 3],
     /// The base gravity parameters' names and values [kg m].
     pub base_names: Vec<String>,

@@ -23,17 +23,17 @@ pub struct Profile {
     pub wrench: Vector6<f64>,
     /// How the wrench is directed.
     pub frame: ProfileFrame,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// Ramp-up time [s].
+    /// Ramp-up time \[s\].
     pub ramp_up: f64,
-    /// Hold time at full level [s]; infinite = until released.
+    /// Hold time at full level \[s\]; infinite = until released.
     pub hold: f64,
-    /// Ramp-down time [s].
+    /// Ramp-down time \[s\].
     pub ramp_down: f64,
     /// Relative noise standard deviation (0.1 = 10 % of the wrench), low-passed like tremor.
     pub noise: f64,
-    /// Oscillation frequency [Hz]: the wrench is multiplied by `sin(2 pi f (t - t0))` (a zero-mean
+    /// Oscillation frequency \[Hz\]: the wrench is multiplied by `sin(2 pi f (t - t0))` (a zero-mean
     /// vibration); 0 = steady.
     pub hz: f64,
     /// `(t, level)` when [`Operator::release_profile`](crate::Operator::release_profile) was called.

@@ -10,11 +10,11 @@ use crate::operator::OperatorWrench;
 /// What one control step `[t, t + dt]` records: the plant state at `t`, the torque the
 /// controller computed from it (held over the step), the wrenches applied during the step.
 pub struct StepView<'a> {
-    /// Start of the step [s].
+    /// Start of the step \[s\].
     pub t: f64,
     /// The plant's output at `t`.
     pub out: &'a PlantOutput<7>,
-    /// The controller's torque command [Nm].
+    /// The controller's torque command \[Nm\].
     pub tau_cmd: [f64; 7],
     /// From the plant after the step: the motor torques applied, saturation, end stops.
     pub tau_applied: [f64; 7],
@@ -30,7 +30,7 @@ pub struct StepView<'a> {
     pub operator: &'a OperatorWrench,
     /// Whether the operator's hand holds the drill.
     pub holding: bool,
-    /// The grip target: position [m] and quaternion (w, x, y, z), if holding.
+    /// The grip target: position \[m\] and quaternion (w, x, y, z), if holding.
     pub grip: Option<([f64; 3], [f64; 4])>,
     /// What the operator does (`Activity::name`).
     pub activity: &'static str,
@@ -58,7 +58,7 @@ pub enum Precision {
 pub trait LiveSink: Send {
     /// Registers a channel; the returned id identifies it in [`LiveSink::message`].
     fn channel(&mut self, topic: &str, schema_name: &str, schema: &[u8]) -> usize;
-    /// One message on channel `channel` at simulation time `t` [s].
+    /// One message on channel `channel` at simulation time `t` \[s\].
     fn message(&mut self, channel: usize, t: f64, json: &[u8]);
 }
 
@@ -88,7 +88,7 @@ impl std::fmt::Debug for RecordOptions {
 pub struct Scene {
     /// The paths' names (0-based).
     pub path_names: Vec<String>,
-    /// Each path as a polyline [m].
+    /// Each path as a polyline \[m\].
     pub path_points: Vec<Vec<[f64; 3]>>,
     /// The panels.
     pub panels: Vec<PanelMsg>,
