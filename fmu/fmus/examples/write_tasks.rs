@@ -1,5 +1,5 @@
 //! Writes the controller FMU's bundled tasks file `fmu/fmus/resources/tasks_drilling.json`
-//! from the reference drilling cell table (`pathsnap_fmus::tasks::CELL`), or to the path
+//! from the reference drilling cell table (`pathsnap_fmus::tasks::HOLES`), or to the path
 //! given as the first argument. A unit test checks the committed file against the code.
 //!
 //! `cargo run -p pathsnap-fmus --example write_tasks [-- OUT.json]`

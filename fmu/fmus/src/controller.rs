@@ -148,16 +148,6 @@ pub fn thesis_preset(code: i32) -> Preset {
     }
 }
 
-fn mode_name(mode: Mode) -> String {
-    match mode {
-        Mode::GravityCompensation => "gravity compensation".into(),
-        Mode::SnapIn => "Path Snap-In".into(),
-        Mode::OrientationSnap => "Orientation Snap".into(),
-        Mode::PathSwitch => "Path Switch".into(),
-        Mode::PathFollowing { path } => format!("path following on path {}", path + 1),
-    }
-}
-
 type A = Access<ControllerFmu>;
 
 /// The variable table with every row's getter and setter, built once.
@@ -768,7 +758,7 @@ impl Sim {
                 "controller ({}, mode {} = {}): {e}",
                 params.describe(),
                 mode_code(mode),
-                mode_name(mode)
+                mode.label()
             ))
         })?;
         if let Some((json, source)) = &identified {
@@ -1026,7 +1016,7 @@ impl ControllerFmu {
             let mode = self.params.mode()?;
             sim.ctrl
                 .configure(mode, self.params.effective(&base))
-                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode_name(mode), self.params.describe())))?;
+                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), self.params.describe())))?;
             sim.base = base;
             Ok(mode)
         })();
@@ -1042,7 +1032,7 @@ impl ControllerFmu {
                         &format!(
                             "configured: mode {} ({}), {}",
                             mode_code(mode),
-                            mode_name(mode),
+                            mode.label(),
                             self.params.describe()
                         ),
                     );
@@ -1210,7 +1200,7 @@ impl FmuModel for ControllerFmu {
                     sim.tasks_source,
                     self.params.describe(),
                     self.params.mode,
-                    mode_name(sim.ctrl.mode()),
+                    sim.ctrl.mode().label(),
                     self.params.inertia_set,
                     self.params.tool,
                     match &sim.identified {
@@ -1245,7 +1235,7 @@ impl FmuModel for ControllerFmu {
             FmuError::new(format!(
                 "controller step at t = {} s ({}) failed: {e}",
                 tick.time,
-                mode_name(mode)
+                mode.label()
             ))
         })?;
         sim.stepped = Some(mode);

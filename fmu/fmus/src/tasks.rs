@@ -1,7 +1,7 @@
 //! The reference drilling cell (`docs/cell.md`) as the controller FMU's
 //! bundled tasks file, and the presets shipped in its resources.
 //!
-//! `resources/tasks_drilling.json` is generated from [`CELL`] by
+//! `resources/tasks_drilling.json` is generated from the cell's [`HOLES`] by
 //! `cargo run -p pathsnap-fmus --example write_tasks` and committed; a unit test checks that
 //! the committed file equals [`drilling_tasks_json`], so the two cannot drift. The file is
 //! compiled into the library ([`BUNDLED_TASKS`]) and packed into the FMU as
@@ -9,43 +9,7 @@
 
 use pathsnap_control::path::OrientationSpec;
 use pathsnap_control::{ControllerParams, PathSpec, Preset, TaskFile};
-
-/// One hole of the reference cell.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hole {
-    /// Hole position on the panel's front surface \[m\], base frame.
-    pub position: [f64; 3],
-    /// Drill orientation `R = Rz(phi) Ry(theta) Rz(psi)`, `(phi, theta, psi)` \[deg\]; the drill
-    /// axis (into the panel) is the TCP's z axis.
-    pub euler_zyz_deg: [f64; 3],
-    /// Joint angles 4 cm before the hole \[deg\] (rounded to 0.1 deg in the table).
-    pub joints_before_deg: [f64; 7],
-}
-
-/// The three holes of the reference drilling cell (panel 1 horizontal, 2 tilted 45 deg,
-/// 3 vertical).
-pub const CELL: [Hole; 3] = [
-    Hole {
-        position: [0.55, -0.30, 0.20],
-        euler_zyz_deg: [0.0, 180.0, 0.0],
-        joints_before_deg: [-27.4, 38.7, -1.9, -75.8, 1.3, 65.5, -29.5],
-    },
-    Hole {
-        position: [0.70, 0.05, 0.60],
-        euler_zyz_deg: [0.0, 135.0, 0.0],
-        joints_before_deg: [5.7, 10.8, 0.5, -71.3, -5.5, 53.2, 7.6],
-    },
-    Hole {
-        position: [0.70, 0.35, 0.45],
-        euler_zyz_deg: [90.0, 90.0, 90.0],
-        joints_before_deg: [-20.6, 62.3, 51.0, -61.1, 51.3, 66.6, -16.6],
-    },
-];
-
-/// Where a drilling path starts before the hole, along the drill axis \[m\].
-pub const APPROACH: f64 = 0.06;
-/// How far a drilling path goes past the panel's front surface \[m\].
-pub const DEPTH: f64 = 0.04;
+pub use pathsnap_sim::reference::{HOLES, PATH_AFTER, PATH_BEFORE};
 
 /// File name of the bundled tasks file in the FMU's resources.
 pub const BUNDLED_TASKS_FILE: &str = "tasks_drilling.json";
@@ -53,9 +17,9 @@ pub const BUNDLED_TASKS_FILE: &str = "tasks_drilling.json";
 /// The committed `resources/tasks_drilling.json`.
 pub const BUNDLED_TASKS: &str = include_str!("../resources/tasks_drilling.json");
 
-/// The joint angles 4 cm before hole `i` (0-based) in radians.
+/// The joint angles 4 cm before hole `i` (0-based, taken modulo 3) in radians.
 pub fn q_before_hole(i: usize) -> [f64; 7] {
-    CELL[i % CELL.len()].joints_before_deg.map(f64::to_radians)
+    HOLES[i % HOLES.len()].q_before_deg.map(f64::to_radians)
 }
 
 /// Rounds to the nanometre so the file reads like the table (`0.55`, not `0.5500000000000001`).
@@ -63,22 +27,22 @@ fn nm(x: f64) -> f64 {
     (x * 1e9).round() / 1e9
 }
 
-/// The drilling paths `hole1`..`hole3`: straight lines along the drill axis from
-/// [`APPROACH`] before each hole to [`DEPTH`] past the panel's front surface, with the hole's
-/// orientation (as Euler angles, exactly the table's).
+/// The drilling paths `hole1`..`hole3` of [`HOLES`]: straight lines along the drill axis from
+/// [`PATH_BEFORE`] before each hole to [`PATH_AFTER`] past the panel's front surface, with the
+/// hole's orientation (as Euler angles, exactly the table's).
 pub fn drilling_task_file() -> TaskFile {
-    let paths = CELL
+    let paths = HOLES
         .iter()
         .enumerate()
         .map(|(i, h)| {
             let [phi, theta, psi] = h.euler_zyz_deg.map(f64::to_radians);
             let r = pathsnap_control::rotation::euler_zyz(phi, theta, psi);
             let axis = r.column(2).into_owned();
-            let at = |s: f64| -> [f64; 3] { std::array::from_fn(|k| nm(h.position[k] + s * axis[k])) };
+            let at = |s: f64| -> [f64; 3] { std::array::from_fn(|k| nm(h.pos[k] + s * axis[k])) };
             PathSpec::Line {
                 name: format!("hole{}", i + 1),
-                start: at(-APPROACH),
-                end: at(DEPTH),
+                start: at(-PATH_BEFORE),
+                end: at(PATH_AFTER),
                 orientation: OrientationSpec::EulerZyzDeg(h.euler_zyz_deg),
             }
         })
@@ -127,14 +91,14 @@ mod tests {
     fn the_bundled_paths_follow_the_drill_axes_of_the_cell() {
         let paths = TaskFile::parse(BUNDLED_TASKS).expect("valid tasks file");
         assert_eq!(paths.len(), 3);
-        for (i, (p, h)) in paths.iter().zip(&CELL).enumerate() {
+        for (i, (p, h)) in paths.iter().zip(&HOLES).enumerate() {
             assert_eq!(p.name(), format!("hole{}", i + 1));
             let (start, dir, len) = p.as_line().expect("a line");
-            assert!((len - (APPROACH + DEPTH)).abs() < 1e-8, "length {len}");
+            assert!((len - (PATH_BEFORE + PATH_AFTER)).abs() < 1e-8, "length {len}");
             let axis = p.start_orientation() * nalgebra::Vector3::z();
             assert!((dir - axis).norm() < 1e-8, "path {i} is not along the drill axis");
-            let hole = nalgebra::Vector3::from(h.position);
-            assert!((start + APPROACH * dir - hole).norm() < 1e-8);
+            let hole = nalgebra::Vector3::from(h.pos);
+            assert!((start + PATH_BEFORE * dir - hole).norm() < 1e-8);
         }
         // The table's drill axes.
         let s = std::f64::consts::FRAC_1_SQRT_2;
