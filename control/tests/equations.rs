@@ -592,6 +592,49 @@ fn the_presets_are_tables_a3_to_a5_entry_by_entry() {
     // f_h,t = 80 N is the Snap-In limit too.
     assert_eq!(pathsnap_control::controller::DEFAULT_GRID, (4, 5, 4));
     assert_eq!(t4.snap.f_h_t, 80.0);
+    // Not table entries: the teach-in snaps the orientation alone while the tool moves freely
+    // (its translational gains are zero), which is the decoupled law (4.12); the drilling
+    // Snap-In locks position and orientation together (4.11).
+    assert_eq!(t3.snap.coupling, pathsnap_control::Coupling::Decoupled);
+    assert_eq!(t4.snap.coupling, pathsnap_control::Coupling::Coupled);
+}
+
+#[test]
+fn the_second_order_condition_is_alpha_below_one_and_alpha_is_distance_over_radius_on_an_arc() {
+    // (3.12)-(3.13) on a circle of radius r parametrised by arc length: for a point at
+    // distance d inside the circle (towards the centre) alpha = d / r, so the projection's
+    // second-order condition holds inside the centre and fails at it.
+    let r = 0.25;
+    let circle = Path::new(PathSpec::Arc {
+        name: "c".into(),
+        center: [0.5, 0.0, 0.3],
+        axis: [0.0, 0.0, 1.0],
+        start: [0.5 + r, 0.0, 0.3],
+        sweep_deg: 360.0,
+        orientation: OrientationSpec::QuatWxyz([0.0, 1.0, 0.0, 0.0]),
+        orientation_mode: Default::default(),
+    })
+    .expect("circle");
+    let mut worst: f64 = 0.0;
+    for k in 0..8 {
+        let phi = 0.7 * k as f64;
+        let d = 0.03 * k as f64;
+        let y = Vector3::new(0.5 + (r - d) * phi.cos(), (r - d) * phi.sin(), 0.3);
+        let p = circle.project(&y, None);
+        worst = worst.max((p.alpha - d / r).abs());
+        assert!(p.second_order_ok(), "d {d}: alpha {} should be below 1", p.alpha);
+    }
+    println!("|alpha - d/r| <= {worst:.1e}");
+    assert!(worst < 1e-9, "alpha off d/r by {worst:e}");
+    // The boundary of (3.12): alpha = 1 (the centre, every point equally near) fails, just
+    // below holds, above fails.
+    let at = |alpha: f64| pathsnap_control::path::Projection {
+        alpha,
+        ..circle.project(&Vector3::new(0.5 + r, 0.0, 0.3), None)
+    };
+    assert!(at(1.0 - 1e-12).second_order_ok());
+    assert!(!at(1.0).second_order_ok());
+    assert!(!at(1.5).second_order_ok());
 }
 
 #[test]

@@ -81,3 +81,30 @@ pub(crate) fn vec3(field: &str, v: &[f64; 3]) -> Result<Vector3<f64>, ControlErr
     check_finite(field, v)?;
     Ok(Vector3::from(*v))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_orthogonal_unit_is_the_least_aligned_base_axis_orthogonalised() {
+        // Lines take their transversal axis from it, so the choice fixes which of xi_perp and
+        // xi_bin a recording calls which: the base axis least aligned with t, made orthogonal.
+        let cases = [
+            (Vector3::new(0.1, 0.7, 0.7), Vector3::x()),
+            (Vector3::new(0.7, 0.1, 0.7), Vector3::y()),
+            (Vector3::new(0.7, 0.7, 0.1), Vector3::z()),
+            (Vector3::x(), Vector3::y()),
+            (Vector3::y(), Vector3::x()),
+            (Vector3::z(), Vector3::x()),
+            (Vector3::new(-0.2, 0.9, -0.3), Vector3::x()),
+        ];
+        for (t, axis) in cases {
+            let t = t.normalize();
+            let u = orthogonal_unit(&t);
+            let want = (axis - t * t.dot(&axis)).normalize();
+            assert!((u - want).norm() < 1e-15, "t {t:?}: {u:?}, want {want:?}");
+            assert!((u.norm() - 1.0).abs() < 1e-15 && u.dot(&t).abs() < 1e-15);
+        }
+    }
+}
