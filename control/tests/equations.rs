@@ -2,12 +2,15 @@
 //! differences, an analytic solution, a brute-force search or the formula evaluated by hand.
 //! The tolerances are close to what the code achieves (the measured errors are printed).
 
+mod common;
+
+use common::twisted_spline;
 use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
 use pathsnap_control::impedance::virtual_input;
 use pathsnap_control::nullspace::barrier;
 use pathsnap_control::observer::ObserverState;
 use pathsnap_control::params::NullspaceParams;
-use pathsnap_control::path::{ArcOrientation, OrientationSpec, PathSpec, Waypoint};
+use pathsnap_control::path::{ArcOrientation, OrientationSpec, PathSpec};
 use pathsnap_control::path_coordinates::path_state;
 use pathsnap_control::transition::duration;
 use pathsnap_control::{Path, Preset};
@@ -35,38 +38,6 @@ fn arc(follow: bool) -> Path {
         },
     })
     .expect("arc")
-}
-
-/// A twisted spline through five points (torsion: the frame's transport is non-trivial), with
-/// an orientation that changes from waypoint to waypoint.
-fn spline(closed: bool) -> Path {
-    let pts = [
-        [0.5, -0.3, 0.3],
-        [0.65, -0.1, 0.45],
-        [0.6, 0.15, 0.35],
-        [0.45, 0.3, 0.5],
-        [0.35, 0.05, 0.6],
-    ];
-    let eul = [
-        [0.0, 180.0, 0.0],
-        [20.0, 160.0, 10.0],
-        [40.0, 150.0, -15.0],
-        [60.0, 165.0, 5.0],
-        [80.0, 140.0, 20.0],
-    ];
-    Path::new(PathSpec::Spline {
-        name: "spline".into(),
-        waypoints: pts
-            .iter()
-            .zip(eul)
-            .map(|(p, e)| Waypoint {
-                pos: *p,
-                orientation: OrientationSpec::EulerZyzDeg(e),
-            })
-            .collect(),
-        closed,
-    })
-    .expect("spline")
 }
 
 /// The parameter a share `f` of the way along the path's domain.
@@ -100,7 +71,7 @@ fn path_coordinates_with_alpha_nonzero_match_finite_differences() {
     // theta*_dot against central differences of xi and theta* along the motion.
     let q = UnitQuaternion::identity();
     let cases = [(arc(false), inside_arc()), {
-        let s = spline(false);
+        let s = twisted_spline(false);
         let smp = s.sample(at_fraction(&s, 0.6));
         let y0 = smp.pos + 0.04 * smp.e_perp - 0.03 * smp.e_bin;
         let v = 0.25 * smp.e_par + 0.05 * smp.e_perp + 0.02 * smp.e_bin;
@@ -153,7 +124,7 @@ fn the_cartesian_input_produces_the_commanded_path_acceleration() {
     let imp = p.impedance;
     let q = UnitQuaternion::identity();
     let cases = [(arc(true), inside_arc()), {
-        let s = spline(false);
+        let s = twisted_spline(false);
         let smp = s.sample(at_fraction(&s, 0.3));
         let y0 = smp.pos - 0.02 * smp.e_perp + 0.03 * smp.e_bin;
         (s, (y0, 0.3 * smp.e_par - 0.05 * smp.e_bin, Vector3::zeros(), 0.0))
@@ -221,7 +192,7 @@ fn the_desired_angular_velocity_and_acceleration_match_finite_differences() {
     // whose orientation turns with the tangent and a spline with interpolated orientations.
     let q = UnitQuaternion::identity();
     let (y_arc, v_arc, a_arc, _) = inside_arc();
-    let s = spline(false);
+    let s = twisted_spline(false);
     let smp = s.sample(at_fraction(&s, 0.45));
     let cases = [
         (arc(true), y_arc, v_arc, a_arc),
@@ -277,8 +248,8 @@ fn the_spline_frame_is_parallel_transported() {
     // on the closed one (whose closing segment turns faster).
     for (path, closed, tol) in [
         (arc(true), false, 1e-8),
-        (spline(false), false, 5e-4),
-        (spline(true), true, 1e-2),
+        (twisted_spline(false), false, 5e-4),
+        (twisted_spline(true), true, 1e-2),
     ] {
         let (lo, hi) = path.domain();
         let h = 1e-5;
@@ -339,7 +310,7 @@ fn the_spline_frame_is_parallel_transported() {
 fn the_projection_is_the_global_argmin() {
     // (3.8): theta* against a dense brute-force search, for points around the spline and the
     // arc (no warm start), and project(sample(theta)) = theta.
-    for path in [spline(false), spline(true), arc(false)] {
+    for path in [twisted_spline(false), twisted_spline(true), arc(false)] {
         let (lo, hi) = path.domain();
         let n = 20_000;
         let mut worst_dist = 0.0f64;
@@ -767,7 +738,7 @@ fn beta_dot_matches_finite_differences_where_the_parametrisation_is_not_arc_leng
     // term -2 alpha (sigma' . sigma'') theta*_dot / |sigma'|^2. At the point of the spline where
     // that is largest, the TCP at alpha = 0.5 on the normal: B_dot y_dot against central
     // differences of B y_dot at a fixed y_dot (the first row is the derivative of beta e_par).
-    let path = spline(false);
+    let path = twisted_spline(false);
     let q = UnitQuaternion::identity();
     let (lo, hi) = path.domain();
     let th = (1..400)

@@ -197,44 +197,13 @@ fn a_switch_onto_a_turning_path_ends_moving_with_the_path_point() {
     assert!(worst.0 < 1e-4 && worst.1 < 1e-5 && worst.2 < 5e-5, "{worst:?}");
 }
 
-/// A twisted spline whose orientation changes from waypoint to waypoint.
-fn twisted_spline() -> Path {
-    let pts = [
-        [0.5, -0.3, 0.3],
-        [0.65, -0.1, 0.45],
-        [0.6, 0.15, 0.35],
-        [0.45, 0.3, 0.5],
-        [0.35, 0.05, 0.6],
-    ];
-    let eul = [
-        [0.0, 180.0, 0.0],
-        [20.0, 160.0, 10.0],
-        [40.0, 150.0, -15.0],
-        [60.0, 165.0, 5.0],
-        [80.0, 140.0, 20.0],
-    ];
-    Path::new(PathSpec::Spline {
-        name: "spline".into(),
-        waypoints: pts
-            .iter()
-            .zip(eul)
-            .map(|(p, e)| pathsnap_control::path::Waypoint {
-                pos: *p,
-                orientation: OrientationSpec::EulerZyzDeg(e),
-            })
-            .collect(),
-        closed: false,
-    })
-    .expect("spline")
-}
-
 #[test]
 fn the_end_conditions_are_the_motion_of_the_path_point_at_the_set_speed_and_acceleration() {
     // (4.57)-(4.62) on a twisted spline with a changing orientation, set speed 0.2 m/s and
     // tangential acceleration 0.5 m/s^2: the end boundary against central differences of the
     // point that moves along the path with arc length s(t) = v t + a t^2 / 2, its parameter
     // integrated from d theta / dt = s_dot / |sigma'(theta)| (RK4, 1e-5 s steps).
-    let path = twisted_spline();
+    let path = twisted_spline(false);
     let (v, a) = (0.2, 0.5);
     let mut p = Preset::PathSwitch.params();
     p.setpoint.xi_dot[0] = v;

@@ -155,3 +155,35 @@ pub fn drilling_paths() -> Vec<Path> {
 pub fn q_before_hole(i: usize) -> V7 {
     V7::from(CELL[i].2.map(f64::to_radians))
 }
+
+/// A twisted spline through five points (torsion: the frame's transport is non-trivial), with
+/// an orientation that changes from waypoint to waypoint.
+pub fn twisted_spline(closed: bool) -> Path {
+    let pts = [
+        [0.5, -0.3, 0.3],
+        [0.65, -0.1, 0.45],
+        [0.6, 0.15, 0.35],
+        [0.45, 0.3, 0.5],
+        [0.35, 0.05, 0.6],
+    ];
+    let eul = [
+        [0.0, 180.0, 0.0],
+        [20.0, 160.0, 10.0],
+        [40.0, 150.0, -15.0],
+        [60.0, 165.0, 5.0],
+        [80.0, 140.0, 20.0],
+    ];
+    Path::new(pathsnap_control::path::PathSpec::Spline {
+        name: "spline".into(),
+        waypoints: pts
+            .iter()
+            .zip(eul)
+            .map(|(p, e)| pathsnap_control::path::Waypoint {
+                pos: *p,
+                orientation: pathsnap_control::path::OrientationSpec::EulerZyzDeg(e),
+            })
+            .collect(),
+        closed,
+    })
+    .expect("spline")
+}
