@@ -142,4 +142,39 @@ mod tests {
         winner_take_all(&[0.0, 1.0, 0.0], &[-1.0, 0.0, -2.0], &mut rates);
         assert_eq!(rates, [0.0; 3]);
     }
+    #[test]
+    fn a_belief_within_1e_12_of_one_counts_as_one() {
+        // Algorithm 1, line 2: no rate when the winner's belief is 1 (to within 1e-12)...
+        let mut rates = [0.0; 2];
+        winner_take_all(&[1.0 - 5e-13, 5e-13], &[1.0, 0.0], &mut rates);
+        assert_eq!(rates, [0.0; 2]);
+        // ...but a winner 1e-11 below 1 still takes the rest: rates +-(1 - 0) / 2.
+        winner_take_all(&[1.0 - 1e-11, 1e-11], &[1.0, 0.0], &mut rates);
+        assert_eq!(rates, [0.5, -0.5]);
+    }
+
+    #[test]
+    fn ties_go_to_the_first_path() {
+        // Paths 0 and 1 tie for the largest desired rate; path 2 pays. The winner is the first
+        // of the two, and its rate is corrected so the rates sum to zero: (0 + 1, 0, -1).
+        let mut rates = [0.0; 3];
+        winner_take_all(&[0.4, 0.4, 0.2], &[1.0, 1.0, 0.0], &mut rates);
+        assert_eq!(rates, [1.0, 0.0, -1.0]);
+        let b = Beliefs {
+            b: vec![0.25, 0.5, 0.5],
+            rates: vec![0.0; 3],
+        };
+        assert_eq!(b.leader(), 1);
+    }
+
+    #[test]
+    fn an_index_outside_the_paths_leaves_no_belief_and_updates_keep_it_finite() {
+        let mut b = Beliefs::one_hot(2, 0);
+        b.reset_to(2);
+        assert_eq!((b.b.clone(), b.rates.clone()), (vec![0.0; 2], vec![0.0; 2]));
+        assert_eq!(Beliefs::one_hot(2, 2).b, vec![0.0; 2]);
+        // Nothing to renormalise: the beliefs stay zero (not 0/0).
+        b.update(1e-3, &[0.0, 0.0]);
+        assert_eq!(b.b, vec![0.0; 2]);
+    }
 }

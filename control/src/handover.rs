@@ -185,4 +185,52 @@ mod tests {
         assert_eq!(h.apply(0.0, dt, &law, None, &p), law);
         assert_eq!(h.duration, 0.0);
     }
+
+    #[test]
+    fn the_weight_is_the_quintic_of_the_time_since_the_change() {
+        // A blend started at t_c = 7 s over 2 s: w(s) = 1 - (10 s^3 - 15 s^4 + 6 s^5).
+        let h = Handover::<3> {
+            offset: Vector3::new(1.0, 0.0, 0.0),
+            t0: 7.0,
+            duration: 2.0,
+            requested: false,
+        };
+        for (t, s) in [(7.0, 0.0), (7.5, 0.25), (8.0, 0.5), (8.5, 0.75), (9.0, 1.0)] {
+            let want = 1.0 - (10.0 * s * s * s - 15.0 * s * s * s * s + 6.0 * s * s * s * s * s);
+            assert!((h.weight(t) - want).abs() < 1e-15, "t {t}: {} vs {want}", h.weight(t));
+        }
+        assert_eq!(h.weight(8.0), 0.5);
+        assert_eq!((h.weight(6.0), h.weight(10.0)), (1.0, 0.0));
+    }
+
+    #[test]
+    fn the_parameters_must_be_positive_and_finite() {
+        assert!(HandoverParams::default().validate().is_ok());
+        for (name, bad) in [
+            (
+                "handover.min_duration",
+                HandoverParams {
+                    min_duration: 0.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "handover.step_budget",
+                HandoverParams {
+                    step_budget: -0.1,
+                    ..Default::default()
+                },
+            ),
+            (
+                "handover.step_budget",
+                HandoverParams {
+                    step_budget: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            let e = bad.validate().expect_err(name).to_string();
+            assert!(e.contains(name), "{e}");
+        }
+    }
 }

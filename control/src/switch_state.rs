@@ -111,3 +111,38 @@ impl SwitchState {
         self.last_event = Some(e);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lengths_name_each_per_path_vector_with_its_length() {
+        // A restored snapshot is checked against these: each entry must follow its own vector.
+        let fresh = SwitchState::new(3);
+        let names = [
+            "switch.beliefs",
+            "switch.belief_rates",
+            "switch.bhat",
+            "switch.candidates",
+            "switch.switching_force",
+            "switch.mismatch",
+        ];
+        assert_eq!(fresh.lengths(), names.map(|n| (n, 3)));
+        type Grow = fn(&mut SwitchState);
+        let grow: [Grow; 6] = [
+            |s| s.beliefs.b.push(0.0),
+            |s| s.beliefs.rates.push(0.0),
+            |s| s.bhat.push(0.0),
+            |s| s.candidates.push(None),
+            |s| s.switching_force.push(Vector3::zeros()),
+            |s| s.mismatch.push(0.0),
+        ];
+        for (k, g) in grow.iter().enumerate() {
+            let mut s = SwitchState::new(3);
+            g(&mut s);
+            let want: Vec<_> = (0..6).map(|i| (names[i], if i == k { 4 } else { 3 })).collect();
+            assert_eq!(s.lengths().to_vec(), want, "{}", names[k]);
+        }
+    }
+}

@@ -57,4 +57,25 @@ mod tests {
         assert!((sigmoid_weight(d, 0.1, 2.5) - 0.95).abs() < 1e-12);
         assert!(damping_weight(0.0, 16.0) > 0.999 && damping_weight(1.0, 16.0) < 1e-6);
     }
+
+    #[test]
+    fn sigmoid_is_exact_at_both_extremes_of_a_steep_slope() {
+        // c = 500 puts the exponent at +-1000, beyond exp's range (709.8): each branch must
+        // take the form that does not overflow, giving exactly 1 on the path and 0 far off.
+        assert_eq!(sigmoid_weight(0.0, 0.04, 500.0), 1.0);
+        assert_eq!(sigmoid_weight(0.08, 0.04, 500.0), 0.0);
+        // And the two forms agree where both are finite: mu(d) + mu(2 d0 - d) = 1.
+        for d in [0.0, 0.01, 0.03, 0.039] {
+            let s = sigmoid_weight(d, 0.04, 2.5) + sigmoid_weight(0.08 - d, 0.04, 2.5);
+            assert!((s - 1.0).abs() < 1e-15, "d {d}: {s}");
+        }
+    }
+
+    #[test]
+    fn the_combinations_are_min_max_and_product() {
+        use WeightCombination::*;
+        assert_eq!(combine(0.5, 0.4, Min), 0.4);
+        assert_eq!(combine(0.5, 0.4, Max), 0.5);
+        assert_eq!(combine(0.5, 0.4, Product), 0.2);
+    }
 }

@@ -7,6 +7,7 @@ use common::*;
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use pathsnap_control::weights::distance_at_weight;
 use pathsnap_control::*;
+use pathsnap_models::{iiwa14, InertiaSet, ToolKind};
 use pathsnap_plant::{Hand, HandParams};
 
 struct Operator {
@@ -266,4 +267,53 @@ fn orientation_snap_reports_weights_that_follow_4_12() {
     }
     println!("orientation snap weights vs (4.12): {worst:.1e}; {inside} steps with sum mu_r > 0.5");
     assert!(inside > 100, "the run must enter the tube");
+}
+
+#[test]
+fn away_from_every_grid_orientation_the_rotation_is_free_with_the_damping_of_4_9() {
+    // Orientation Snap with tubes so narrow (d_0,r = 1 mrad) that no grid orientation attracts
+    // (every mu_r,i < 1e-12): the Cartesian input is then the free motion of (4.9) alone,
+    // `v = nu (f / m_free - D_dam v)` for the translation (nu_t = nu(0)) and the rotation
+    // (nu_r = nu(sum mu_r)), with f the fed-back wrench (feedback on, unfiltered) and the
+    // TCP's twist `J q_dot` computed here from the model.
+    let mut p = params(Preset::TeachIn, true);
+    p.snap.d0_r = 1e-3;
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let mut c = Controller::new(model.clone(), p, vec![], Mode::OrientationSnap).expect("controller");
+    let sp = c.params().snap;
+    let mut d = pathsnap_models::Data::new(&model);
+    for k in 0..5 {
+        let q = q_start() + V7::from_fn(|i, _| 0.02 * ((k + i) as f64).sin());
+        let qd = V7::from_fn(|i, _| 0.3 * ((2 * k + i) as f64).cos());
+        let tau_ext = V7::from_fn(|i, _| 4.0 * ((k * 3 + i) as f64).sin());
+        c.step(&ControllerInput { q, qd, tau_ext }).expect("step");
+        let s = c.signals();
+        let biggest = s.orientation_mu_r.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            biggest < 1e-12,
+            "step {k}: a grid orientation attracts (mu_r {biggest:e})"
+        );
+        pathsnap_models::compute_all_terms(&model, &mut d, &q, &qd);
+        let twist = d.jacobian * qd;
+        let f = Vector6::from(s.f_ext);
+        assert!(
+            f.fixed_rows::<3>(3).norm() > 0.5,
+            "step {k}: the test needs a torque to feed back"
+        );
+        let nu_r = pathsnap_control::weights::damping_weight(s.mu_r, sp.c_dam_r);
+        let nu_t = pathsnap_control::weights::damping_weight(0.0, sp.c_dam_t);
+        assert!((s.nu_r - nu_r).abs() < 1e-15 && (s.nu_t - nu_t).abs() < 1e-15);
+        let want = Vector6::from_fn(|r, _| {
+            let (nu, m, d_dam) = if r < 3 {
+                (nu_t, sp.free_mass_t, sp.d_dam_t[r])
+            } else {
+                (nu_r, sp.free_inertia_r, sp.d_dam_r[r - 3])
+            };
+            nu * (f[r] / m - d_dam * twist[r])
+        });
+        let v = Vector6::from(s.v);
+        let err = (v - want).amax();
+        println!("step {k}: |v - free motion (4.9)| = {err:.1e} of |v| {:.2}", v.amax());
+        assert!(err < 1e-13 * want.amax().max(1.0), "step {k}: v {v:?}, want {want:?}");
+    }
 }

@@ -150,3 +150,84 @@ impl PathSpec {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_quaternion_within_the_tolerance_is_normalised_and_one_beyond_it_refused() {
+        // Norm 1 + 5e-7: accepted, and each component divided by the norm.
+        let k = 1.0 + 5e-7;
+        let q = OrientationSpec::QuatWxyz([0.5 * k; 4])
+            .to_quat("q")
+            .expect("within 1e-6");
+        for c in quat_to_wxyz(&q) {
+            assert!((c - 0.5).abs() < 1e-16, "{c}");
+        }
+        let q = OrientationSpec::QuatWxyz([k, 0.0, 0.0, 0.0])
+            .to_quat("q")
+            .expect("within 1e-6");
+        assert!((q.w - 1.0).abs() < 1e-16, "{}", q.w);
+        let e = OrientationSpec::QuatWxyz([1.0 + 2e-6, 0.0, 0.0, 0.0])
+            .to_quat("paths[0].orientation")
+            .expect_err("beyond 1e-6")
+            .to_string();
+        assert!(e.contains("paths[0].orientation") && e.contains("norm"), "{e}");
+    }
+
+    #[test]
+    fn a_matrix_must_be_a_rotation() {
+        let (s, c) = 30f64.to_radians().sin_cos();
+        let rz = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
+        let q = OrientationSpec::Matrix(rz).to_quat("m").expect("a rotation");
+        let want = UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), 30f64.to_radians());
+        assert!(q.angle_to(&want) < 1e-15, "{}", q.angle_to(&want));
+        OrientationSpec::Matrix([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+            .to_quat("m")
+            .expect("the identity");
+        // A reflection (orthonormal, det -1), a shear (det +1, not orthonormal) and a matrix
+        // 1e-4 off orthonormal are refused.
+        for bad in [
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+            [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0 + 1e-4]],
+        ] {
+            let e = OrientationSpec::Matrix(bad).to_quat("m").expect_err("not a rotation");
+            assert!(e.to_string().contains("rotation matrix"), "{e}");
+        }
+    }
+
+    #[test]
+    fn every_kind_of_path_has_its_name() {
+        let o = OrientationSpec::QuatWxyz([1.0, 0.0, 0.0, 0.0]);
+        let specs = [
+            PathSpec::Line {
+                name: "line".into(),
+                start: [0.0; 3],
+                end: [1.0, 0.0, 0.0],
+                orientation: o.clone(),
+            },
+            PathSpec::Arc {
+                name: "arc".into(),
+                center: [0.0; 3],
+                axis: [0.0, 0.0, 1.0],
+                start: [0.1, 0.0, 0.0],
+                sweep_deg: 90.0,
+                orientation: o.clone(),
+                orientation_mode: ArcOrientation::Fixed,
+            },
+            PathSpec::Spline {
+                name: "spline".into(),
+                waypoints: vec![],
+                closed: false,
+            },
+            PathSpec::Orientation {
+                name: "target".into(),
+                orientation: o,
+            },
+        ];
+        let names: Vec<&str> = specs.iter().map(PathSpec::name).collect();
+        assert_eq!(names, ["line", "arc", "spline", "target"]);
+    }
+}
