@@ -279,13 +279,14 @@ impl Scenario {
                     ErrorKind::Check,
                     &self.file,
                     format!(
-                        "--set {}: not a setting, and the scenario reads no variable of that name (its variables: {})",
+                        "--set {}: not a setting, and the scenario reads no variable of that name (its variables: {}); the controller's gains are settings too: {}",
                         o.name,
                         if list.is_empty() {
                             "none".to_string()
                         } else {
                             list.join(", ")
-                        }
+                        },
+                        pathsnap_control::gains::GAINS.map(|g| g.name).join(", ")
                     ),
                 ));
             }
@@ -295,12 +296,13 @@ impl Scenario {
             if let Some((default, pos)) = defaults.get(&o.name) {
                 settings::variable_value(&o.name, default, o)
                     .map(drop)
-                    .map_err(|e| ScenarioError::new(ErrorKind::Check, position_of(&self.file, *pos), e.0))?;
+                    .map_err(|e| ScenarioError::new(ErrorKind::Check, position_of(&self.file, *pos), e.to_string()))?;
             }
         }
         let mut cfg = CellConfig::default();
         let bad = |e: String| ScenarioError::new(ErrorKind::Check, &self.file, format!("--set: {e}"));
-        State::apply_overrides(overrides, &mut cfg).map_err(|e| ScenarioError::new(ErrorKind::Check, &self.file, e))?;
+        State::apply_overrides(overrides, &mut cfg)
+            .map_err(|e| ScenarioError::new(ErrorKind::Check, &self.file, e.to_string()))?;
         // Every parameter group, whichever mode the script will use (the cell validates the
         // active mode's again when it is built and at every change).
         let p = &cfg.params;

@@ -11,7 +11,11 @@
 //!   `impedance.stiffness[1]=800`, `tau_ext_feedback=true` (the first segment is one of
 //!   `impedance`, `snap`, `nullspace`, `pseudoinverse`, `gravity_comp`, `setpoint`, `switch`,
 //!   `observer`, `sample_time`, `tau_ext_feedback`, `torque_saturation`, `torque_rate_limit`).
-//!   Array entries are addressed with `[i]`. The value must have the type of what it replaces
+//!   Array entries are addressed with `[i]`. The controller's gains may be given by their
+//!   FMU names ([`pathsnap_control::gains::GAINS`]: `k_t`, `k_r`, `snap_c_t`, ..., with or
+//!   without `params.`): setting one sets every entry it stands for (`k_t` both transversal
+//!   stiffness entries), as the controller FMU's setter does; reading one gives the largest.
+//!   The value must have the type of what it replaces
 //!   (a number for a number, `true`/`false` for a flag, a name for an enumeration, JSON for an
 //!   array or object, `null` to switch an optional value off); the changed configuration is
 //!   validated as a whole (ranges, the Snap-In safety bound (4.20), ...).
@@ -21,6 +25,7 @@
 //! Settings win over the script: they are applied when the cell is built and again after
 //! every `preset(...)` and `set_param(...)` of the script.
 
+use pathsnap_control::gains::{gain, Gain, GAINS};
 use serde_json::Value;
 
 /// First path segments that address the controller parameters without `params.`.
@@ -41,16 +46,154 @@ pub const PARAM_KEYS: [&str; 12] = [
 
 /// A `--set` or parameter path that does not fit the configuration: the message names the
 /// setting, the value and what is allowed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct SettingError(pub String);
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingError {
+    /// A `--set` argument without `=`.
+    #[error("--set {arg:?}: expected NAME=VALUE")]
+    NotAssignment {
+        /// The argument as given.
+        arg: String,
+    },
+    /// A `--set` NAME with characters a dotted path does not have.
+    #[error("--set {arg:?}: NAME must be a dotted path of letters, digits, '_' and [i]")]
+    BadName {
+        /// The argument as given.
+        arg: String,
+    },
+    /// A script variable's value that does not have the type of the script's default.
+    #[error("--set {name}={text}: expected {expected} (the type of the default)")]
+    VariableType {
+        /// The variable.
+        name: String,
+        /// The value as given.
+        text: String,
+        /// The type the default has (`an integer`, `a number`, `true or false`).
+        expected: &'static str,
+    },
+    /// A dotted path that cannot be read as one (`{path:?}: empty name`, `missing ']'`, ...).
+    #[error("{path:?}: {problem}")]
+    Syntax {
+        /// The path.
+        path: String,
+        /// What is wrong with it.
+        problem: PathProblem,
+    },
+    /// A key that the object at that place does not have.
+    #[error("{path}: no parameter '{key}' (there are: {}{})", keys.join(", "), gain_list(*gains))]
+    UnknownKey {
+        /// The path.
+        path: String,
+        /// The key that is not there.
+        key: String,
+        /// The keys there are.
+        keys: Vec<String>,
+        /// The object is the controller parameters, which also take the gains' names.
+        gains: bool,
+    },
+    /// An array index past the end.
+    #[error("{path}: index {index} out of range (0 ..= {})", *len as i64 - 1)]
+    OutOfRange {
+        /// The path.
+        path: String,
+        /// The index given.
+        index: usize,
+        /// The array's length.
+        len: usize,
+    },
+    /// A key on a value that has no fields.
+    #[error("{path}: '{key}' does not exist ({kind} has no fields)")]
+    NoFields {
+        /// The path.
+        path: String,
+        /// The key.
+        key: String,
+        /// What the value there is (`a number`, ...).
+        kind: &'static str,
+    },
+    /// An index on a value that is not an array.
+    #[error("{path}: [{index}] on {kind} (not an array)")]
+    NotAnArray {
+        /// The path.
+        path: String,
+        /// The index.
+        index: usize,
+        /// What the value there is.
+        kind: &'static str,
+    },
+    /// A value of another JSON type than the one it replaces.
+    #[error("{path}: expected {expected}, got {got} ({value})")]
+    Type {
+        /// The path.
+        path: String,
+        /// What the replaced value is.
+        expected: &'static str,
+        /// What the new value is.
+        got: &'static str,
+        /// The new value.
+        value: Value,
+    },
+    /// An array of another length than the one it replaces.
+    #[error("{path}: expected {expected} entries, got {got}")]
+    Length {
+        /// The path.
+        path: String,
+        /// The replaced array's length.
+        expected: usize,
+        /// The new array's length.
+        got: usize,
+    },
+}
 
-impl std::ops::Deref for SettingError {
-    type Target = str;
-    /// The message.
-    fn deref(&self) -> &str {
-        &self.0
+/// A `--set` setting that cannot be applied to the cell configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum OverrideError {
+    /// The setting's path does not fit the configuration.
+    #[error("--set {name}: {source}")]
+    Setting {
+        /// The setting's name as given.
+        name: String,
+        /// Why.
+        source: SettingError,
+    },
+    /// The value does not fit the setting (the message names the allowed values).
+    #[error("--set {name}={text}: {}", serde_message(source))]
+    Value {
+        /// The setting's name as given.
+        name: String,
+        /// The value as given.
+        text: String,
+        /// serde's reason.
+        source: serde_json::Error,
+    },
+    /// The configuration with every setting applied is not one.
+    #[error("--set: {}", serde_message(.0))]
+    Config(serde_json::Error),
+}
+
+/// What is wrong with the syntax of a dotted path.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PathProblem {
+    /// It starts with `.` or `[`, or is empty.
+    #[error("empty name")]
+    EmptyName,
+    /// A `[` without its `]`.
+    #[error("missing ']'")]
+    MissingBracket,
+    /// The text between `[` and `]` is not a non-negative integer.
+    #[error("'{0}' is not an index")]
+    NotAnIndex(String),
+    /// Text after a `]` that is neither `.` nor `[`.
+    #[error("unexpected '{0}'")]
+    Unexpected(String),
+}
+
+/// `; or a gain: k_par, k_t, ...` after the keys of the controller parameters.
+fn gain_list(gains: bool) -> String {
+    if !gains {
+        return String::new();
     }
+    let names: Vec<&str> = GAINS.iter().map(|g| g.name).collect();
+    format!("; or a gain: {}", names.join(", "))
 }
 
 /// One `--set NAME=VALUE`.
@@ -68,12 +211,8 @@ impl Override {
     /// Parses `NAME=VALUE`. VALUE is JSON when it parses as JSON (numbers, `true`, `false`,
     /// `null`, arrays, objects, quoted strings), else a plain string.
     pub fn parse(arg: &str) -> Result<Self, SettingError> {
-        Self::parse_text(arg).map_err(SettingError)
-    }
-
-    fn parse_text(arg: &str) -> Result<Self, String> {
         let Some((name, text)) = arg.split_once('=') else {
-            return Err(format!("--set {arg:?}: expected NAME=VALUE"));
+            return Err(SettingError::NotAssignment { arg: arg.to_string() });
         };
         let name = name.trim();
         if name.is_empty()
@@ -81,9 +220,7 @@ impl Override {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '[' | ']'))
         {
-            return Err(format!(
-                "--set {arg:?}: NAME must be a dotted path of letters, digits, '_' and [i]"
-            ));
+            return Err(SettingError::BadName { arg: arg.to_string() });
         }
         let text = text.trim().to_string();
         let value = serde_json::from_str::<Value>(&text).unwrap_or_else(|_| Value::String(text.clone()));
@@ -104,12 +241,12 @@ impl Override {
 /// of the script's default: an integer, a finite number, `true`/`false`, a string, or anything
 /// JSON for other defaults. The error names the variable, the value and the expected type.
 pub fn variable_value(name: &str, default: &rhai::Dynamic, o: &Override) -> Result<rhai::Dynamic, SettingError> {
-    variable_value_text(name, default, o).map_err(SettingError)
-}
-
-fn variable_value_text(name: &str, default: &rhai::Dynamic, o: &Override) -> Result<rhai::Dynamic, String> {
     use rhai::Dynamic;
-    let bad = |want: &str| format!("--set {name}={}: expected {want} (the type of the default)", o.text);
+    let bad = |expected: &'static str| SettingError::VariableType {
+        name: name.to_string(),
+        text: o.text.clone(),
+        expected,
+    };
     if default.is_int() {
         o.value.as_i64().map(Dynamic::from_int).ok_or_else(|| bad("an integer"))
     } else if default.is_float() {
@@ -177,7 +314,7 @@ fn max_of(t: &str) -> String {
 /// `switch.b_th` -> `params.switch.b_th`; cell keys unchanged; anything else is not a setting.
 pub fn config_path(name: &str) -> Option<String> {
     let first = name.split(['.', '[']).next().unwrap_or("");
-    if PARAM_KEYS.contains(&first) {
+    if PARAM_KEYS.contains(&first) || gain(name).is_some() {
         return Some(format!("params.{name}"));
     }
     const CELL_KEYS: [&str; 15] = [
@@ -205,7 +342,11 @@ enum Seg {
     Index(usize),
 }
 
-fn segments(path: &str) -> Result<Vec<Seg>, String> {
+fn segments(path: &str) -> Result<Vec<Seg>, SettingError> {
+    let syntax = |problem| SettingError::Syntax {
+        path: path.to_string(),
+        problem,
+    };
     let mut out = Vec::new();
     for part in path.split('.') {
         let (key, mut rest) = match part.find('[') {
@@ -213,20 +354,20 @@ fn segments(path: &str) -> Result<Vec<Seg>, String> {
             None => (part, ""),
         };
         if key.is_empty() && out.is_empty() {
-            return Err(format!("{path:?}: empty name"));
+            return Err(syntax(PathProblem::EmptyName));
         }
         if !key.is_empty() {
             out.push(Seg::Key(key.to_string()));
         }
         while !rest.is_empty() {
-            let close = rest.find(']').ok_or_else(|| format!("{path:?}: missing ']'"))?;
+            let close = rest.find(']').ok_or_else(|| syntax(PathProblem::MissingBracket))?;
             let idx: usize = rest[1..close]
                 .parse()
-                .map_err(|_| format!("{path:?}: '{}' is not an index", &rest[1..close]))?;
+                .map_err(|_| syntax(PathProblem::NotAnIndex(rest[1..close].to_string())))?;
             out.push(Seg::Index(idx));
             rest = &rest[close + 1..];
             if !rest.is_empty() && !rest.starts_with('[') {
-                return Err(format!("{path:?}: unexpected '{rest}'"));
+                return Err(syntax(PathProblem::Unexpected(rest.to_string())));
             }
         }
     }
@@ -244,59 +385,129 @@ fn kind(v: &Value) -> &'static str {
     }
 }
 
-/// The value at `path` in `root` (for reading a parameter).
-pub fn get<'a>(root: &'a Value, path: &str) -> Result<&'a Value, SettingError> {
-    get_text(root, path).map_err(SettingError)
+/// The first key of a dotted path (`impedance` of `impedance.stiffness[1]`).
+fn head(path: &str) -> &str {
+    path.split(['.', '[']).next().unwrap_or(path)
 }
 
-fn get_text<'a>(root: &'a Value, path: &str) -> Result<&'a Value, String> {
+/// Is `m` the controller parameters (it has the first key of every gain's path)?
+fn is_params(m: &serde_json::Map<String, Value>) -> bool {
+    GAINS.iter().all(|g| m.contains_key(head(g.path)))
+}
+
+/// The gain named `key`, if `cur` is the controller parameters and has no field of that name.
+fn gain_at(cur: &Value, key: &str) -> Option<&'static Gain> {
+    match cur {
+        Value::Object(m) if !m.contains_key(key) && is_params(m) => gain(key),
+        _ => None,
+    }
+}
+
+/// The value at `path` in `root` (for reading a parameter). In the controller parameters a
+/// gain's name (`k_t`, [`GAINS`]) reads as the largest of the entries it stands for.
+pub fn get<'a>(root: &'a Value, path: &str) -> Result<&'a Value, SettingError> {
+    let segs = segments(path)?;
+    let last = segs.len().saturating_sub(1);
     let mut cur = root;
-    for seg in segments(path)? {
+    for (n, seg) in segs.into_iter().enumerate() {
+        if let (true, Seg::Key(k)) = (n == last, &seg) {
+            if let Some(g) = gain_at(cur, k) {
+                return get_gain(cur, g);
+            }
+        }
         cur = match (seg, cur) {
             (Seg::Key(k), Value::Object(m)) => m.get(&k).ok_or_else(|| unknown_key(path, &k, m))?,
-            (Seg::Index(i), Value::Array(a)) => a
-                .get(i)
-                .ok_or_else(|| format!("{path}: index {i} out of range (0 ..= {})", a.len() as i64 - 1))?,
-            (Seg::Key(k), other) => {
-                return Err(format!("{path}: '{k}' does not exist ({} has no fields)", kind(other)))
+            (Seg::Index(i), Value::Array(a)) => a.get(i).ok_or_else(|| SettingError::OutOfRange {
+                path: path.to_string(),
+                index: i,
+                len: a.len(),
+            })?,
+            (Seg::Key(key), other) => {
+                return Err(SettingError::NoFields {
+                    path: path.to_string(),
+                    key,
+                    kind: kind(other),
+                })
             }
-            (Seg::Index(i), other) => return Err(format!("{path}: [{i}] on {} (not an array)", kind(other))),
+            (Seg::Index(index), other) => {
+                return Err(SettingError::NotAnArray {
+                    path: path.to_string(),
+                    index,
+                    kind: kind(other),
+                })
+            }
         };
     }
     Ok(cur)
 }
 
-fn unknown_key(path: &str, key: &str, m: &serde_json::Map<String, Value>) -> String {
-    let keys: Vec<&str> = m.keys().map(String::as_str).collect();
-    format!("{path}: no parameter '{key}' (there are: {})", keys.join(", "))
+/// The largest of the entries gain `g` stands for in the controller parameters `params`.
+fn get_gain<'a>(params: &'a Value, g: &Gain) -> Result<&'a Value, SettingError> {
+    let mut best: Option<(&Value, f64)> = None;
+    for p in g.set_paths() {
+        let v = get(params, &p)?;
+        let x = v.as_f64().unwrap_or(f64::NEG_INFINITY);
+        if best.is_none_or(|(_, b)| x > b) {
+            best = Some((v, x));
+        }
+    }
+    best.map(|(v, _)| v)
+        .ok_or_else(|| unknown_key(g.name, g.name, &serde_json::Map::new()))
+}
+
+fn unknown_key(path: &str, key: &str, m: &serde_json::Map<String, Value>) -> SettingError {
+    SettingError::UnknownKey {
+        path: path.to_string(),
+        key: key.to_string(),
+        keys: m.keys().cloned().collect(),
+        gains: is_params(m),
+    }
 }
 
 /// Replaces the value at `path` in `root` by `value`, which must have the same JSON type
 /// (numbers for numbers, ...; `null` and a number are interchangeable for optional values).
+/// In the controller parameters a gain's name (`k_t`, [`GAINS`]) sets every entry it stands
+/// for to `value` (a number), as [`Gain::set`] does.
 pub fn set(root: &mut Value, path: &str, value: Value) -> Result<(), SettingError> {
-    set_text(root, path, value).map_err(SettingError)
-}
-
-fn set_text(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
     let segs = segments(path)?;
+    let last = segs.len().saturating_sub(1);
     let mut cur = root;
-    for seg in segs {
+    for (n, seg) in segs.into_iter().enumerate() {
+        if let (true, Seg::Key(k)) = (n == last, &seg) {
+            if let Some(g) = gain_at(cur, k) {
+                return set_gain(cur, g, path, value);
+            }
+        }
         cur = match (seg, cur) {
             (Seg::Key(k), Value::Object(m)) => {
                 if !m.contains_key(&k) {
                     return Err(unknown_key(path, &k, m));
                 }
-                m.get_mut(&k).ok_or_else(|| format!("{path}: '{k}' vanished"))?
+                // The key is there: the entry is the existing value.
+                m.entry(k).or_insert(Value::Null)
             }
             (Seg::Index(i), Value::Array(a)) => {
-                let n = a.len();
-                a.get_mut(i)
-                    .ok_or_else(|| format!("{path}: index {i} out of range (0 ..= {})", n as i64 - 1))?
+                let len = a.len();
+                a.get_mut(i).ok_or_else(|| SettingError::OutOfRange {
+                    path: path.to_string(),
+                    index: i,
+                    len,
+                })?
             }
-            (Seg::Key(k), other) => {
-                return Err(format!("{path}: '{k}' does not exist ({} has no fields)", kind(other)))
+            (Seg::Key(key), other) => {
+                return Err(SettingError::NoFields {
+                    path: path.to_string(),
+                    key,
+                    kind: kind(other),
+                })
             }
-            (Seg::Index(i), other) => return Err(format!("{path}: [{i}] on {} (not an array)", kind(other))),
+            (Seg::Index(index), other) => {
+                return Err(SettingError::NotAnArray {
+                    path: path.to_string(),
+                    index,
+                    kind: kind(other),
+                })
+            }
         };
     }
     let compatible = matches!(
@@ -310,18 +521,39 @@ fn set_text(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
             | (_, Value::Null)
     );
     if !compatible {
-        return Err(format!(
-            "{path}: expected {}, got {} ({value})",
-            kind(cur),
-            kind(&value)
-        ));
+        return Err(SettingError::Type {
+            path: path.to_string(),
+            expected: kind(cur),
+            got: kind(&value),
+            value,
+        });
     }
     if let (Value::Array(old), Value::Array(new)) = (&*cur, &value) {
         if old.len() != new.len() {
-            return Err(format!("{path}: expected {} entries, got {}", old.len(), new.len()));
+            return Err(SettingError::Length {
+                path: path.to_string(),
+                expected: old.len(),
+                got: new.len(),
+            });
         }
     }
     *cur = value;
+    Ok(())
+}
+
+/// Sets every entry gain `g` stands for in the controller parameters `params` to `value`.
+fn set_gain(params: &mut Value, g: &Gain, path: &str, value: Value) -> Result<(), SettingError> {
+    if !value.is_number() {
+        return Err(SettingError::Type {
+            path: path.to_string(),
+            expected: "a number",
+            got: kind(&value),
+            value,
+        });
+    }
+    for p in g.set_paths() {
+        set(params, &p, value.clone())?;
+    }
     Ok(())
 }
 
@@ -338,15 +570,20 @@ mod tests {
         set(&mut v, "params.lim", json!(2.0)).unwrap();
         assert_eq!(get(&v, "params.switch.b_th").unwrap(), &json!(0.7));
         assert_eq!(get(&v, "params.k[1]").unwrap(), &json!(5.0));
-        let e = set(&mut v, "params.switch.bth", json!(0.7)).unwrap_err();
+        let e = set(&mut v, "params.switch.bth", json!(0.7)).unwrap_err().to_string();
         assert!(e.contains("no parameter 'bth'") && e.contains("b_th"), "{e}");
         assert!(set(&mut v, "params.switch.b_th", json!("high"))
             .unwrap_err()
+            .to_string()
             .contains("expected a number"));
         assert!(set(&mut v, "params.k[5]", json!(1.0))
             .unwrap_err()
+            .to_string()
             .contains("out of range"));
-        assert!(set(&mut v, "params.k", json!([1.0])).unwrap_err().contains("2 entries"));
+        assert!(set(&mut v, "params.k", json!([1.0]))
+            .unwrap_err()
+            .to_string()
+            .contains("2 entries"));
     }
 
     #[test]

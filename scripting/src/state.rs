@@ -14,7 +14,7 @@ use pathsnap_sim::{Cell, CellConfig, SimError};
 use serde_json::Value;
 
 use crate::convert::{fail, R};
-use crate::settings::{self, Override};
+use crate::settings::{self, Override, OverrideError};
 
 /// Progress of a run, for a progress display.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,20 +122,27 @@ impl State {
 
     /// Applies the `--set` settings to a configuration. Each setting is checked on its own, so
     /// an error names the `--set` that caused it and the values it allows.
-    pub fn apply_overrides(overrides: &[Override], config: &mut CellConfig) -> Result<(), String> {
+    pub fn apply_overrides(overrides: &[Override], config: &mut CellConfig) -> Result<(), OverrideError> {
         if !overrides.iter().any(|o| o.config_path().is_some()) {
             return Ok(());
         }
-        let mut v = serde_json::to_value(&*config).map_err(|e| e.to_string())?;
+        let mut v = serde_json::to_value(&*config).map_err(OverrideError::Config)?;
         for o in overrides {
             if let Some(path) = o.config_path() {
-                settings::set(&mut v, &path, o.value.clone()).map_err(|e| format!("--set {}: {e}", o.name))?;
-                if let Err(e) = serde_json::from_value::<CellConfig>(v.clone()) {
-                    return Err(format!("--set {}={}: {}", o.name, o.text, settings::serde_message(&e)));
+                settings::set(&mut v, &path, o.value.clone()).map_err(|source| OverrideError::Setting {
+                    name: o.name.clone(),
+                    source,
+                })?;
+                if let Err(source) = serde_json::from_value::<CellConfig>(v.clone()) {
+                    return Err(OverrideError::Value {
+                        name: o.name.clone(),
+                        text: o.text.clone(),
+                        source,
+                    });
                 }
             }
         }
-        *config = serde_json::from_value(v).map_err(|e| format!("--set: {}", settings::serde_message(&e)))?;
+        *config = serde_json::from_value(v).map_err(OverrideError::Config)?;
         Ok(())
     }
 
@@ -177,7 +184,7 @@ impl State {
         if self.cell.is_none() {
             let mut config = self.config.clone();
             if let Err(e) = Self::apply_overrides(&self.overrides, &mut config) {
-                return fail(e);
+                return fail(e.to_string());
             }
             let mut cell = match Cell::new(config) {
                 Ok(c) => c,
@@ -330,7 +337,7 @@ impl State {
         let v = serde_json::to_value(&cfg).map_err(|e| e.to_string())?;
         match settings::get(&v, path) {
             Ok(x) => Ok(x.clone()),
-            Err(e) => fail(e.0),
+            Err(e) => fail(e.to_string()),
         }
     }
 }

@@ -7,6 +7,7 @@
 //! sequence) and a long soak can draw them from a seeded generator.
 
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
+use pathsnap_control::gains::gain;
 use pathsnap_control::{ControllerParams, Mode, Preset};
 
 use crate::cell::Cell;
@@ -117,15 +118,19 @@ pub const MODES: [&str; 5] = [
     "path_following",
 ];
 
-/// The gains [`Action::Gain`] scales: (name, getter/setter on the parameters).
-pub const GAINS: [&str; 6] = [
-    "impedance.stiffness[1..3]",
-    "impedance.damping[1..3]",
-    "impedance.stiffness[3..6]",
-    "snap.c_t",
-    "switch.b_th",
-    "observer.gain",
-];
+/// The gains [`Action::Gain`] scales, by their names in the controller's gain table
+/// ([`pathsnap_control::gains::GAINS`]): the transversal stiffness and damping, the rotational
+/// stiffness, the Snap-In slope, the Path Switch threshold and the observer's gain.
+pub const GAINS: [&str; 6] = ["k_t", "d_t", "k_r", "snap_c_t", "switch_b_th", "observer_gain"];
+
+/// The range [`Action::Gain`] keeps a scaled gain in, where the gain's own range is narrower
+/// than what scaling by 0.5 ..= 2 reaches (the belief threshold, a probability above one half).
+fn kept_within(name: &str) -> (f64, f64) {
+    match name {
+        "switch_b_th" => (0.55, 0.95),
+        _ => (f64::NEG_INFINITY, f64::INFINITY),
+    }
+}
 
 /// The mode of [`MODES`]`[i]` ([`Mode::from_name`]; `path_following` on `path`, wrapped to
 /// the paths there are).
@@ -136,15 +141,15 @@ fn mode_of(i: usize, path: usize, n_paths: usize) -> Mode {
     Mode::from_name(name, path).unwrap_or(Mode::GravityCompensation)
 }
 
+/// `p` with gain [`GAINS`]`[which]` (wrapped) scaled by `scale`: every entry it stands for set
+/// to `scale` times its value (the largest entry, [`Gain::get`](pathsnap_control::gains::Gain::get)), as the controller FMU sets it.
 fn scaled(p: &ControllerParams, which: usize, scale: f64) -> ControllerParams {
     let mut p = *p;
-    match which % GAINS.len() {
-        0 => (1..3).for_each(|i| p.impedance.stiffness[i] *= scale),
-        1 => (1..3).for_each(|i| p.impedance.damping[i] *= scale),
-        2 => (3..6).for_each(|i| p.impedance.stiffness[i] *= scale),
-        3 => p.snap.c_t *= scale,
-        4 => p.switch.b_th = (p.switch.b_th * scale).clamp(0.55, 0.95),
-        _ => p.observer.gain *= scale,
+    let name = GAINS[which % GAINS.len()];
+    if let Some(g) = gain(name) {
+        let (lo, hi) = kept_within(name);
+        let v = (g.get(&p) * scale).clamp(lo, hi);
+        g.set(&mut p, v);
     }
     p
 }
@@ -552,6 +557,45 @@ pub fn random_action(rng: &mut impl rand::RngExt) -> Action {
                 Action::Feedback(u(0.0, 1.0) < 0.5)
             } else {
                 Action::Wait { secs: u(0.2, 2.0) }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_soak_gain_is_in_the_controllers_table() {
+        for name in GAINS {
+            assert!(gain(name).is_some(), "{name}");
+        }
+    }
+
+    /// On the presets (equal entries within each group) scaling by the table's gain is scaling
+    /// each entry by hand, entry by entry: the soak's runs did not change with the table.
+    #[test]
+    fn scaling_a_gain_scales_each_entry_it_stands_for() {
+        for preset in [Preset::TeachIn, Preset::SnapIn, Preset::PathSwitch] {
+            let base = preset.params();
+            for (which, scale) in [(0, 1.7), (1, 0.6), (2, 1.3), (3, 0.55), (4, 1.9), (4, 0.5), (5, 2.0)] {
+                let mut want = base;
+                match which {
+                    0 => (1..3).for_each(|i| want.impedance.stiffness[i] *= scale),
+                    1 => (1..3).for_each(|i| want.impedance.damping[i] *= scale),
+                    2 => (3..6).for_each(|i| want.impedance.stiffness[i] *= scale),
+                    3 => want.snap.c_t *= scale,
+                    4 => want.switch.b_th = (want.switch.b_th * scale).clamp(0.55, 0.95),
+                    _ => want.observer.gain *= scale,
+                }
+                let got = scaled(&base, which, scale);
+                assert_eq!(
+                    serde_json::to_value(got).expect("json"),
+                    serde_json::to_value(want).expect("json"),
+                    "{preset:?} {} x {scale}",
+                    GAINS[which]
+                );
             }
         }
     }

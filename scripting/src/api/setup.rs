@@ -158,7 +158,7 @@ pub(super) fn register(e: &mut Engine, st: &St) {
         let Some(o) = s.overrides.iter().find(|o| o.name == name && o.config_path().is_none()) else {
             return Ok(default);
         };
-        crate::settings::variable_value(&name, &default, o).or_else(|e| fail(e.0))
+        crate::settings::variable_value(&name, &default, o).or_else(|e| fail(e.to_string()))
     });
     reg!(e, st, "write_tasks", |s, c, file| {
         let file = string("write_tasks file", &file)?;
