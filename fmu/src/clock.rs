@@ -44,6 +44,25 @@ pub(crate) struct StepPlan {
     pub end_time: f64,
 }
 
+/// Why `fmi2DoStep(t, h)` was refused.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub(crate) enum StepPlanError {
+    #[error("currentCommunicationPoint {0} is not finite")]
+    NonFiniteTime(f64),
+    #[error("communicationStepSize must be finite and > 0, got {0}")]
+    BadStepSize(f64),
+    #[error("currentCommunicationPoint {t} does not match the instance time {instance} (tolerance {tolerance:e})")]
+    TimeMismatch { t: f64, instance: f64, tolerance: f64 },
+    #[error("step to {0} exceeds the tick counter range")]
+    TickOverflow(f64),
+    #[error(
+        "communicationStepSize {h} is not an integer multiple of the internal tick {dt} s (this model requires communication points on the tick grid)"
+    )]
+    NotAMultiple { h: f64, dt: f64 },
+    #[error("step to {end} goes beyond the stopTime {stop} given to fmi2SetupExperiment")]
+    BeyondStop { end: f64, stop: f64 },
+}
+
 impl Clock {
     pub fn new(start_time: f64) -> Clock {
         Clock {
@@ -63,37 +82,31 @@ impl Clock {
     }
 
     /// Validates `fmi2DoStep(t, h)` and computes the tick target (see crate docs).
-    pub fn plan_step(&self, t: f64, h: f64, dt: f64, policy: StepPolicy) -> Result<StepPlan, String> {
+    pub fn plan_step(&self, t: f64, h: f64, dt: f64, policy: StepPolicy) -> Result<StepPlan, StepPlanError> {
         if !t.is_finite() {
-            return Err(format!("currentCommunicationPoint {t} is not finite"));
+            return Err(StepPlanError::NonFiniteTime(t));
         }
         if !h.is_finite() || h <= 0.0 {
-            return Err(format!("communicationStepSize must be finite and > 0, got {h}"));
+            return Err(StepPlanError::BadStepSize(h));
         }
         if (t - self.comm_time).abs() > tol(self.comm_time) {
-            return Err(format!(
-                "currentCommunicationPoint {t} does not match the instance time {} \
-                 (tolerance {:e})",
-                self.comm_time,
-                tol(self.comm_time)
-            ));
+            return Err(StepPlanError::TimeMismatch {
+                t,
+                instance: self.comm_time,
+                tolerance: tol(self.comm_time),
+            });
         }
         let end = self.comm_time + h;
         let x = (end - self.start_time) / dt;
         if !x.is_finite() || x >= MAX_TICKS {
-            return Err(format!("step to {end} exceeds the tick counter range"));
+            return Err(StepPlanError::TickOverflow(end));
         }
         let k = x.round();
         let (target, end_time) = if (x - k).abs() <= tol(x) {
             (k, self.start_time + k * dt)
         } else {
             match policy {
-                StepPolicy::RequireMultiple => {
-                    return Err(format!(
-                        "communicationStepSize {h} is not an integer multiple of the internal \
-                         tick {dt} s (this model requires communication points on the tick grid)"
-                    ));
-                }
+                StepPolicy::RequireMultiple => return Err(StepPlanError::NotAMultiple { h, dt }),
                 StepPolicy::SampleAndHold => (x.floor(), end),
             }
         };
@@ -103,9 +116,7 @@ impl Clock {
         let target = target.max(self.ticks);
         if let Some(stop) = self.stop_time {
             if end_time > stop + tol(stop) {
-                return Err(format!(
-                    "step to {end_time} goes beyond the stopTime {stop} given to fmi2SetupExperiment"
-                ));
+                return Err(StepPlanError::BeyondStop { end: end_time, stop });
             }
         }
         Ok(StepPlan {

@@ -186,28 +186,58 @@ where
     }
 }
 
-fn check_vr(spec: &ModelSpec, vr: ValueRef, ty: VarType) -> Result<&Variable, String> {
-    let var = spec.variable(vr).ok_or_else(|| {
-        format!(
-            "unknown value reference {vr} (model '{}' has value references 0..{})",
-            spec.model_identifier(),
-            spec.info().variables.len()
-        )
+/// Why a value reference cannot be read or set as asked.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum VariableError {
+    #[error("unknown value reference {vr} (model '{model}' has value references 0..{count})")]
+    UnknownReference { vr: ValueRef, model: String, count: usize },
+    #[error("value reference {vr} ('{name}') is a {is} variable, not {wanted}")]
+    WrongType {
+        vr: ValueRef,
+        name: String,
+        is: &'static str,
+        wanted: &'static str,
+    },
+    #[error("'{name}' has causality=\"{causality}\" and cannot be set (only parameters and inputs are settable)")]
+    NotSettable { name: String, causality: &'static str },
+    #[error(
+        "'{name}' (causality=\"{causality}\", variability=\"{variability}\") cannot be set in state {state}{}",
+        if *variability == "fixed" { " (fixed parameters only before fmi2ExitInitializationMode)" } else { "" }
+    )]
+    NotNow {
+        name: String,
+        causality: &'static str,
+        variability: &'static str,
+        state: State,
+    },
+    #[error("value {} for '{name}' is below its min {}", format_real(*value), format_real(*min))]
+    BelowMin { name: String, value: f64, min: f64 },
+    #[error("value {} for '{name}' is above its max {}", format_real(*value), format_real(*max))]
+    AboveMax { name: String, value: f64, max: f64 },
+    #[error("non-finite value {value} for '{name}' rejected")]
+    NonFinite { name: String, value: f64 },
+}
+
+fn check_vr(spec: &ModelSpec, vr: ValueRef, ty: VarType) -> Result<&Variable, VariableError> {
+    let var = spec.variable(vr).ok_or_else(|| VariableError::UnknownReference {
+        vr,
+        model: spec.model_identifier().to_string(),
+        count: spec.info().variables.len(),
     })?;
     if var.ty != ty {
-        return Err(format!(
-            "value reference {vr} ('{}') is a {} variable, not {}",
-            var.name,
-            var.ty.xml_name(),
-            ty.xml_name()
-        ));
+        return Err(VariableError::WrongType {
+            vr,
+            name: var.name.clone(),
+            is: var.ty.xml_name(),
+            wanted: ty.xml_name(),
+        });
     }
     Ok(var)
 }
 
 /// May the master set `var` in `state` (FMI 2.0 section 4.2.4 + our restriction that
 /// only parameters and inputs are settable)?
-fn settable(var: &Variable, state: State) -> Result<(), String> {
+fn settable(var: &Variable, state: State) -> Result<(), VariableError> {
     let ok = match (var.causality, var.variability) {
         (Causality::Parameter, Variability::Fixed) => {
             matches!(state, State::Instantiated | State::InitializationMode)
@@ -217,51 +247,41 @@ fn settable(var: &Variable, state: State) -> Result<(), String> {
             State::Instantiated | State::InitializationMode | State::StepComplete
         ),
         (c, _) => {
-            return Err(format!(
-                "'{}' has causality=\"{}\" and cannot be set (only parameters and inputs are \
-                 settable)",
-                var.name,
-                c.xml_name()
-            ))
+            return Err(VariableError::NotSettable {
+                name: var.name.clone(),
+                causality: c.xml_name(),
+            })
         }
     };
     if ok {
         Ok(())
     } else {
-        Err(format!(
-            "'{}' (causality=\"{}\", variability=\"{}\") cannot be set in state {}{}",
-            var.name,
-            var.causality.xml_name(),
-            var.variability.xml_name(),
+        Err(VariableError::NotNow {
+            name: var.name.clone(),
+            causality: var.causality.xml_name(),
+            variability: var.variability.xml_name(),
             state,
-            if var.variability == Variability::Fixed {
-                " (fixed parameters only before fmi2ExitInitializationMode)"
-            } else {
-                ""
-            }
-        ))
+        })
     }
 }
 
-fn check_range(var: &Variable, x: f64) -> Result<(), String> {
+fn check_range(var: &Variable, x: f64) -> Result<(), VariableError> {
     if let Some(lo) = var.min.as_ref().and_then(Value::as_f64) {
         if x < lo {
-            return Err(format!(
-                "value {} for '{}' is below its min {}",
-                format_real(x),
-                var.name,
-                format_real(lo)
-            ));
+            return Err(VariableError::BelowMin {
+                name: var.name.clone(),
+                value: x,
+                min: lo,
+            });
         }
     }
     if let Some(hi) = var.max.as_ref().and_then(Value::as_f64) {
         if x > hi {
-            return Err(format!(
-                "value {} for '{}' is above its max {}",
-                format_real(x),
-                var.name,
-                format_real(hi)
-            ));
+            return Err(VariableError::AboveMax {
+                name: var.name.clone(),
+                value: x,
+                max: hi,
+            });
         }
     }
     Ok(())
@@ -307,7 +327,7 @@ where
         };
         for &r in vrs {
             if let Err(m) = check_vr(inst.spec, r, ty) {
-                return inst.reject(fname, &m);
+                return inst.reject(fname, &m.to_string());
             }
         }
         for (slot, &r) in out.iter_mut().zip(vrs) {
@@ -337,7 +357,7 @@ unsafe fn set_values<T, C, W>(
 ) -> fmi2Status
 where
     T: Copy + std::fmt::Debug,
-    C: Fn(&Variable, T) -> Result<(), String>,
+    C: Fn(&Variable, T) -> Result<(), VariableError>,
     W: Fn(&mut dyn DynModel, ValueRef, T) -> Result<(), FmuError>,
 {
     // SAFETY: forwarded contract.
@@ -357,10 +377,10 @@ where
         for (&r, &v) in vrs.iter().zip(vals) {
             let var = match check_vr(inst.spec, r, ty) {
                 Ok(var) => var,
-                Err(m) => return inst.reject(fname, &m),
+                Err(m) => return inst.reject(fname, &m.to_string()),
             };
             if let Err(m) = settable(var, inst.state).and_then(|()| check(var, v)) {
-                return inst.reject(fname, &m);
+                return inst.reject(fname, &m.to_string());
             }
         }
         inst.trace(|| format!("{fname}(vr = {vrs:?}, value = {vals:?})"));
@@ -383,14 +403,17 @@ fn prefixed(e: &FmuError, what: &str) -> FmuError {
     }
 }
 
-fn check_real(var: &Variable, x: f64) -> Result<(), String> {
+fn check_real(var: &Variable, x: f64) -> Result<(), VariableError> {
     if !x.is_finite() {
-        return Err(format!("non-finite value {x} for '{}' rejected", var.name));
+        return Err(VariableError::NonFinite {
+            name: var.name.clone(),
+            value: x,
+        });
     }
     check_range(var, x)
 }
 
-fn check_integer(var: &Variable, x: fmi2Integer) -> Result<(), String> {
+fn check_integer(var: &Variable, x: fmi2Integer) -> Result<(), VariableError> {
     check_range(var, f64::from(x))
 }
 
@@ -461,13 +484,7 @@ pub unsafe fn fmi2SetDebugLogging(
                 inst.trace(|| format!("{F}(loggingOn = {on}, categories = {cats:?})"));
                 fmi2Status::fmi2OK
             }
-            Err(name) => {
-                let declared: Vec<&str> = inst.spec.log_categories().iter().map(|(n, _)| n.as_str()).collect();
-                inst.reject(
-                    F,
-                    &format!("unknown log category '{name}' (declared: {})", declared.join(", ")),
-                )
-            }
+            Err(e) => inst.reject(F, &e.to_string()),
         }
     })
 }
@@ -587,8 +604,8 @@ unsafe fn instantiate_inner(
     };
     let resources = match crate::uri::resource_path(resource_location.as_deref()) {
         Ok(p) => p,
-        Err(msg) => {
-            boot.warning(&format!("{F}: {msg}; the model gets no resources directory"));
+        Err(e) => {
+            boot.warning(&format!("{F}: {e}; the model gets no resources directory"));
             None
         }
     };
@@ -847,7 +864,7 @@ pub unsafe fn fmi2GetString(
         };
         for &r in vrs {
             if let Err(m) = check_vr(inst.spec, r, VarType::String) {
-                return inst.reject(F, &m);
+                return inst.reject(F, &m.to_string());
             }
         }
         let mut strings = Vec::with_capacity(nvr);
@@ -960,10 +977,10 @@ pub unsafe fn fmi2SetString(
         for (i, (&r, &p)) in vrs.iter().zip(ptrs).enumerate() {
             let var = match check_vr(inst.spec, r, VarType::String) {
                 Ok(var) => var,
-                Err(m) => return inst.reject(F, &m),
+                Err(m) => return inst.reject(F, &m.to_string()),
             };
             if let Err(m) = settable(var, inst.state) {
-                return inst.reject(F, &m);
+                return inst.reject(F, &m.to_string());
             }
             // SAFETY: each entry is NULL or a C string per the contract.
             match unsafe { cstr_utf8(p) } {
@@ -1231,7 +1248,7 @@ pub unsafe fn fmi2DeSerializeFMUstate(
                 unsafe { FMUstate.write(p.cast()) };
                 fmi2Status::fmi2OK
             }
-            Err(m) => inst.reject(F, &m),
+            Err(e) => inst.reject(F, &e.to_string()),
         }
     })
 }
@@ -1318,7 +1335,7 @@ pub unsafe fn fmi2DoStep(
         let dt = info.tick;
         let plan = match inst.clock.plan_step(t, h, dt, info.step_policy) {
             Ok(p) => p,
-            Err(m) => return inst.reject(F, &m),
+            Err(e) => return inst.reject(F, &e.to_string()),
         };
         let step_start = inst.clock.comm_time;
         while inst.clock.ticks < plan.target_ticks {

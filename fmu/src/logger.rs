@@ -94,6 +94,16 @@ unsafe impl Send for LoggerInner {}
 // SAFETY: see `Send` above; all interior mutability goes through `AtomicU64`.
 unsafe impl Sync for LoggerInner {}
 
+/// A log category that the model does not declare (`fmi2SetDebugLogging`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown log category '{name}' (declared: {})", declared.join(", "))]
+pub(crate) struct UnknownCategory {
+    /// The name given.
+    pub name: String,
+    /// The categories the model declares.
+    pub declared: Vec<String>,
+}
+
 /// Cheaply clonable per-instance logger handle. Models may keep a clone (it is `Send`)
 /// and log from any trait method. Filtering follows the rules in the module docs.
 #[derive(Clone)]
@@ -166,9 +176,9 @@ impl Logger {
     }
 
     /// Implements `fmi2SetDebugLogging`. With `categories == None` every category is set
-    /// to `on`; otherwise only the listed ones. Unknown names -> `Err(name)`, nothing
-    /// changed.
-    pub(crate) fn set_debug_logging(&self, on: bool, categories: Option<&[String]>) -> Result<(), String> {
+    /// to `on`; otherwise only the listed ones. An unknown name is an error naming it and the
+    /// declared categories; nothing is changed.
+    pub(crate) fn set_debug_logging(&self, on: bool, categories: Option<&[String]>) -> Result<(), UnknownCategory> {
         match categories {
             None => {
                 self.set_all(on);
@@ -179,7 +189,12 @@ impl Logger {
                 for cat in cats {
                     match self.category_bit(cat) {
                         Some(b) => bits |= b,
-                        None => return Err(cat.clone()),
+                        None => {
+                            return Err(UnknownCategory {
+                                name: cat.clone(),
+                                declared: self.inner.category_names.clone(),
+                            })
+                        }
                     }
                 }
                 if on {
@@ -360,7 +375,8 @@ mod tests {
         assert_eq!(records.lock().expect("lock").len(), 2);
 
         assert_eq!(
-            log.set_debug_logging(true, Some(&["nope".to_string()])),
+            log.set_debug_logging(true, Some(&["nope".to_string()]))
+                .map_err(|e| e.name),
             Err("nope".to_string())
         );
         log.set_debug_logging(true, Some(&[LOG_ALL.to_string()]))

@@ -41,6 +41,51 @@ pub(crate) struct Snapshot {
     pub payload: Vec<u8>,
 }
 
+/// Why a serialized FMU state was refused (`fmi2DeSerializeFMUstate`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SnapshotError {
+    /// The data ends early or holds an invalid value.
+    #[error("{}", .0.message())]
+    Read(FmuError),
+    /// The first bytes are not the state's magic.
+    #[error("not a pathsnap FMU state (bad magic bytes)")]
+    Magic,
+    /// Another format version.
+    #[error("unsupported FMU state format version {0} (this binary reads version {STATE_FORMAT_VERSION})")]
+    Version(u32),
+    /// The header's length is not the data's.
+    #[error("FMU state length mismatch: header says {header} bytes, got {got}")]
+    Length {
+        /// The length the header gives.
+        header: u64,
+        /// The data's length.
+        got: usize,
+    },
+    /// Saved by another model or interface.
+    #[error("FMU state was saved by a different model/interface (GUID {guid}, expected {expected})")]
+    Guid {
+        /// The GUID in the state.
+        guid: String,
+        /// This model's GUID.
+        expected: String,
+    },
+    /// The instance state's code is none of FMI's.
+    #[error("invalid state code in FMU state")]
+    StateCode,
+    /// The state was saved from a Fatal instance.
+    #[error("FMU state records a Fatal instance")]
+    Fatal,
+    /// Unknown flag bits.
+    #[error("invalid flags in FMU state")]
+    Flags,
+    /// A time that is NaN or infinite.
+    #[error("non-finite time in FMU state")]
+    NonFiniteTime,
+    /// The model payload's length runs past the data.
+    #[error("FMU state payload length exceeds the data")]
+    Payload,
+}
+
 impl Snapshot {
     pub fn serialized_len(&self) -> usize {
         8 + 4
@@ -83,41 +128,39 @@ impl Snapshot {
     }
 
     /// Parses and validates a serialized state against the expected GUID.
-    pub fn deserialize(bytes: &[u8], expected_guid: &str) -> Result<Snapshot, String> {
+    pub fn deserialize(bytes: &[u8], expected_guid: &str) -> Result<Snapshot, SnapshotError> {
         let mut r = StateReader::new(bytes);
-        let e = |err: FmuError| err.message().to_string();
+        let e = SnapshotError::Read;
         let magic = r.bytes_raw(8).map_err(e)?;
         if magic != STATE_MAGIC {
-            return Err("not a pathsnap FMU state (bad magic bytes)".into());
+            return Err(SnapshotError::Magic);
         }
         let version = r.u32().map_err(e)?;
         if version != STATE_FORMAT_VERSION {
-            return Err(format!(
-                "unsupported FMU state format version {version} (this binary reads version {STATE_FORMAT_VERSION})"
-            ));
+            return Err(SnapshotError::Version(version));
         }
         let total = r.u64().map_err(e)?;
         if total != bytes.len() as u64 {
-            return Err(format!(
-                "FMU state length mismatch: header says {total} bytes, got {}",
-                bytes.len()
-            ));
+            return Err(SnapshotError::Length {
+                header: total,
+                got: bytes.len(),
+            });
         }
         let guid = r.string().map_err(e)?;
         if guid != expected_guid {
-            return Err(format!(
-                "FMU state was saved by a different model/interface (GUID {guid}, expected {expected_guid})"
-            ));
+            return Err(SnapshotError::Guid {
+                guid,
+                expected: expected_guid.to_string(),
+            });
         }
         let model_identifier = r.string().map_err(e)?;
-        let state =
-            State::from_code(r.u8().map_err(e)?).ok_or_else(|| "invalid state code in FMU state".to_string())?;
+        let state = State::from_code(r.u8().map_err(e)?).ok_or(SnapshotError::StateCode)?;
         if state == State::Fatal {
-            return Err("FMU state records a Fatal instance".into());
+            return Err(SnapshotError::Fatal);
         }
         let flags = r.u8().map_err(e)?;
         if flags & !0b111 != 0 {
-            return Err("invalid flags in FMU state".into());
+            return Err(SnapshotError::Flags);
         }
         let start_time = r.f64().map_err(e)?;
         let stop_time = r.f64().map_err(e)?;
@@ -127,14 +170,14 @@ impl Snapshot {
         let last_successful_time = r.f64().map_err(e)?;
         for x in [start_time, stop_time, tolerance, comm_time, last_successful_time] {
             if !x.is_finite() {
-                return Err("non-finite time in FMU state".into());
+                return Err(SnapshotError::NonFiniteTime);
             }
         }
         let n = r.u64().map_err(e)?;
         let payload = usize::try_from(n)
             .ok()
             .and_then(|n| r.bytes_raw(n).ok())
-            .ok_or_else(|| "FMU state payload length exceeds the data".to_string())?
+            .ok_or(SnapshotError::Payload)?
             .to_vec();
         r.finish().map_err(e)?;
         Ok(Snapshot {
@@ -336,17 +379,23 @@ mod tests {
         assert_eq!(Snapshot::deserialize(&bytes, "{g}"), Ok(s));
         assert!(Snapshot::deserialize(&bytes, "{other}")
             .expect_err("guid")
+            .to_string()
             .contains("different model"));
         let mut bad = bytes.clone();
         bad[0] = b'X';
-        assert!(Snapshot::deserialize(&bad, "{g}").expect_err("magic").contains("magic"));
+        assert!(Snapshot::deserialize(&bad, "{g}")
+            .expect_err("magic")
+            .to_string()
+            .contains("magic"));
         let mut bad = bytes.clone();
         bad[8] = 9;
         assert!(Snapshot::deserialize(&bad, "{g}")
             .expect_err("version")
+            .to_string()
             .contains("version"));
         assert!(Snapshot::deserialize(&bytes[..bytes.len() - 1], "{g}")
             .expect_err("len")
+            .to_string()
             .contains("length"));
         assert!(Snapshot::deserialize(&bytes[..5], "{g}").is_err());
         let mut longer = bytes.clone();

@@ -10,8 +10,33 @@
 
 use std::path::PathBuf;
 
+/// Why a resource location is not a local directory's path.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum UriError {
+    /// A `%` not followed by two hexadecimal digits.
+    #[error("malformed percent-escape in '{0}'")]
+    MalformedEscape(String),
+    /// A `file://host/...` with a host other than `localhost`.
+    #[error("resource location '{location}' names host '{host}'; only local files are supported")]
+    RemoteHost {
+        /// The location as given.
+        location: String,
+        /// The host it names.
+        host: String,
+    },
+    /// Neither a `file:` URI nor an absolute path.
+    #[error("resource location '{0}' is not a file: URI or absolute path")]
+    NotAFileUri(String),
+    /// A `file:` URI whose path is relative.
+    #[error("resource location '{0}' does not contain an absolute path")]
+    NotAbsolute(String),
+    /// The decoded bytes are not UTF-8 (on systems whose paths are text).
+    #[error("resource location is not valid UTF-8 after decoding")]
+    NotUtf8,
+}
+
 /// Decodes `%XX` escapes.
-pub fn percent_decode(s: &str) -> Result<Vec<u8>, String> {
+pub fn percent_decode(s: &str) -> Result<Vec<u8>, UriError> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
@@ -24,7 +49,7 @@ pub fn percent_decode(s: &str) -> Result<Vec<u8>, String> {
                     out.push((h * 16 + l) as u8);
                     i += 3;
                 }
-                _ => return Err(format!("malformed percent-escape in '{s}'")),
+                _ => return Err(UriError::MalformedEscape(s.to_string())),
             }
         } else {
             out.push(b[i]);
@@ -35,7 +60,7 @@ pub fn percent_decode(s: &str) -> Result<Vec<u8>, String> {
 }
 
 /// Parses a resource location. `Ok(None)` for NULL/empty input.
-pub fn resource_path(location: Option<&str>) -> Result<Option<PathBuf>, String> {
+pub fn resource_path(location: Option<&str>) -> Result<Option<PathBuf>, UriError> {
     let Some(loc) = location.map(str::trim) else {
         return Ok(None);
     };
@@ -53,9 +78,10 @@ pub fn resource_path(location: Option<&str>) -> Result<Option<PathBuf>, String> 
                 None => (after, ""),
             };
             if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
-                return Err(format!(
-                    "resource location '{loc}' names host '{host}'; only local files are supported"
-                ));
+                return Err(UriError::RemoteHost {
+                    location: loc.to_string(),
+                    host: host.to_string(),
+                });
             }
             path_part = path.to_string();
         } else {
@@ -66,7 +92,7 @@ pub fn resource_path(location: Option<&str>) -> Result<Option<PathBuf>, String> 
         path_part = loc.to_string();
         decode = false;
     } else {
-        return Err(format!("resource location '{loc}' is not a file: URI or absolute path"));
+        return Err(UriError::NotAFileUri(loc.to_string()));
     }
     let bytes = if decode {
         percent_decode(&path_part)?
@@ -82,7 +108,7 @@ pub fn resource_path(location: Option<&str>) -> Result<Option<PathBuf>, String> 
     }
     let is_abs = bytes.first() == Some(&b'/') || (bytes.len() >= 2 && bytes[1] == b':' && cfg!(windows));
     if !is_abs {
-        return Err(format!("resource location '{loc}' does not contain an absolute path"));
+        return Err(UriError::NotAbsolute(loc.to_string()));
     }
     bytes_to_path(bytes).map(Some)
 }
@@ -93,16 +119,16 @@ fn is_windows_abs(s: &str) -> bool {
 }
 
 #[cfg(unix)]
-fn bytes_to_path(bytes: Vec<u8>) -> Result<PathBuf, String> {
+fn bytes_to_path(bytes: Vec<u8>) -> Result<PathBuf, UriError> {
     use std::os::unix::ffi::OsStringExt;
     Ok(PathBuf::from(std::ffi::OsString::from_vec(bytes)))
 }
 
 #[cfg(not(unix))]
-fn bytes_to_path(bytes: Vec<u8>) -> Result<PathBuf, String> {
+fn bytes_to_path(bytes: Vec<u8>) -> Result<PathBuf, UriError> {
     String::from_utf8(bytes)
         .map(PathBuf::from)
-        .map_err(|_| "resource location is not valid UTF-8 after decoding".to_string())
+        .map_err(|_| UriError::NotUtf8)
 }
 
 #[cfg(all(test, unix))]
