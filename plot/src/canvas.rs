@@ -21,17 +21,26 @@ pub(crate) trait Draw {
     fn draw<DB: DrawingBackend>(&self, area: &Area<DB>) -> DrawResult<Vec<PanelLayout>>;
 }
 
-/// Errors while drawing, as text (plotters' error types are generic over the backend).
-pub(crate) type DrawResult<T> = Result<T, String>;
+/// A drawing backend's failure. plotters' error types are generic over the backend (the
+/// bitmap's and the SVG document's differ), so the error keeps the backend's message.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub(crate) struct DrawError {
+    /// The backend's message.
+    pub message: String,
+}
 
-/// Maps any displayable error to [`DrawResult`]'s error.
+/// Errors while drawing.
+pub(crate) type DrawResult<T> = Result<T, DrawError>;
+
+/// Maps any displayable error of a backend to [`DrawError`].
 pub(crate) trait OrText<T> {
     fn or_text(self) -> DrawResult<T>;
 }
 
 impl<T, E: std::fmt::Display> OrText<T> for Result<T, E> {
     fn or_text(self) -> DrawResult<T> {
-        self.map_err(|e| e.to_string())
+        self.map_err(|e| DrawError { message: e.to_string() })
     }
 }
 
@@ -79,9 +88,9 @@ fn render_svg(path: &Path, width: u32, height: u32, figure: &impl Draw) -> Resul
     let mut svg = String::new();
     let panels = {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-        draw_on(&root, figure).map_err(|message| PlotError::Draw {
+        draw_on(&root, figure).map_err(|e| PlotError::Draw {
             path: path.to_path_buf(),
-            message,
+            message: e.message,
         })?
     };
     std::fs::write(path, svg).map_err(|source| PlotError::Write {
@@ -99,7 +108,7 @@ fn render_png(path: &Path, width: u32, height: u32, figure: &impl Draw) -> Resul
     let mut buf = vec![255u8; width as usize * height as usize * 3];
     let panels = {
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        draw_on(&root, figure).map_err(draw_error)?
+        draw_on(&root, figure).map_err(|e| draw_error(e.message))?
     };
     let write_error = |source: std::io::Error| PlotError::Write {
         path: path.to_path_buf(),

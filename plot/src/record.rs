@@ -476,7 +476,7 @@ impl Recording {
             let mut bad: Vec<(&mcap::records::ChunkIndex, String)> = Vec::new();
             for ci in &chunks {
                 if let Err(why) = check_chunk(bytes, ci) {
-                    bad.push((ci, why));
+                    bad.push((ci, why.to_string()));
                     continue;
                 }
                 match summary.stream_chunk(bytes, ci) {
@@ -708,17 +708,44 @@ impl Recording {
     }
 }
 
+/// Why a chunk of a damaged recording is skipped (checked before it is parsed).
+#[derive(Debug, thiserror::Error)]
+enum ChunkError {
+    #[error("{0}")]
+    Offset(#[from] std::num::TryFromIntError),
+    #[error("the chunk lies beyond the end of the file")]
+    BeyondEnd,
+    #[error("chunk header does not match the chunk index")]
+    Header,
+    #[error("short chunk")]
+    Short,
+    #[error("bad compression name")]
+    CompressionName,
+    #[error("chunk records beyond the chunk")]
+    RecordsBeyond,
+    #[error("zstd: {0}")]
+    Zstd(std::io::Error),
+    #[error("lz4: {0}")]
+    Lz4(std::io::Error),
+    #[error("unknown chunk compression {0:?}")]
+    Compression(String),
+    #[error("chunk decompresses to {got} bytes, the index says {index}")]
+    Size { got: usize, index: usize },
+    #[error("chunk CRC mismatch (expected {expected:08X}, got {got:08X})")]
+    Crc { expected: u32, got: u32 },
+}
+
 /// Checks the chunk that `ci` (from the file's intact summary) points at before it is parsed:
 /// its header must match the index, and its records, decompressed to the size the index
 /// gives, must have the header's CRC. (Parsing a damaged chunk could ask for any amount of
 /// memory: a flipped length field.)
-fn check_chunk(bytes: &[u8], ci: &mcap::records::ChunkIndex) -> Result<(), String> {
-    let start = usize::try_from(ci.chunk_start_offset).map_err(|e| e.to_string())?;
-    let len = usize::try_from(ci.chunk_length).map_err(|e| e.to_string())?;
+fn check_chunk(bytes: &[u8], ci: &mcap::records::ChunkIndex) -> Result<(), ChunkError> {
+    let start = usize::try_from(ci.chunk_start_offset)?;
+    let len = usize::try_from(ci.chunk_length)?;
     let rec = start
         .checked_add(len)
         .and_then(|end| bytes.get(start..end))
-        .ok_or_else(|| "the chunk lies beyond the end of the file".to_string())?;
+        .ok_or(ChunkError::BeyondEnd)?;
     let u64_at = |o: usize| {
         rec.get(o..o + 8)
             .and_then(|b| b.try_into().ok())
@@ -735,41 +762,41 @@ fn check_chunk(bytes: &[u8], ci: &mcap::records::ChunkIndex) -> Result<(), Strin
         && u64_at(17) == Some(ci.message_end_time)
         && u64_at(25) == Some(ci.uncompressed_size);
     if !header_ok {
-        return Err("chunk header does not match the chunk index".into());
+        return Err(ChunkError::Header);
     }
-    let crc = u32_at(33).ok_or("short chunk")?;
-    let clen = u32_at(37).ok_or("short chunk")? as usize;
+    let crc = u32_at(33).ok_or(ChunkError::Short)?;
+    let clen = u32_at(37).ok_or(ChunkError::Short)? as usize;
     let compression = rec
         .get(41..41 + clen)
         .and_then(|b| std::str::from_utf8(b).ok())
-        .ok_or("bad compression name")?;
-    let rlen = u64_at(41 + clen).ok_or("short chunk")?;
+        .ok_or(ChunkError::CompressionName)?;
+    let rlen = u64_at(41 + clen).ok_or(ChunkError::Short)?;
     let data = usize::try_from(rlen)
         .ok()
         .and_then(|n| rec.get(49 + clen..49 + clen + n))
-        .ok_or("chunk records beyond the chunk")?;
-    let size = usize::try_from(ci.uncompressed_size).map_err(|e| e.to_string())?;
+        .ok_or(ChunkError::RecordsBeyond)?;
+    let size = usize::try_from(ci.uncompressed_size)?;
     let plain: std::borrow::Cow<'_, [u8]> = match compression {
         "" => std::borrow::Cow::Borrowed(data),
-        "zstd" => std::borrow::Cow::Owned(zstd::bulk::decompress(data, size).map_err(|e| format!("zstd: {e}"))?),
+        "zstd" => std::borrow::Cow::Owned(zstd::bulk::decompress(data, size).map_err(ChunkError::Zstd)?),
         "lz4" => {
             let mut out = Vec::with_capacity(size);
-            let dec = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
+            let dec = lz4::Decoder::new(data).map_err(ChunkError::Lz4)?;
             std::io::Read::read_to_end(&mut std::io::Read::take(dec, size as u64 + 1), &mut out)
-                .map_err(|e| format!("lz4: {e}"))?;
+                .map_err(ChunkError::Lz4)?;
             std::borrow::Cow::Owned(out)
         }
-        other => return Err(format!("unknown chunk compression {other:?}")),
+        other => return Err(ChunkError::Compression(other.to_string())),
     };
     if plain.len() != size {
-        return Err(format!(
-            "chunk decompresses to {} bytes, the index says {size}",
-            plain.len()
-        ));
+        return Err(ChunkError::Size {
+            got: plain.len(),
+            index: size,
+        });
     }
     let got = crc32fast::hash(&plain);
     if crc != 0 && got != crc {
-        return Err(format!("chunk CRC mismatch (expected {crc:08X}, got {got:08X})"));
+        return Err(ChunkError::Crc { expected: crc, got });
     }
     Ok(())
 }

@@ -14,18 +14,18 @@ static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// (tick labels) use the embedded font too.
 pub(crate) const FAMILY: &str = "sans-serif";
 
+/// The embedded font was refused by the font parser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the embedded font DejaVuSans.ttf could not be parsed")]
+pub(crate) struct FontError;
+
 /// Registers the embedded font with plotters (once per process).
 pub(crate) fn register_font() -> Result<(), PlotError> {
-    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
-    REGISTERED
-        .get_or_init(|| {
-            plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
-                .map_err(|_| "the embedded font DejaVuSans.ttf could not be parsed".to_string())
-        })
-        .clone()
-        .map_err(|message| PlotError::Draw {
+    static REGISTERED: OnceLock<Result<(), FontError>> = OnceLock::new();
+    (*REGISTERED.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).map_err(|_| FontError)))
+        .map_err(|e| PlotError::Draw {
             path: std::path::PathBuf::from("(font)"),
-            message,
+            message: e.to_string(),
         })
 }
 

@@ -523,12 +523,12 @@ fn draw_ends<DB: DrawingBackend>(
     if let Some(p) = traj.pos.iter().find(finite) {
         chart
             .draw_series(std::iter::once(Circle::new(pr(p), r, BLACK.stroke_width(2))))
-            .map_err(|e| e.to_string())?;
+            .or_text()?;
     }
     if let Some(p) = traj.pos.iter().rev().find(finite) {
         chart
             .draw_series(std::iter::once(Circle::new(pr(p), r, BLACK.filled())))
-            .map_err(|e| e.to_string())?;
+            .or_text()?;
     }
     Ok(())
 }
