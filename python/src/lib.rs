@@ -10,8 +10,63 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
 use pathsnap_models::{iiwa14_report, InertiaSet, ToolKind, IIWA_DOF};
-use pathsnap_scripting::{Override, RunOptions, Scenario};
+use pathsnap_scripting::settings::SettingError;
+use pathsnap_scripting::{Override, RunOptions, Scenario, ScenarioError};
 use serde_json::Value;
+
+/// Why a call of the package failed; the Python side raises it with this message.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A `set` entry that is not `NAME=VALUE` with a dotted NAME.
+    #[error(transparent)]
+    Setting(#[from] SettingError),
+    /// The scenario could not be read, compiled or run (`file:line:column: reason`).
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The robot model refused an argument (an unknown inertia set or tool, a state).
+    #[error(transparent)]
+    Model(#[from] pathsnap_models::ModelError),
+    /// A joint vector of the wrong length.
+    #[error("{what}: expected {IIWA_DOF} numbers, got {got}")]
+    Length {
+        /// The argument (`q`, `dq`, `ddq`).
+        what: &'static str,
+        /// Its length.
+        got: usize,
+    },
+    /// A joint vector with a NaN or infinite entry.
+    #[error("{what}[{index}] = {value} is not finite")]
+    NonFinite {
+        /// The argument (`q`, `dq`, `ddq`).
+        what: &'static str,
+        /// The entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The replay recording of the FMU pair failed (the scenario, its settings or a file).
+    #[error("{0}")]
+    Replay(String),
+    /// A recording that cannot be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A file that is not an MCAP recording.
+    #[error("{}: not an MCAP file: {source}", path.display())]
+    NotMcap {
+        /// The file.
+        path: PathBuf,
+        /// The MCAP reader's reason.
+        source: mcap::McapError,
+    },
+    /// A summary or report that could not be written as JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+}
 
 /// What a run did, for the Python side.
 #[derive(Debug, Clone)]
@@ -62,25 +117,23 @@ impl RunRequest {
 
 /// Runs a scenario file as `pathsnap run` does. An unreadable or invalid script or `--set` is
 /// an `Err` (nothing ran).
-pub fn run_scenario(path: &Path, req: &RunRequest) -> Result<RunOutcome, String> {
+pub fn run_scenario(path: &Path, req: &RunRequest) -> Result<RunOutcome, Error> {
     let overrides = req
         .overrides
         .iter()
-        .map(|o| Override::parse(o).map_err(|e| e.to_string()))
+        .map(|o| Override::parse(o))
         .collect::<Result<Vec<_>, _>>()?;
-    let sc = Scenario::load(path).map_err(|e| e.to_string())?;
-    let report = sc
-        .run(RunOptions {
-            out_dir: Some(req.out_dir.clone()),
-            record: req.record,
-            record_every: req.record_every,
-            seed: Some(req.seed),
-            overrides,
-            max_sim_time: req.max_sim_time,
-            max_wall_time: req.max_wall_time,
-            ..RunOptions::default()
-        })
-        .map_err(|e| e.to_string())?;
+    let sc = Scenario::load(path)?;
+    let report = sc.run(RunOptions {
+        out_dir: Some(req.out_dir.clone()),
+        record: req.record,
+        record_every: req.record_every,
+        seed: Some(req.seed),
+        overrides,
+        max_sim_time: req.max_sim_time,
+        max_wall_time: req.max_wall_time,
+        ..RunOptions::default()
+    })?;
     let mut error = report.error.as_ref().map(ToString::to_string);
     let mut exit_code = report.exit_code();
     if let Some(e) = &report.summary_error {
@@ -88,7 +141,7 @@ pub fn run_scenario(path: &Path, req: &RunRequest) -> Result<RunOutcome, String>
         exit_code = 2;
     }
     Ok(RunOutcome {
-        summary_json: serde_json::to_string(&report.summary).map_err(|e| e.to_string())?,
+        summary_json: serde_json::to_string(&report.summary)?,
         mcap: report.mcap.clone(),
         error,
         exit_code,
@@ -96,30 +149,31 @@ pub fn run_scenario(path: &Path, req: &RunRequest) -> Result<RunOutcome, String>
 }
 
 /// `pathsnap model --json` at one state, as JSON text.
-pub fn model_json(q: &[f64], dq: &[f64], ddq: &[f64], inertia: &str, tool: &str) -> Result<String, String> {
-    let vec7 = |what: &str, v: &[f64]| -> Result<SVector<f64, IIWA_DOF>, String> {
+pub fn model_json(q: &[f64], dq: &[f64], ddq: &[f64], inertia: &str, tool: &str) -> Result<String, Error> {
+    let vec7 = |what: &'static str, v: &[f64]| -> Result<SVector<f64, IIWA_DOF>, Error> {
         if v.len() != IIWA_DOF {
-            return Err(format!("{what}: expected {IIWA_DOF} numbers, got {}", v.len()));
+            return Err(Error::Length { what, got: v.len() });
         }
-        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(format!("{what}[{i}] = {} is not finite", v[i]));
+        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                what,
+                index,
+                value: v[index],
+            });
         }
         Ok(SVector::from_column_slice(v))
     };
-    let inertia: InertiaSet = inertia
-        .parse()
-        .map_err(|e: pathsnap_models::ModelError| e.to_string())?;
-    let tool: ToolKind = tool.parse().map_err(|e: pathsnap_models::ModelError| e.to_string())?;
-    let r = iiwa14_report(inertia, tool, &vec7("q", q)?, &vec7("dq", dq)?, &vec7("ddq", ddq)?)
-        .map_err(|e| e.to_string())?;
-    serde_json::to_string(&r).map_err(|e| e.to_string())
+    let inertia: InertiaSet = inertia.parse::<InertiaSet>()?;
+    let tool: ToolKind = tool.parse::<ToolKind>()?;
+    let r = iiwa14_report(inertia, tool, &vec7("q", q)?, &vec7("dq", dq)?, &vec7("ddq", ddq)?)?;
+    Ok(serde_json::to_string(&r)?)
 }
 
 /// Records what the plant and controller FMUs need to replay a scenario
 /// (`examples/fmpy_cosim.py --replay DIR`): `setup.json`, `wrench.csv`, `tcp.csv` in `dir`.
-pub fn record_replay(scenario: &Path, set: &str, seed: u64, dir: &Path) -> Result<usize, String> {
-    let rec = pathsnap_fmus::replay::record(scenario, set, seed)?;
-    rec.write(dir)?;
+pub fn record_replay(scenario: &Path, set: &str, seed: u64, dir: &Path) -> Result<usize, Error> {
+    let rec = pathsnap_fmus::replay::record(scenario, set, seed).map_err(Error::Replay)?;
+    rec.write(dir).map_err(Error::Replay)?;
     Ok(rec.steps.len())
 }
 
@@ -242,9 +296,15 @@ pub struct Channels {
 
 /// Reads every JSON channel of the recording at `path` into columns; a damaged or truncated
 /// file gives what was read before the damage, with `truncated` set.
-pub fn read_mcap(path: &Path) -> Result<Channels, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| format!("{}: not an MCAP file: {e}", path.display()))?;
+pub fn read_mcap(path: &Path) -> Result<Channels, Error> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let stream = mcap::MessageStream::new(&bytes).map_err(|source| Error::NotMcap {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut msgs: BTreeMap<String, (Vec<f64>, Vec<Value>)> = BTreeMap::new();
     let mut truncated = None;
     for m in stream {
@@ -329,7 +389,7 @@ mod bindings {
             max_sim_time,
             max_wall_time,
         };
-        let r = super::run_scenario(&path, &req).map_err(PyValueError::new_err)?;
+        let r = super::run_scenario(&path, &req).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok((
             r.summary_json,
             r.mcap.map(|p| p.display().to_string()),
@@ -341,20 +401,20 @@ mod bindings {
     /// The model at one state as JSON text (the keys of `pathsnap model --json`).
     #[pyfunction]
     fn model_json(q: Vec<f64>, dq: Vec<f64>, ddq: Vec<f64>, inertia: &str, tool: &str) -> PyResult<String> {
-        super::model_json(&q, &dq, &ddq, inertia, tool).map_err(PyValueError::new_err)
+        super::model_json(&q, &dq, &ddq, inertia, tool).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     /// Writes the replay recording of a scenario for the plant + controller FMUs; returns the steps.
     #[pyfunction]
     fn record_replay(scenario: PathBuf, set: &str, seed: u64, out_dir: PathBuf) -> PyResult<usize> {
-        super::record_replay(&scenario, set, seed, &out_dir).map_err(PyRuntimeError::new_err)
+        super::record_replay(&scenario, set, seed, &out_dir).map_err(|e| PyRuntimeError::new_err(e.to_string()))
     }
 
     /// `{topic: {field: (kind, payload, shape)}}` and the truncation warning (or None): kind
     /// `f64` / `bool` with little-endian bytes, `str` / `json` with a list of strings.
     #[pyfunction]
     fn read_mcap<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Bound<'py, PyDict>, Option<String>)> {
-        let ch = super::read_mcap(&path).map_err(PyValueError::new_err)?;
+        let ch = super::read_mcap(&path).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let out = PyDict::new(py);
         for (topic, cols) in ch.channels {
             let d = PyDict::new(py);

@@ -119,13 +119,21 @@ fn errors_name_the_cause() {
         record: false,
         ..RunRequest::new(dir.path())
     };
-    let e = run_scenario(&repo().join("scenarios/regression/snap_in.rhai"), &req).expect_err("invalid setting");
+    let e = run_scenario(&repo().join("scenarios/regression/snap_in.rhai"), &req)
+        .expect_err("invalid setting")
+        .to_string();
     assert!(e.contains("plant_inertia=foo") && e.contains("drake_menagerie"), "{e}");
-    let e = run_scenario(&dir.path().join("missing.rhai"), &RunRequest::new(dir.path())).expect_err("no file");
+    let e = run_scenario(&dir.path().join("missing.rhai"), &RunRequest::new(dir.path()))
+        .expect_err("no file")
+        .to_string();
     assert!(e.contains("missing.rhai"), "{e}");
-    let e = model_json(&[0.0; 6], &[0.0; 7], &[0.0; 7], "lbrstack_cad", "drill").expect_err("6 joints");
+    let e = model_json(&[0.0; 6], &[0.0; 7], &[0.0; 7], "lbrstack_cad", "drill")
+        .expect_err("6 joints")
+        .to_string();
     assert!(e.contains("expected 7"), "{e}");
-    let e = model_json(&[0.0; 7], &[0.0; 7], &[0.0; 7], "cad", "drill").expect_err("inertia set");
+    let e = model_json(&[0.0; 7], &[0.0; 7], &[0.0; 7], "cad", "drill")
+        .expect_err("inertia set")
+        .to_string();
     assert!(e.contains("lbrstack_cad"), "{e}");
 }
 

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::scene;
 use super::view::{Precision, RecordOptions, Scene, StepView};
-use super::writer::{Entry, Item, Slot, Writer};
+use super::writer::{Entry, Item, Slot, Writer, WriterError};
 use crate::compact::Wire;
 use crate::error::SimError;
 use crate::messages::SetupMsg;
@@ -26,7 +26,7 @@ pub struct Recording {
     /// The batch being filled and how many of its entries are in use.
     batch: Vec<Entry>,
     used: usize,
-    thread: Option<JoinHandle<Result<u64, String>>>,
+    thread: Option<JoinHandle<Result<u64, WriterError>>>,
     path: PathBuf,
     precision: Precision,
     model: RobotModel<7>,
@@ -223,13 +223,15 @@ impl Recording {
         if tx.send(item).is_err() {
             // The writer stopped: report its error.
             return Err(SimError::Record(
-                self.join().err().unwrap_or_else(|| "writer stopped".into()),
+                self.join()
+                    .err()
+                    .map_or_else(|| "writer stopped".to_string(), |e| e.to_string()),
             ));
         }
         Ok(())
     }
 
-    fn join(&mut self) -> Result<u64, String> {
+    fn join(&mut self) -> Result<u64, WriterError> {
         if self.used > 0 {
             if let Some(tx) = &self.tx {
                 let batch = std::mem::take(&mut self.batch);
@@ -243,14 +245,14 @@ impl Recording {
             None => Ok(0),
             Some(h) => match h.join() {
                 Ok(r) => r,
-                Err(_) => Err("the writer thread panicked".into()),
+                Err(_) => Err(WriterError::Panicked),
             },
         }
     }
 
     /// Sends what is queued, waits for the writer to finish the file; returns the message count.
     pub fn finish(mut self) -> Result<u64, SimError> {
-        self.join().map_err(SimError::Record)
+        self.join().map_err(|e| SimError::Record(e.to_string()))
     }
 }
 

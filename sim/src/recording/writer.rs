@@ -194,7 +194,7 @@ impl Writer {
         self.rec.flush()
     }
 
-    pub(super) fn run(mut self, rx: Receiver<Item>, back: SyncSender<Vec<Entry>>) -> Result<u64, String> {
+    pub(super) fn run(mut self, rx: Receiver<Item>, back: SyncSender<Vec<Entry>>) -> Result<u64, WriterError> {
         let result = (|| -> pathsnap_recorder::Result<()> {
             while let Ok(item) = rx.recv() {
                 match item {
@@ -236,8 +236,8 @@ impl Writer {
         })();
         // Finish whatever happened (the recorder also finishes on drop).
         let fin = self.rec.finish();
-        result.map_err(|e| e.to_string())?;
-        fin.map_err(|e| e.to_string())?;
+        result?;
+        fin?;
         Ok(self.rec.message_count())
     }
 
@@ -269,6 +269,17 @@ impl Writer {
         }
         Ok(raw)
     }
+}
+
+/// Why the writer thread stopped before the recording was complete.
+#[derive(Debug, thiserror::Error)]
+pub(super) enum WriterError {
+    /// Writing or finishing the MCAP file failed.
+    #[error(transparent)]
+    Mcap(#[from] pathsnap_recorder::Error),
+    /// The writer thread panicked.
+    #[error("the writer thread panicked")]
+    Panicked,
 }
 
 #[cfg(test)]
