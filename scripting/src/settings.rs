@@ -311,7 +311,8 @@ fn max_of(t: &str) -> String {
     }
 }
 
-/// `switch.b_th` -> `params.switch.b_th`; cell keys unchanged; anything else is not a setting.
+/// `switch.b_th` -> `params.switch.b_th`, a gain's name `k_t` -> `params.k_t`; cell keys
+/// unchanged; anything else is not a setting.
 pub fn config_path(name: &str) -> Option<String> {
     let first = name.split(['.', '[']).next().unwrap_or("");
     if PARAM_KEYS.contains(&first) || gain(name).is_some() {
@@ -600,5 +601,30 @@ mod tests {
         assert_eq!(Override::parse("tool=none").unwrap().value, json!("none"));
         assert!(Override::parse("novalue").is_err());
         assert!(Override::parse("bad name=1").is_err());
+    }
+
+    #[test]
+    fn a_gain_name_addresses_its_entries_in_the_controller_parameters_only() {
+        assert_eq!(config_path("k_t").as_deref(), Some("params.k_t"));
+        assert_eq!(config_path("observer_gain").as_deref(), Some("params.observer_gain"));
+        assert_eq!(config_path("k_q"), None);
+        let p = pathsnap_control::Preset::PathSwitch.params();
+        let mut v = json!({ "params": serde_json::to_value(p).unwrap(), "plant": {"k": 1.0} });
+        v["params"]["impedance"]["stiffness"][4] = json!(70.0);
+        // Reading: the largest entry, as the FMU's getter.
+        let mut q = p;
+        q.impedance.stiffness[4] = 70.0;
+        let k_r = gain("k_r").unwrap();
+        assert_eq!(get(&v, "params.k_r").unwrap(), &json!(k_r.get(&q)));
+        // Setting: every entry, as the FMU's setter.
+        set(&mut v, "params.k_r", json!(12.5)).unwrap();
+        k_r.set(&mut q, 12.5);
+        assert_eq!(v["params"], serde_json::to_value(q).unwrap());
+        // Elsewhere a gain's name is no key.
+        let e = set(&mut v, "plant.k_r", json!(1.0)).unwrap_err().to_string();
+        assert_eq!(e, "plant.k_r: no parameter 'k_r' (there are: k)");
+        let e = set(&mut v, "params.k_q", json!(1.0)).unwrap_err().to_string();
+        assert!(e.ends_with("; or a gain: k_par, k_t, k_r, d_par, d_t, d_r, snap_d0_t, snap_c_t, snap_d0_r, snap_c_r, switch_b_th, switch_eps_f, switch_eps_d, observer_gain)"), "{e}");
+        assert!(set(&mut v, "params.k_t", json!(true)).is_err());
     }
 }
