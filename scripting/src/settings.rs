@@ -199,7 +199,8 @@ fn gain_list(gains: bool) -> String {
 /// One `--set NAME=VALUE`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
-    /// The setting's dotted name (`impedance.stiffness[1]`, `seed`, or a script variable).
+    /// The setting's dotted name (`impedance.stiffness[1]`, `seed`, a gain's name such as `k_t`,
+    /// or a script variable).
     pub name: String,
     /// The value, as JSON.
     pub value: Value,

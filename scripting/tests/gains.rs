@@ -119,6 +119,19 @@ fn a_gain_reads_as_its_largest_entry_and_dotted_paths_still_set_one_entry() {
     assert_eq!(got.impedance.stiffness[2], k * 1.05);
     let g = gain("k_t").expect("k_t");
     assert_eq!(g.get(&got), got.impedance.k_transversal());
+    // `configure` (cell setup) takes the gains' names too.
+    let script = format!(
+        "mode(\"snap_in\", \"snap_in\");\nconfigure(\"d_t\", {:?});\nrun(0.003);\n",
+        base.impedance.damping[1] * 1.05
+    );
+    let (got, err) = run(dir.path(), &script, &[]);
+    assert_eq!(err, None);
+    let mut want = base;
+    gain("d_t")
+        .expect("d_t")
+        .set(&mut want, base.impedance.damping[1] * 1.05);
+    assert_ne!(want, base);
+    assert_eq!(got, want);
 }
 
 #[test]
