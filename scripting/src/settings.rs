@@ -46,7 +46,7 @@ pub const PARAM_KEYS: [&str; 12] = [
 
 /// A `--set` or parameter path that does not fit the configuration: the message names the
 /// setting, the value and what is allowed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SettingError {
     /// A `--set` argument without `=`.
     #[error("--set {arg:?}: expected NAME=VALUE")]
@@ -626,6 +626,21 @@ mod tests {
         assert_eq!(e, "plant.k_r: no parameter 'k_r' (there are: k)");
         let e = set(&mut v, "params.k_q", json!(1.0)).unwrap_err().to_string();
         assert!(e.ends_with("; or a gain: k_par, k_t, k_r, d_par, d_t, d_r, snap_d0_t, snap_c_t, snap_d0_r, snap_c_r, switch_b_th, switch_eps_f, switch_eps_d, observer_gain)"), "{e}");
-        assert!(set(&mut v, "params.k_t", json!(true)).is_err());
+        assert!(matches!(
+            set(&mut v, "params.k_t", json!(true)),
+            Err(SettingError::Type {
+                expected: "a number",
+                got: "a flag (true/false)",
+                ..
+            })
+        ));
+        assert!(matches!(
+            set(&mut v, "params.k_q", json!(1.0)),
+            Err(SettingError::UnknownKey { gains: true, .. })
+        ));
+        assert!(matches!(
+            get(&v, "params.impedance.stiffness[6]"),
+            Err(SettingError::OutOfRange { index: 6, len: 6, .. })
+        ));
     }
 }
