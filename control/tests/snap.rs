@@ -317,3 +317,131 @@ fn away_from_every_grid_orientation_the_rotation_is_free_with_the_damping_of_4_9
         assert!(err < 1e-13 * want.amax().max(1.0), "step {k}: v {v:?}, want {want:?}");
     }
 }
+
+/// A controller in Snap-In with the given paths after one step at `q` with joint velocities
+/// `qd` and measured external torques `tau_ext`; returns it and the TCP twist `J q_dot`.
+fn snap_in_step(p: ControllerParams, paths: Vec<Path>, k: usize) -> (Controller<7>, Vector6<f64>) {
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let mut c = Controller::new(model.clone(), p, paths, Mode::SnapIn).expect("controller");
+    let q = q_start() + V7::from_fn(|i, _| 0.01 * ((k + i) as f64).sin());
+    let qd = V7::from_fn(|i, _| 0.2 * ((2 * k + i) as f64).cos());
+    let tau_ext = V7::from_fn(|i, _| 3.0 * ((3 * k + i) as f64).sin());
+    c.step(&ControllerInput { q, qd, tau_ext }).expect("step");
+    let mut d = pathsnap_models::Data::new(&model);
+    pathsnap_models::compute_all_terms(&model, &mut d, &q, &qd);
+    (c, d.jacobian * qd)
+}
+
+#[test]
+fn snap_in_reports_the_summed_weights_and_the_damping_of_its_coupling() {
+    // Two parallel lines 1 cm and 2.5 cm beside the TCP, turned by 0.05 rad: both tubes
+    // overlap the TCP, translationally and rotationally. The reported mu_t, mu_r, mu are the
+    // sums of the paths' weights (4.6); nu_t, nu_r are nu of the summed mu (coupled, (4.11))
+    // or of the summed mu_t and mu_r (decoupled, (4.12)).
+    let (p0, r0) = tcp_at(&q_start());
+    let axis = r0 * Vector3::z();
+    let side = r0 * Vector3::x();
+    let turned = UnitQuaternion::from_scaled_axis(0.05 * side) * r0;
+    let paths = || {
+        vec![
+            line_through("a", p0 + 0.01 * side, axis, 0.2, 0.2, turned),
+            line_through("b", p0 + 0.025 * side, axis, 0.2, 0.2, r0),
+        ]
+    };
+    for coupling in [Coupling::Coupled, Coupling::Decoupled] {
+        let mut p = params(Preset::SnapIn, false);
+        p.snap.coupling = coupling;
+        for k in 0..3 {
+            let (c, _) = snap_in_step(p, paths(), k);
+            let s = c.signals();
+            let sum = |f: fn(&PathSignals) -> f64| s.paths.iter().map(f).sum::<f64>();
+            let (mu_t, mu_r, mu) = (sum(|x| x.mu_t), sum(|x| x.mu_r), sum(|x| x.mu));
+            assert!(
+                s.paths.iter().all(|x| x.mu_t > 0.05 && x.mu_r > 0.05),
+                "{coupling:?}: both tubes"
+            );
+            let sp = &p.snap;
+            let nu = |m_t: f64, m_r: f64| {
+                (
+                    pathsnap_control::weights::damping_weight(m_t, sp.c_dam_t),
+                    pathsnap_control::weights::damping_weight(m_r, sp.c_dam_r),
+                )
+            };
+            let (nu_t, nu_r) = match coupling {
+                Coupling::Coupled => nu(mu, mu),
+                Coupling::Decoupled => nu(mu_t, mu_r),
+            };
+            let got = [s.mu_t, s.mu_r, s.mu, s.nu_t, s.nu_r];
+            let want = [mu_t, mu_r, mu, nu_t, nu_r];
+            for (g, w) in got.iter().zip(want) {
+                assert!((g - w).abs() < 1e-15, "{coupling:?}, step {k}: {got:?} vs {want:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn away_from_every_tube_snap_in_is_the_free_motion_of_4_9() {
+    // A path 0.5 m away (mu_t ~ 1e-25 with d_0 = 4 cm, c = 2.5; coupled, so the rotation's
+    // weight mu = min(mu_t, mu_r) is as small): the input is the free motion
+    // `nu (f / m_free - D_dam v)` of the fed-back wrench (feedback on, unfiltered) and the
+    // TCP twist, with nu_t for the translation and nu_r for the rotation.
+    let (p0, r0) = tcp_at(&q_start());
+    let far = line_through("far", p0 + Vector3::new(0.0, 0.5, 0.0), Vector3::z(), 0.1, 0.1, r0);
+    let p = params(Preset::SnapIn, true);
+    assert_eq!(p.snap.coupling, Coupling::Coupled);
+    let sp = p.snap;
+    for k in 0..4 {
+        let (c, twist) = snap_in_step(p, vec![far.clone()], k);
+        let s = c.signals();
+        assert!(s.paths[0].mu < 1e-20, "{}", s.paths[0].mu);
+        let f = Vector6::from(s.f_ext);
+        assert!(
+            f.fixed_rows::<3>(0).norm() > 1.0 && f.fixed_rows::<3>(3).norm() > 0.1,
+            "the test needs a wrench to feed back: {f:?}"
+        );
+        let v = Vector6::from(s.v);
+        let want = Vector6::from_fn(|r, _| {
+            let (nu, m, d_dam) = if r < 3 {
+                (s.nu_t, sp.free_mass_t, sp.d_dam_t[r])
+            } else {
+                (s.nu_r, sp.free_inertia_r, sp.d_dam_r[r - 3])
+            };
+            nu * (f[r] / m - d_dam * twist[r])
+        });
+        let err = (v - want).amax();
+        println!("step {k}: |v - free motion (4.9)| = {err:.1e} of {:.2}", want.amax());
+        assert!(err < 1e-13 * want.amax().max(1.0), "step {k}: {v:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn the_reported_attraction_is_the_spring_force_from_the_transversal_set_point() {
+    // `|(k_perp e_perp, k_b e_b)|` weighted, with e = xi - xi_d: a transversal set point of
+    // 5 mm moves the spring's rest point off the path.
+    let (p0, r0) = tcp_at(&q_start());
+    let side = r0 * Vector3::x();
+    let line = line_through("a", p0 + 0.01 * side, r0 * Vector3::z(), 0.2, 0.2, r0);
+    let mut p = params(Preset::SnapIn, false);
+    p.setpoint.xi = [0.0, 0.005, -0.003];
+    let (c, _) = snap_in_step(p, vec![line], 0);
+    let s = &c.signals().paths[0];
+    let k = &p.impedance.stiffness;
+    let e = [s.xi[1] - p.setpoint.xi[1], s.xi[2] - p.setpoint.xi[2]];
+    let w = match p.snap.coupling {
+        Coupling::Coupled => s.mu,
+        Coupling::Decoupled => s.mu_t,
+    };
+    // One path: its weights are at most 1, so the (4.6) scaling is 1.
+    let want = w * (k[1] * e[0]).hypot(k[2] * e[1]);
+    assert!(
+        s.xi[1].abs() > 1e-3 || s.xi[2].abs() > 1e-3,
+        "the TCP is off the path: {:?}",
+        s.xi
+    );
+    assert!(
+        (s.attraction_t - want).abs() < 1e-12 * want.max(1.0),
+        "{} vs {want}",
+        s.attraction_t
+    );
+}

@@ -191,3 +191,33 @@ fn flange_at_zero_configuration_is_at_1332_mm() {
         d.tcp_pos
     );
 }
+
+#[test]
+fn a_wrench_on_a_link_moves_only_the_joints_before_it_and_a_link_past_the_last_is_the_last() {
+    // `J_p^T w` for a point on link k: the joints after k carry nothing; the columns up to k
+    // are the TCP Jacobian's when the point is the TCP. A link index past the last one is
+    // taken as the last link.
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let mut d = Data::new(&model);
+    let q = V7::from([0.3, -0.7, 0.4, 1.2, -0.5, 0.8, 0.2]);
+    let j = *tcp_jacobian(&model, &mut d, &q);
+    let w = Vector6::new(3.0, -7.0, 11.0, 0.5, -1.5, 2.0);
+    let full = j.transpose() * w;
+    for link in 0..7 {
+        let mut tau = V7::zeros();
+        add_point_wrench_torques(&d, link, &d.tcp_pos, &w, &mut tau);
+        for i in 0..7 {
+            let want = if i <= link { full[i] } else { 0.0 };
+            assert!(
+                (tau[i] - want).abs() < 1e-12,
+                "link {link}, joint {i}: {} vs {want}",
+                tau[i]
+            );
+        }
+    }
+    for link in [7, 8, 100] {
+        let mut tau = V7::zeros();
+        add_point_wrench_torques(&d, link, &d.tcp_pos, &w, &mut tau);
+        assert!((tau - full).amax() < 1e-12, "link {link}");
+    }
+}

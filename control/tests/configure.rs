@@ -1,0 +1,140 @@
+//! Run-time changes of mode and parameters (`Controller::configure`, `set_mode`,
+//! `set_params`): each does what it says, refuses a path it cannot reach, and changes nothing
+//! when it refuses.
+
+mod common;
+
+use common::*;
+use nalgebra::{UnitQuaternion, Vector3};
+use pathsnap_control::*;
+
+/// A drilling line through the start TCP (reachable) and one 2 m away (out of reach).
+fn near_and_far() -> Vec<Path> {
+    let (p, q) = tcp_at(&q_start());
+    let axis = q * Vector3::z();
+    vec![
+        line_through("near", p, axis, 0.1, 0.1, q),
+        line_through(
+            "far",
+            Vector3::new(2.0, 0.0, 0.5),
+            Vector3::z(),
+            0.1,
+            0.1,
+            UnitQuaternion::identity(),
+        ),
+    ]
+}
+
+fn at_rest() -> ControllerInput<7> {
+    ControllerInput {
+        q: q_start(),
+        qd: V7::zeros(),
+        tau_ext: V7::zeros(),
+    }
+}
+
+fn controller(mode: Mode) -> Controller<7> {
+    let model = pathsnap_models::iiwa14(
+        pathsnap_models::InertiaSet::LbrstackCad,
+        pathsnap_models::ToolKind::Drill,
+    )
+    .expect("model");
+    Controller::new(model, params(Preset::SnapIn, false), near_and_far(), mode).expect("controller")
+}
+
+#[test]
+fn set_mode_and_set_params_change_what_they_say_and_nothing_else() {
+    let mut c = controller(Mode::GravityCompensation);
+    c.step(&at_rest()).expect("step");
+    let p0 = *c.params();
+    let mut p1 = p0;
+    p1.impedance.stiffness[1] *= 0.5;
+    assert_ne!(p1, p0);
+    c.set_params(p1).expect("new gains");
+    assert_eq!((*c.params(), c.mode()), (p1, Mode::GravityCompensation));
+    assert!(c.state().handover.requested, "a change of the law is blended");
+    c.step(&at_rest()).expect("step");
+    c.set_mode(Mode::SnapIn).expect("snap-in");
+    assert_eq!((*c.params(), c.mode()), (p1, Mode::SnapIn));
+    c.step(&at_rest()).expect("step");
+    // The same mode and parameters again: nothing to change, no blend.
+    c.configure(Mode::SnapIn, p1).expect("no change");
+    assert!(!c.state().handover.requested);
+    // New gains in a path-holding mode do not plan a transition onto the path again.
+    c.set_mode(Mode::PathFollowing { path: 0 })
+        .expect("enter the near path");
+    for _ in 0..2000 {
+        c.step(&at_rest()).expect("step");
+    }
+    assert!(
+        !c.signals().in_transition && c.switch_state().following == Some(0),
+        "on the path"
+    );
+    let mut p2 = *c.params();
+    p2.impedance.damping[1] *= 1.5;
+    assert_ne!(p2, *c.params());
+    c.set_params(p2).expect("new damping");
+    c.step(&at_rest()).expect("step");
+    assert!(!c.signals().in_transition, "a change of gains plans no transition");
+    assert_eq!((*c.params(), c.mode()), (p2, Mode::PathFollowing { path: 0 }));
+}
+
+#[test]
+fn entering_a_path_out_of_reach_is_refused_naming_it_and_changes_nothing() {
+    let mut c = controller(Mode::GravityCompensation);
+    // Before the first step there is no measured configuration to check from.
+    c.set_mode(Mode::PathFollowing { path: 1 })
+        .expect("nothing to check yet");
+    c.set_mode(Mode::GravityCompensation).expect("back");
+    c.step(&at_rest()).expect("step");
+    let before = (*c.params(), c.mode());
+    let e = c.set_mode(Mode::PathFollowing { path: 1 }).expect_err("2 m away");
+    let text = e.to_string();
+    assert!(
+        text.contains("mode") && text.contains("far") && text.contains("reachable"),
+        "{text}"
+    );
+    assert_eq!((*c.params(), c.mode()), before, "a refused change changes nothing");
+    assert!(!c.state().handover.requested);
+    // The near path (and the Path Switch, whose target is the nearest path) are entered.
+    c.set_mode(Mode::PathFollowing { path: 0 }).expect("the near path");
+    c.set_mode(Mode::GravityCompensation).expect("back");
+    c.set_mode(Mode::PathSwitch).expect("the nearest path is the near one");
+}
+
+#[test]
+fn calibrating_the_observer_takes_its_estimate_as_the_bias() {
+    let mut c = controller(Mode::GravityCompensation);
+    // Joint velocities that do not integrate to the (constant) positions: the observer sees
+    // an inconsistent motion and estimates a torque.
+    for k in 0..50 {
+        let input = ControllerInput {
+            qd: V7::from_fn(|i, _| 0.2 * ((k + i) as f64 * 0.1).sin()),
+            ..at_rest()
+        };
+        c.step(&input).expect("step");
+    }
+    let est = c.state().observer.tau_est;
+    assert!(est.amax() > 1e-3, "the test needs an estimate to calibrate: {est:?}");
+    assert_eq!(c.state().observer.bias, V7::zeros());
+    c.calibrate_observer_bias();
+    assert_eq!(c.state().observer.bias, est);
+}
+
+#[test]
+fn new_gains_are_taken_whatever_the_path_being_entered() {
+    // The reachability check belongs to entering a path-holding mode, not to a change of
+    // gains within one: a controller told before its first step to follow the far path
+    // (nothing to check then) still takes new gains on the way there.
+    let mut c = controller(Mode::GravityCompensation);
+    c.set_mode(Mode::PathFollowing { path: 1 })
+        .expect("nothing to check yet");
+    for _ in 0..10 {
+        c.step(&at_rest()).expect("step");
+    }
+    assert!(c.signals().in_transition && c.switch_state().following.is_none());
+    let mut p = *c.params();
+    p.impedance.damping[1] *= 1.5;
+    c.set_params(p).expect("new gains");
+    assert_eq!(*c.params(), p);
+}
