@@ -209,3 +209,76 @@ fn the_global_projection_allocates_nothing() {
         assert_eq!(n, 0, "{}: allocations in 400 projections", path.name());
     }
 }
+
+fn arc(sweep_deg: f64) -> Path {
+    Path::new(PathSpec::Arc {
+        name: "arc".into(),
+        center: [0.5, 0.1, 0.3],
+        axis: [0.0, 0.0, 1.0],
+        start: [0.6, 0.1, 0.3],
+        sweep_deg,
+        orientation: OrientationSpec::EulerZyzDeg([0.0, 180.0, 0.0]),
+        orientation_mode: Default::default(),
+    })
+    .expect("arc")
+}
+
+#[test]
+fn an_open_arc_projects_every_point_onto_its_nearest_point_ends_included() {
+    // Arcs of 100 and 300 deg, radius 0.1 m. Points around the whole circle (inside, outside,
+    // above and below its plane), many beyond either end, and two half a degree either side
+    // of the middle of the gap, where the nearer end changes: theta* against a 20 000-point
+    // search over [0, L].
+    for sweep_deg in [100.0f64, 300.0] {
+        let path = arc(sweep_deg);
+        let (c, r, l) = (Vector3::new(0.5, 0.1, 0.3), 0.1, path.length());
+        let sweep = sweep_deg.to_radians();
+        assert!((l - r * sweep).abs() < 1e-15);
+        let middle_of_gap = (sweep_deg + 360.0) / 2.0;
+        let phis = (0..72)
+            .map(|i| (i as f64 + 0.5) * 5.0)
+            .chain([middle_of_gap - 0.5, middle_of_gap + 0.5])
+            .map(f64::to_radians);
+        let n = 20_000;
+        let (mut worst, mut beyond): (f64, usize) = (0.0, 0);
+        for phi in phis {
+            for (rho, h) in [(0.03, 0.0), (0.1, 0.02), (0.25, -0.05)] {
+                let y = c + Vector3::new(rho * phi.cos(), rho * phi.sin(), h);
+                let pr = path.project(&y, None);
+                let best = (0..=n)
+                    .map(|k| (y - path.sample(l * k as f64 / n as f64).pos).norm())
+                    .fold(f64::INFINITY, f64::min);
+                let got = (y - path.sample(pr.theta).pos).norm();
+                let deg = phi.to_degrees();
+                assert!(
+                    got <= best + 1e-12,
+                    "{sweep_deg} deg arc, phi {deg:.1} deg: {got} vs {best}"
+                );
+                worst = worst.max(got - best);
+                if phi > sweep {
+                    beyond += 1;
+                    let end = if phi - sweep < std::f64::consts::TAU - phi {
+                        l
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(pr.theta, end, "{sweep_deg} deg arc, phi {deg:.1} deg: the nearer end");
+                }
+            }
+        }
+        println!(
+            "{sweep_deg} deg arc: {beyond} points beyond the ends; never farther than the search (by {worst:.1e} m)"
+        );
+    }
+}
+
+#[test]
+fn on_the_arc_axis_every_point_is_as_near_and_the_warm_start_is_kept() {
+    let path = arc(100.0);
+    let y = Vector3::new(0.5 + 5e-13, 0.1, 0.45);
+    assert_eq!(path.project(&y, Some(0.05)).theta, 0.05);
+    assert_eq!(path.project(&y, None).theta, 0.0);
+    // 1e-9 off the axis the direction counts again.
+    let y = Vector3::new(0.5, 0.1 + 1e-9, 0.45);
+    assert!((path.project(&y, Some(0.05)).theta - 0.1 * std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+}
