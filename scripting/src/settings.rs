@@ -424,20 +424,7 @@ pub fn get<'a>(root: &'a Value, path: &str) -> Result<&'a Value, SettingError> {
                 index: i,
                 len: a.len(),
             })?,
-            (Seg::Key(key), other) => {
-                return Err(SettingError::NoFields {
-                    path: path.to_string(),
-                    key,
-                    kind: kind(other),
-                })
-            }
-            (Seg::Index(index), other) => {
-                return Err(SettingError::NotAnArray {
-                    path: path.to_string(),
-                    index,
-                    kind: kind(other),
-                })
-            }
+            (seg, other) => return Err(no_such_entry(path, seg, other)),
         };
     }
     Ok(cur)
@@ -455,6 +442,15 @@ fn get_gain<'a>(params: &'a Value, g: &Gain) -> Result<&'a Value, SettingError> 
     }
     best.map(|(v, _)| v)
         .ok_or_else(|| unknown_key(g.name, g.name, &serde_json::Map::new()))
+}
+
+/// A key on a value without fields, or an index on a value that is not an array.
+fn no_such_entry(path: &str, seg: Seg, v: &Value) -> SettingError {
+    let (path, kind) = (path.to_string(), kind(v));
+    match seg {
+        Seg::Key(key) => SettingError::NoFields { path, key, kind },
+        Seg::Index(index) => SettingError::NotAnArray { path, index, kind },
+    }
 }
 
 fn unknown_key(path: &str, key: &str, m: &serde_json::Map<String, Value>) -> SettingError {
@@ -496,20 +492,7 @@ pub fn set(root: &mut Value, path: &str, value: Value) -> Result<(), SettingErro
                     len,
                 })?
             }
-            (Seg::Key(key), other) => {
-                return Err(SettingError::NoFields {
-                    path: path.to_string(),
-                    key,
-                    kind: kind(other),
-                })
-            }
-            (Seg::Index(index), other) => {
-                return Err(SettingError::NotAnArray {
-                    path: path.to_string(),
-                    index,
-                    kind: kind(other),
-                })
-            }
+            (seg, other) => return Err(no_such_entry(path, seg, other)),
         };
     }
     let compatible = matches!(
