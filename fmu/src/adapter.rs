@@ -25,8 +25,10 @@
 
 use crate::error::FmuError;
 use crate::logger::Logger;
+use crate::snapshot::StateReader;
 use crate::variables::{ValueRef, Variable, VariableTable};
 use std::any::Any;
+use std::ops::RangeInclusive;
 
 /// A getter: the model and the 0-based element of the row's array (0 for a scalar).
 pub type Get<M, T> = fn(&M, usize) -> Result<T, FmuError>;
@@ -95,8 +97,10 @@ impl<M> Access<M> {
 /// The variable table of a model with the access of every row (row `i` = value reference `i`).
 pub struct Rows<M> {
     model: &'static str,
-    table: VariableTable,
+    pub(crate) table: VariableTable,
     access: Vec<(Access<M>, usize)>,
+    /// The rows kept in a [`ParamStore`](crate::params::ParamStore) ([`Rows::param`]).
+    pub(crate) keys: Vec<crate::params::ParamKey>,
 }
 
 impl<M> std::fmt::Debug for Rows<M> {
@@ -115,7 +119,16 @@ impl<M> Rows<M> {
             model,
             table: VariableTable::new(),
             access: Vec::new(),
+            keys: Vec::new(),
         }
+    }
+
+    /// The independent variable `time` (s), described by `description`.
+    pub fn time(&mut self, description: &str) {
+        self.add(
+            Variable::real("time").independent().unit("s").description(description),
+            Access::Independent,
+        );
     }
 
     /// One scalar variable.
@@ -351,6 +364,13 @@ impl<S> Built<S> {
         self.built.as_mut()
     }
 
+    /// The built model to tick (an error naming `model` if nothing is built).
+    pub fn running(&mut self, model: &str) -> Result<&mut S, FmuError> {
+        self.built
+            .as_mut()
+            .ok_or_else(|| FmuError::new(format!("{model}: tick before initialization")))
+    }
+
     /// The built model, or why the outputs are unavailable.
     pub fn get(&self) -> Result<&S, FmuError> {
         self.built.as_ref().ok_or_else(|| {
@@ -402,6 +422,28 @@ impl<S> Built<S> {
         self.phase = Phase::Running;
         Ok(())
     }
+}
+
+/// The payload version at the start of an FMU state of `model`, if this binary reads it.
+pub fn read_version(r: &mut StateReader<'_>, model: &str, reads: RangeInclusive<u32>) -> Result<u32, FmuError> {
+    let version = r.u32()?;
+    if !reads.contains(&version) {
+        let reads = match (reads.start(), reads.end()) {
+            (a, b) if a == b => a.to_string(),
+            (a, b) => format!("{a} ..= {b}"),
+        };
+        return Err(FmuError::new(format!(
+            "{model}: FMU state payload version {version}, this binary reads {reads}"
+        )));
+    }
+    Ok(version)
+}
+
+/// Stores `value` in `slot`: the body of a setter that only keeps the value (an input the
+/// model reads at its next tick), `|m, i, v| put(&mut m.tau[i], v)`.
+pub fn put<T>(slot: &mut T, value: T) -> Result<(), FmuError> {
+    *slot = value;
+    Ok(())
 }
 
 /// The message of a caught panic's payload.

@@ -30,6 +30,18 @@ pub struct DefaultExperiment {
     pub step_size: Option<f64>,
 }
 
+impl DefaultExperiment {
+    /// From `start` to `stop` seconds in steps of `step` seconds, no tolerance.
+    pub fn span(start: f64, stop: f64, step: f64) -> DefaultExperiment {
+        DefaultExperiment {
+            start_time: Some(start),
+            stop_time: Some(stop),
+            tolerance: None,
+            step_size: Some(step),
+        }
+    }
+}
+
 /// Static description of a model type: metadata, variable table, timing and
 /// capabilities. Returned by [`FmuModel::model_info`](crate::FmuModel::model_info) and
 /// validated into a [`ModelSpec`](crate::ModelSpec).

@@ -124,6 +124,7 @@ mod instance;
 pub mod logger;
 mod model;
 pub mod pack;
+pub mod params;
 mod registry;
 pub mod snapshot;
 mod spec;

@@ -201,6 +201,11 @@ impl fmt::Display for Value {
     }
 }
 
+/// The names `name[1]` .. `name[n]` of an array's elements (structured naming, 1-based).
+pub fn element_names(name: &str, n: usize) -> Vec<String> {
+    (1..=n).map(|i| format!("{name}[{i}]")).collect()
+}
+
 /// Formats an f64 so that it parses back to the same value (`xs:double` lexical form).
 pub fn format_real(x: f64) -> String {
     if x.is_nan() {
@@ -474,9 +479,11 @@ impl VariableTable {
         F: FnMut(usize, Variable) -> Variable,
     {
         let first = self.next_vr();
-        for i in 0..n {
-            let mut v = template.clone();
-            v.name = format!("{}[{}]", template.name, i + 1);
+        for (i, name) in element_names(&template.name, n).into_iter().enumerate() {
+            let v = Variable {
+                name,
+                ..template.clone()
+            };
             self.vars.push(f(i, v));
         }
         first..self.next_vr()
@@ -522,6 +529,32 @@ impl VariableTable {
     /// All variables as a slice.
     pub fn as_slice(&self) -> &[Variable] {
         &self.vars
+    }
+
+    /// The table as Markdown for a reference page: one row per variable with its value
+    /// reference, causality, variability, type, unit, start value, range and description.
+    pub fn markdown(&self) -> String {
+        let cell = |s: &str| s.replace('|', "\\|");
+        let opt = |v: &Option<Value>| v.as_ref().map_or(String::new(), |v| cell(&v.to_string()));
+        let mut out = String::from(
+            "| vr | name | causality | variability | type | unit | start | min | max | description |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for (vr, v) in self.vars.iter().enumerate() {
+            out.push_str(&format!(
+                "| {vr} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                v.name,
+                v.causality.xml_name(),
+                v.variability.xml_name(),
+                v.ty.xml_name(),
+                v.unit.as_deref().unwrap_or(""),
+                opt(&v.start),
+                opt(&v.min),
+                opt(&v.max),
+                cell(v.description.as_deref().unwrap_or(""))
+            ));
+        }
+        out
     }
 }
 
