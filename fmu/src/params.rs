@@ -163,6 +163,17 @@ impl ParamStore {
         Ok(std::mem::replace(&mut self.values[i], value))
     }
 
+    /// Replaces the value of the parameter `name` (of the same type); the old value.
+    pub fn set(&mut self, name: &str, value: Value) -> Result<Value, FmuError> {
+        let vr = self
+            .keys
+            .iter()
+            .find(|k| k.name == name)
+            .map(|k| k.vr)
+            .ok_or_else(|| FmuError::new(format!("no stored parameter '{name}'")))?;
+        self.replace(vr, value)
+    }
+
     /// Appends the values to an FMU state: a `u32` count, then per value its type code (0 Real,
     /// 1 Integer, 2 Boolean, 3 String) and the value.
     pub fn write(&self, w: &mut StateWriter<'_>) {

@@ -1,37 +1,15 @@
 //! `pathsnap_controller`: the path-following / Path Snap-In / Orientation Snap / Path Switch
 //! controller ([`pathsnap_control::Controller`]) as an FMI 2.0 Co-Simulation FMU.
 //!
-//! The variable table (built by `table()`, each row with its getter and setter) is the single
-//! source of the value references, the `modelDescription.xml`, the GUID and the start values
-//! (taken from `Params::default()`, so [`default_controller`] builds exactly what an FMU with
-//! default parameters builds).
-//! Variables (docs/interfaces.md; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
-//! slots, entries beyond the task's paths are 0:
-//!
-//! | name | causality | type, unit | meaning |
-//! |---|---|---|---|
-//! | `time` | independent | s | |
-//! | `tasks` | fixed parameter | String | tasks JSON file (absolute, or relative to the FMU's resources directory); inline JSON if it starts with `{`; empty (default) = the bundled `tasks_drilling.json` |
-//! | `preset` | tunable parameter | String | `teach_in`, `snap_in` (default), `path_switch` (thesis Tables A.3-A.5), or a `.json` file of `ControllerParams` (resolved like `tasks`, e.g. `presets/path_switch.json`) |
-//! | `inertia_set`, `tool` | fixed parameter | String | the controller's own robot model (`lbrstack_cad`/`drake_menagerie`, `drill`/`none`) |
-//! | `identified_model` | fixed parameter | String | an identified model (the JSON `pathsnap identify` writes) installed at initialisation: inline JSON if it starts with `{`, else a file (absolute; relative: the working directory, then the resources directory); empty (default) = the nominal model |
-//! | `n_paths` | calculated parameter | Integer | number of task paths |
-//! | `tau_ext_feedback`, `torque_saturation` | tunable parameter | Boolean | always override the preset (false, true) |
-//! | `k_par`, `k_t`, `k_r`, `d_par`, `d_t`, `d_r`, `snap_d0_t`, `snap_c_t`, `snap_d0_r`, `snap_c_r`, `switch_b_th`, `switch_eps_f`, `switch_eps_d`, `observer_gain` | tunable parameter | Real | gains ([`pathsnap_control::gains::GAINS`]: dotted path, axes, unit); a negative value (the default, -1) keeps the preset's value; `k_t`/`d_t` set both transversal entries, `k_r`/`d_r` the three rotational ones |
-//! | `q[1..7]`, `dq[1..7]`, `tau_ext[1..7]` | input | rad, rad/s, N.m | measured joint state and external joint torques |
-//! | `mode` | input | Integer 0..4 | 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on path `follow_path` |
-//! | `follow_path` | input | Integer 1..N | the path of mode 4 |
-//! | `tau[1..7]` | output | N.m | commanded joint torques |
-//! | `active_path` | output | Integer | 1-based active path, 0 = none (Snap-In: weight > 0.5; Path Switch: 0 during a transition) |
-//! | `active_orientation` | output | Integer | Orientation Snap: 1-based grid orientation with weight > 0.5, 0 = none |
-//! | `mu[1..N]` | output | 1 | per-path weight (Snap-In mu_i; Path Switch and path following: 1 on the active path) |
-//! | `belief[1..N]` | output | 1 | Path Switch beliefs (0 in other modes) |
-//! | `in_transition`, `transition_progress` | output | Boolean, 1 | Path Switch transition |
-//! | `f_est[1..6]`, `f_est_valid` | output | N, N.m | momentum-observer TCP wrench estimate, and whether its force passes the threshold |
-//! | `nu_t`, `nu_r` | output | 1 | damping weights (4.10) |
-//! | `tcp_pos[1..3]`, `tcp_quat[1..4]` | output | m, 1 | TCP pose of the controller's model (w, x, y, z; w >= 0) |
-//! | `transversal_error`, `rotation_error` | output | m, 1 | of the active path (0 when none) |
-//! | `manipulability` | output | 1 | of the TCP Jacobian |
+//! The variable table (`table()`, each row with its getter and setter; the parameters and
+//! the mode inputs are rows of a [`ParamStore`]) is the single source of the value
+//! references, the `modelDescription.xml`, the GUID and the start values, so
+//! [`default_controller`] builds exactly what an FMU with default parameters builds. Every
+//! variable with its causality, unit, start value, range and meaning: `docs/fmu-variables.md`
+//! (generated from the table); docs/interfaces.md (extend, never rename). `N` =
+//! [`MAX_PATHS`] = 8 path slots of `mu[..]` and `belief[..]`, entries beyond the task's paths
+//! are 0; the gains are [`pathsnap_control::gains::GAINS`] (dotted path, axes, unit; a negative
+//! value, the default -1, keeps the preset's value).
 //!
 //! Timing: internal tick 1 ms; one tick is one `Controller::step` with the inputs held. The
 //! outputs at a communication point are those of the last tick, computed from the inputs at
@@ -58,7 +36,8 @@
 //! installs them).
 //!
 //! FMU state payload (little-endian, [`pathsnap_fmu::StateWriter`]), version
-//! [`STATE_VERSION`]: `u32` version, every parameter, the inputs, the phase, the start time,
+//! [`STATE_VERSION`]: `u32` version, the parameters and mode inputs ([`ParamStore::write`];
+//! versions 1 and 2 had a fixed layout, still read), the joint inputs, the phase, the start time,
 //! and if the controller exists a CBOR blob (`u64` length + bytes) with the resolved tasks
 //! JSON, the identified model's JSON (if any), the preset's parameters, the mode of the last tick and the complete
 //! [`ControllerSnapshot`] (observer, Path Switch beliefs and transition, time, signals), so a
@@ -71,13 +50,14 @@ use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
 use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
-use pathsnap_fmu::adapter::{Access, Built, Phase, Rows};
+use pathsnap_fmu::adapter::{put, read_version, Access, Built, Phase, Rows};
+use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
-    StepError, Tick, Variable,
+    StepError, Tick, Value, ValueRef, Variability, Variable,
 };
-use pathsnap_models::{iiwa14, InertiaSet, RobotModel, ToolKind, IIWA_DOF};
+use pathsnap_models::{iiwa14, InertiaSet, ToolKind, IIWA_DOF};
 use serde::{Deserialize, Serialize};
 
 use crate::slots::{WXYZ, XYZ};
@@ -89,7 +69,7 @@ const N: usize = IIWA_DOF;
 pub const TICK: f64 = 1e-3;
 
 /// Version of the model payload in the FMU state.
-pub const STATE_VERSION: u32 = 2;
+pub const STATE_VERSION: u32 = 3;
 
 /// The oldest payload version this binary restores (version 1: no `identified_model`).
 pub const OLDEST_STATE_VERSION: u32 = 1;
@@ -156,86 +136,41 @@ fn rows() -> &'static Rows<ControllerFmu> {
     ROWS.get_or_init(table)
 }
 
-/// `follow_path` is a mode input only in mode 4; otherwise the next mode 4 takes it.
-fn set_follow_path(m: &mut ControllerFmu, _: usize, v: i32) -> Result<(), FmuError> {
-    if m.params.mode != 4 {
-        m.params.follow_path = v;
-        m.parameter_changed();
-        return Ok(());
-    }
-    m.tune("follow_path", &v.to_string(), |p| p.follow_path = v)
-}
-
 fn table() -> Rows<ControllerFmu> {
-    let d = Params::default();
     let mut b = Rows::new("pathsnap_controller");
-    b.add(
-        Variable::real("time")
-            .independent()
-            .unit("s")
-            .description("Simulation time"),
-        A::Independent,
-    );
+    b.time("Simulation time");
 
     // Fixed parameters.
-    b.add(
-        Variable::string("tasks")
-            .fixed_parameter(d.tasks.as_str())
-            .description(format!(
-                "Tasks JSON file of the paths (absolute, or relative to the FMU's resources directory); inline JSON \
+    b.param(Variable::string("tasks").fixed_parameter("").description(format!(
+        "Tasks JSON file of the paths (absolute, or relative to the FMU's resources directory); inline JSON \
              if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
              hole1..hole3); at most {MAX_PATHS} paths"
-            )),
-        A::string_set(
-            |m, _| Ok(m.params.tasks.clone()),
-            |m, _, v| m.fixed(|p| p.tasks = v.to_string()),
-        ),
-    );
-    b.add(
+    )));
+    b.param(
         Variable::string("preset")
-            .tunable_parameter(d.preset.as_str())
+            .tunable_parameter(DEFAULT_PRESET.name())
             .description(
                 "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file of \
              ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running is \
              applied with the mode and gains set at the same communication point, as one bumpless change",
             ),
-        A::string_set(
-            |m, _| Ok(m.params.preset.clone()),
-            |m, _, v| m.tune("preset", v, |p| p.preset = v.to_string()),
-        ),
     );
-    b.add(
+    b.param(
         Variable::string("inertia_set")
-            .fixed_parameter(d.inertia_set.as_str())
+            .fixed_parameter(InertiaSet::default().name())
             .description("Link inertias of the controller's own model: lbrstack_cad or drake_menagerie"),
-        A::string_set(
-            |m, _| Ok(m.params.inertia_set.clone()),
-            |m, _, v| m.fixed(|p| p.inertia_set = v.to_string()),
-        ),
     );
-    b.add(
+    b.param(
         Variable::string("tool")
-            .fixed_parameter(d.tool.as_str())
+            .fixed_parameter(ToolKind::default().name())
             .description("Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)"),
-        A::string_set(
-            |m, _| Ok(m.params.tool.clone()),
-            |m, _, v| m.fixed(|p| p.tool = v.to_string()),
-        ),
     );
-    b.add(
-        Variable::string("identified_model")
-            .fixed_parameter(d.identified_model.as_str())
-            .description(
-                "Identified model installed at initialisation (the JSON `pathsnap identify` writes: tool load data \
+    b.param(Variable::string("identified_model").fixed_parameter("").description(
+        "Identified model installed at initialisation (the JSON `pathsnap identify` writes: tool load data \
                  and base gravity parameters): inline JSON if it starts with '{', else a file, absolute or relative \
                  (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
                  model",
-            ),
-        A::string_set(
-            |m, _| Ok(m.params.identified_model.clone()),
-            |m, _, v| m.fixed(|p| p.identified_model = v.to_string()),
-        ),
-    );
+    ));
     b.add(
         Variable::integer("n_paths")
             .calculated_parameter()
@@ -245,73 +180,38 @@ fn table() -> Rows<ControllerFmu> {
     );
 
     // Tunable parameters.
-    b.add(
+    b.param(
         Variable::boolean("tau_ext_feedback")
-            .tunable_parameter(d.tau_ext_feedback)
+            .tunable_parameter(false)
             .description("Feed the measured external torque back ((3.32), (3.38)); the thesis ran without"),
-        A::boolean_set(
-            |m, _| Ok(m.params.tau_ext_feedback),
-            |m, _, v| m.tune("tau_ext_feedback", &v.to_string(), |p| p.tau_ext_feedback = v),
-        ),
     );
-    b.add(
+    b.param(
         Variable::boolean("torque_saturation")
-            .tunable_parameter(d.torque_saturation)
+            .tunable_parameter(true)
             .description("Saturate the commanded torques at the iiwa's torque limits"),
-        A::boolean_set(
-            |m, _| Ok(m.params.torque_saturation),
-            |m, _, v| m.tune("torque_saturation", &v.to_string(), |p| p.torque_saturation = v),
-        ),
     );
-    for (k, g) in GAINS.iter().enumerate() {
-        b.add_at(
-            Variable::real(g.name)
-                .tunable_parameter(d.gains[k])
-                .unit(g.unit)
-                .description(format!("{}; negative = the preset's value", g.meaning)),
-            k,
-            A::real_set(
-                |m, k| Ok(m.params.gains[k]),
-                |m, k, v| m.tune(GAINS[k].name, &v.to_string(), |p| p.gains[k] = v),
-            ),
-        );
+    for g in GAINS {
+        let gain = Variable::real(g.name).tunable_parameter(-1.0).unit(g.unit);
+        b.param(gain.description(format!("{}; negative = the preset's value", g.meaning)));
     }
 
     // Inputs.
     b.array(
         Variable::real("q").input(0.0).unit("rad"),
         N,
-        A::real_set(
-            |m, i| Ok(m.q[i]),
-            |m, i, v| {
-                m.q[i] = v;
-                Ok(())
-            },
-        ),
+        A::real_set(|m, i| Ok(m.q[i]), |m, i, v| put(&mut m.q[i], v)),
         |i, v| v.description(format!("Measured position of joint {}", i + 1)),
     );
     b.array(
         Variable::real("dq").input(0.0).unit("rad/s"),
         N,
-        A::real_set(
-            |m, i| Ok(m.dq[i]),
-            |m, i, v| {
-                m.dq[i] = v;
-                Ok(())
-            },
-        ),
+        A::real_set(|m, i| Ok(m.dq[i]), |m, i, v| put(&mut m.dq[i], v)),
         |i, v| v.description(format!("Measured velocity of joint {}", i + 1)),
     );
     b.array(
         Variable::real("tau_ext").input(0.0).unit("N.m"),
         N,
-        A::real_set(
-            |m, i| Ok(m.tau_ext[i]),
-            |m, i, v| {
-                m.tau_ext[i] = v;
-                Ok(())
-            },
-        ),
+        A::real_set(|m, i| Ok(m.tau_ext[i]), |m, i, v| put(&mut m.tau_ext[i], v)),
         |i, v| {
             v.description(format!(
                 "Measured external torque of joint {} (used with tau_ext_feedback)",
@@ -319,27 +219,16 @@ fn table() -> Rows<ControllerFmu> {
             ))
         },
     );
-    b.add(
-        Variable::integer("mode")
-            .input(d.mode)
-            .min(0)
-            .max(MAX_MODE)
-            .description(
-                "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
+    b.param(Variable::integer("mode").input(0).min(0).max(MAX_MODE).description(
+        "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
                  path follow_path (validated when set, acts from the next tick)",
-            ),
-        A::integer_set(
-            |m, _| Ok(m.params.mode),
-            |m, _, v| m.tune("mode", &v.to_string(), |p| p.mode = v),
-        ),
-    );
-    b.add(
+    ));
+    b.param(
         Variable::integer("follow_path")
-            .input(d.follow_path)
+            .input(1)
             .min(1)
             .max(MAX_PATHS as i32)
             .description("The path (1-based) of mode 4"),
-        A::integer_set(|m, _| Ok(m.params.follow_path), set_follow_path),
     );
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
@@ -479,102 +368,57 @@ fn table() -> Rows<ControllerFmu> {
     b
 }
 
-/// The raw parameter values and inputs (validated when the controller is built).
-#[derive(Debug, Clone, PartialEq)]
-struct Params {
-    tasks: String,
-    preset: String,
-    inertia_set: String,
-    tool: String,
-    identified_model: String,
-    tau_ext_feedback: bool,
-    torque_saturation: bool,
-    gains: [f64; GAINS.len()],
-    mode: i32,
-    follow_path: i32,
+/// The controller mode the `mode` and `follow_path` inputs select.
+fn mode_of(p: &ParamStore) -> Result<Mode, FmuError> {
+    mode_from_code(p.integer("mode")?, p.integer("follow_path")?)
 }
 
-impl Default for Params {
-    /// The start values of the table.
-    fn default() -> Self {
-        Self {
-            tasks: String::new(),
-            preset: DEFAULT_PRESET.name().to_string(),
-            inertia_set: InertiaSet::default().name().to_string(),
-            tool: ToolKind::default().name().to_string(),
-            identified_model: String::new(),
-            tau_ext_feedback: false,
-            torque_saturation: true,
-            gains: [-1.0; GAINS.len()],
-            mode: 0,
-            follow_path: 1,
-        }
-    }
+/// The gains set (>= 0) as overrides of the preset's: `(gain, value)`.
+fn overrides(p: &ParamStore) -> impl Iterator<Item = (&'static pathsnap_control::gains::Gain, f64)> + '_ {
+    GAINS
+        .iter()
+        .filter_map(|g| p.real(g.name).ok().filter(|v| *v >= 0.0).map(|v| (g, v)))
 }
 
-impl Params {
-    fn mode(&self) -> Result<Mode, FmuError> {
-        mode_from_code(self.mode, self.follow_path)
+/// The preset's parameters with the overrides of the tunable parameters.
+fn effective(p: &ParamStore, base: &ControllerParams) -> Result<ControllerParams, FmuError> {
+    let mut c = *base;
+    for (g, v) in overrides(p) {
+        g.set(&mut c, v);
     }
+    c.tau_ext_feedback = p.boolean("tau_ext_feedback")?;
+    c.torque_saturation = p.boolean("torque_saturation")?;
+    Ok(c)
+}
 
-    /// The preset's parameters with the overrides of the tunable parameters.
-    fn effective(&self, base: &ControllerParams) -> ControllerParams {
-        let mut p = *base;
-        for (g, &v) in GAINS.iter().zip(&self.gains) {
-            if v >= 0.0 {
-                g.set(&mut p, v);
-            }
-        }
-        p.tau_ext_feedback = self.tau_ext_feedback;
-        p.torque_saturation = self.torque_saturation;
-        p
+/// "preset 'snap_in', k_t = 5000": what the parameters came from, for messages.
+fn describe(p: &ParamStore) -> String {
+    let mut s = format!("preset '{}'", p.string("preset").unwrap_or("?"));
+    for (g, v) in overrides(p) {
+        s.push_str(&format!(", {} = {v}", g.name));
     }
+    s
+}
 
-    /// "preset 'snap_in', k_t = 5000": what the parameters came from, for messages.
-    fn describe(&self) -> String {
-        let mut s = format!("preset '{}'", self.preset);
-        for (g, &v) in GAINS.iter().zip(&self.gains) {
-            if v >= 0.0 {
-                s.push_str(&format!(", {} = {v}", g.name));
-            }
-        }
-        s
+/// The parameters of a version 1 or 2 payload (a fixed layout; version 1 has no
+/// `identified_model`).
+fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, FmuError> {
+    let mut p = rows().defaults();
+    for name in ["tasks", "preset", "inertia_set", "tool"] {
+        p.set(name, Value::String(r.string()?))?;
     }
-
-    fn model(&self) -> Result<RobotModel<N>, FmuError> {
-        let bad = |name: &str, e: &dyn std::fmt::Display| FmuError::new(format!("parameter '{name}': {e}"));
-        let tool: ToolKind = self.tool.parse().map_err(|e| bad("tool", &e))?;
-        let set: InertiaSet = self.inertia_set.parse().map_err(|e| bad("inertia_set", &e))?;
-        iiwa14(set, tool).map_err(|e| FmuError::new(format!("robot model: {e}")))
+    p.set("tau_ext_feedback", Value::Boolean(r.bool()?))?;
+    p.set("torque_saturation", Value::Boolean(r.bool()?))?;
+    let gains: [f64; GAINS.len()] = r.f64_array("gains")?;
+    for (g, v) in GAINS.iter().zip(gains) {
+        p.set(g.name, Value::Real(v))?;
     }
-
-    fn write(&self, w: &mut StateWriter<'_>) {
-        w.str(&self.tasks)
-            .str(&self.preset)
-            .str(&self.inertia_set)
-            .str(&self.tool)
-            .bool(self.tau_ext_feedback)
-            .bool(self.torque_saturation)
-            .f64s(&self.gains)
-            .i32(self.mode)
-            .i32(self.follow_path)
-            .str(&self.identified_model);
+    p.set("mode", Value::Integer(r.i32()?))?;
+    p.set("follow_path", Value::Integer(r.i32()?))?;
+    if version >= 2 {
+        p.set("identified_model", Value::String(r.string()?))?;
     }
-
-    fn read(r: &mut StateReader<'_>, version: u32) -> Result<Params, FmuError> {
-        Ok(Params {
-            tasks: r.string()?,
-            preset: r.string()?,
-            inertia_set: r.string()?,
-            tool: r.string()?,
-            tau_ext_feedback: r.bool()?,
-            torque_saturation: r.bool()?,
-            gains: r.f64_array("gains")?,
-            mode: r.i32()?,
-            follow_path: r.i32()?,
-            identified_model: if version >= 2 { r.string()? } else { String::new() },
-        })
-    }
+    Ok(p)
 }
 
 /// A file named by a String parameter: absolute, or relative to the resources directory.
@@ -725,19 +569,16 @@ struct Sim {
 }
 
 impl Sim {
-    fn build(params: &Params, resources: Option<&Path>) -> Result<Sim, FmuError> {
-        let (tasks_json, tasks_source) = load_tasks(&params.tasks, resources)?;
-        let base = load_preset(&params.preset, resources)?;
-        let identified = load_identified_model(
-            &params.identified_model,
-            std::env::current_dir().ok().as_deref(),
-            resources,
-        )?;
-        Sim::from_parts(params, params.mode()?, tasks_json, tasks_source, identified, base)
+    fn build(params: &ParamStore, resources: Option<&Path>) -> Result<Sim, FmuError> {
+        let (tasks_json, tasks_source) = load_tasks(params.string("tasks")?, resources)?;
+        let base = load_preset(params.string("preset")?, resources)?;
+        let cwd = std::env::current_dir().ok();
+        let identified = load_identified_model(params.string("identified_model")?, cwd.as_deref(), resources)?;
+        Sim::from_parts(params, mode_of(params)?, tasks_json, tasks_source, identified, base)
     }
 
     fn from_parts(
-        params: &Params,
+        params: &ParamStore,
         mode: Mode,
         tasks_json: String,
         tasks_source: String,
@@ -752,11 +593,12 @@ impl Sim {
                 paths.len()
             )));
         }
-        let model = params.model()?;
-        let mut ctrl = Controller::new(model, params.effective(&base), paths, mode).map_err(|e| {
+        let model = iiwa14(params.parse("inertia_set")?, params.parse("tool")?)
+            .map_err(|e| FmuError::new(format!("robot model: {e}")))?;
+        let mut ctrl = Controller::new(model, effective(params, &base)?, paths, mode).map_err(|e| {
             FmuError::new(format!(
                 "controller ({}, mode {} = {}): {e}",
-                params.describe(),
+                describe(params),
                 mode_code(mode),
                 mode.label()
             ))
@@ -896,15 +738,15 @@ impl ControllerOutputs {
 /// (a name or an absolute `.json` path), the bundled tasks and `mode`: what a native run
 /// compares against.
 pub fn default_controller(preset: &str, mode: Mode) -> Result<Controller<N>, FmuError> {
-    let params = Params {
-        preset: preset.to_string(),
-        mode: mode_code(mode),
-        follow_path: match mode {
-            Mode::PathFollowing { path } => i32::try_from(path + 1).unwrap_or(i32::MAX),
-            _ => 1,
-        },
-        ..Params::default()
-    };
+    let mut params = rows().defaults();
+    params.set("preset", Value::from(preset))?;
+    params.set("mode", Value::Integer(mode_code(mode)))?;
+    if let Mode::PathFollowing { path } = mode {
+        params.set(
+            "follow_path",
+            Value::Integer(i32::try_from(path + 1).unwrap_or(i32::MAX)),
+        )?;
+    }
     Ok(Sim::build(&params, None)?.ctrl)
 }
 
@@ -925,7 +767,7 @@ struct SimPayload {
 /// The controller FMU.
 #[derive(Debug)]
 pub struct ControllerFmu {
-    params: Params,
+    params: ParamStore,
     q: [f64; N],
     dq: [f64; N],
     tau_ext: [f64; N],
@@ -934,10 +776,32 @@ pub struct ControllerFmu {
     life: Built<Sim>,
     /// The parameters the running controller was last configured with; `params` may hold
     /// changes set since, applied together at the next tick.
-    applied: Params,
+    applied: ParamStore,
     /// `params` differs from `applied` (a change is staged).
     pending: bool,
     logger: Logger,
+}
+
+impl Parametrized for ControllerFmu {
+    fn params(&self) -> &ParamStore {
+        &self.params
+    }
+    fn params_mut(&mut self) -> &mut ParamStore {
+        &mut self.params
+    }
+    /// A fixed parameter rebuilds the controller (in initialization mode); a tunable one or a
+    /// mode input is staged. `follow_path` is a mode input only in mode 4; otherwise the next
+    /// mode 4 takes it.
+    fn parameter_changed(&mut self, vr: ValueRef) -> Result<(), FmuError> {
+        let Some(var) = rows().table().get(vr) else {
+            return Ok(());
+        };
+        if var.variability == Variability::Fixed || (var.name == "follow_path" && self.params.integer("mode")? != 4) {
+            self.rebuild();
+            return Ok(());
+        }
+        self.stage(&var.name, vr)
+    }
 }
 
 impl ControllerFmu {
@@ -947,7 +811,7 @@ impl ControllerFmu {
 
     /// In initialization mode the controller follows the parameters (an invalid value is
     /// reported by fmi2ExitInitializationMode); before it nothing is built.
-    fn parameter_changed(&mut self) {
+    fn rebuild(&mut self) {
         self.life
             .parameter_changed(|| Sim::build(&self.params, self.resources.as_deref()));
     }
@@ -961,26 +825,28 @@ impl ControllerFmu {
         Ok(ControllerOutputs::of(&sim.ctrl, sim.stepped))
     }
 
-    /// A tunable parameter or an input that configures the controller changed to the value
-    /// now in `self.params` (`old` before). While running, the value is checked on its own
-    /// here and staged: every change set between two communication points is applied as one
-    /// at the next tick ([`ControllerFmu::apply_staged`]), so only the resulting configuration
-    /// is validated (a mode and a preset set in either order, say). Before running, the
+    /// A tunable parameter or an input that configures the controller, `name` (value
+    /// reference `vr`), changed to the value now in `self.params`. While running, the value
+    /// is checked on its own here (an error refuses it: the store puts the old value back) and
+    /// staged: every change set between two communication points is applied as one at the
+    /// next tick ([`ControllerFmu::apply_staged`]), so only the resulting configuration is
+    /// validated (a mode and a preset set in either order, say). Before running, the
     /// controller follows the parameters.
-    fn stage(&mut self, name: &str, shown: &str, old: Params) -> Result<(), FmuError> {
+    fn stage(&mut self, name: &str, vr: ValueRef) -> Result<(), FmuError> {
         if self.life.phase() != Phase::Running || self.life.as_ref().is_none() {
-            self.parameter_changed();
+            self.rebuild();
             return Ok(());
         }
-        let alone = self.params.mode().and_then(|_| {
-            if self.params.preset != old.preset {
-                load_preset(&self.params.preset, self.resources.as_deref()).map(|_| ())
-            } else {
-                Ok(())
-            }
+        let alone = mode_of(&self.params).and_then(|_| match name {
+            "preset" => load_preset(self.params.string("preset")?, self.resources.as_deref()).map(|_| ()),
+            _ => Ok(()),
         });
+        let shown = match self.params.value(vr) {
+            Some(Value::Real(x)) => x.to_string(),
+            Some(v) => v.to_string(),
+            None => String::new(),
+        };
         if let Err(e) = alone {
-            self.params = old;
             return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
         }
         self.pending = self.params != self.applied;
@@ -1008,15 +874,16 @@ impl ControllerFmu {
         }
         let Some(sim) = self.life.as_mut() else { return Ok(()) };
         let result = (|| -> Result<Mode, FmuError> {
-            let base = if self.params.preset != self.applied.preset {
-                load_preset(&self.params.preset, self.resources.as_deref())?
+            let preset = self.params.string("preset")?;
+            let base = if preset != self.applied.string("preset")? {
+                load_preset(preset, self.resources.as_deref())?
             } else {
                 sim.base
             };
-            let mode = self.params.mode()?;
+            let mode = mode_of(&self.params)?;
             sim.ctrl
-                .configure(mode, self.params.effective(&base))
-                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), self.params.describe())))?;
+                .configure(mode, effective(&self.params, &base)?)
+                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), describe(&self.params))))?;
             sim.base = base;
             Ok(mode)
         })();
@@ -1033,7 +900,7 @@ impl ControllerFmu {
                             "configured: mode {} ({}), {}",
                             mode_code(mode),
                             mode.label(),
-                            self.params.describe()
+                            describe(&self.params)
                         ),
                     );
                 }
@@ -1047,21 +914,6 @@ impl ControllerFmu {
                 )))
             }
         }
-    }
-
-    /// Changes a tunable parameter or a mode input `name` (shown as `shown` in messages) and
-    /// stages the change (see [`ControllerFmu::stage`]).
-    fn tune(&mut self, name: &str, shown: &str, change: impl FnOnce(&mut Params)) -> Result<(), FmuError> {
-        let old = self.params.clone();
-        change(&mut self.params);
-        self.stage(name, shown, old)
-    }
-
-    /// Changes a fixed parameter; in initialization mode the controller follows.
-    fn fixed(&mut self, change: impl FnOnce(&mut Params)) -> Result<(), FmuError> {
-        change(&mut self.params);
-        self.parameter_changed();
-        Ok(())
     }
 
     fn log_switch_events(&mut self, t: f64) {
@@ -1144,12 +996,7 @@ impl FmuModel for ControllerFmu {
                  and the controller's internal signals out; 1 ms internal tick",
             )
             .with_fmu_state(true, true)
-            .with_default_experiment(DefaultExperiment {
-                start_time: Some(0.0),
-                stop_time: Some(10.0),
-                tolerance: None,
-                step_size: Some(TICK),
-            });
+            .with_default_experiment(DefaultExperiment::span(0.0, 10.0, TICK));
         for u in extra_units() {
             info = info.with_unit(u);
         }
@@ -1158,14 +1005,14 @@ impl FmuModel for ControllerFmu {
 
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
         Ok(ControllerFmu {
-            params: Params::default(),
+            params: rows().defaults(),
             q: [0.0; N],
             dq: [0.0; N],
             tau_ext: [0.0; N],
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
             life: Built::new(),
-            applied: Params::default(),
+            applied: rows().defaults(),
             pending: false,
             logger: ctx.logger.clone(),
         })
@@ -1198,11 +1045,11 @@ impl FmuModel for ControllerFmu {
                      tau_ext_feedback {}, torque_saturation {}, {}",
                     names.len(),
                     sim.tasks_source,
-                    self.params.describe(),
-                    self.params.mode,
+                    describe(&self.params),
+                    self.params.integer("mode")?,
                     sim.ctrl.mode().label(),
-                    self.params.inertia_set,
-                    self.params.tool,
+                    self.params.string("inertia_set")?,
+                    self.params.string("tool")?,
                     match &sim.identified {
                         Some((_, source)) => format!(" with the identified model from {source}"),
                         None => String::new(),
@@ -1217,13 +1064,9 @@ impl FmuModel for ControllerFmu {
     }
 
     fn tick(&mut self, tick: &Tick) -> Result<(), StepError> {
-        if self.life.as_ref().is_none() {
-            return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
-        }
+        self.life.running(Self::MODEL_IDENTIFIER)?;
         self.apply_staged()?;
-        let Some(sim) = self.life.as_mut() else {
-            return Err(FmuError::new("pathsnap_controller: tick before initialization").into());
-        };
+        let sim = self.life.running(Self::MODEL_IDENTIFIER)?;
         let input = ControllerInput {
             q: SVector::from(self.q),
             qd: SVector::from(self.dq),
@@ -1277,14 +1120,11 @@ impl FmuModel for ControllerFmu {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), FmuError> {
         let mut r = StateReader::new(bytes);
-        let version = r.u32()?;
-        if !(OLDEST_STATE_VERSION..=STATE_VERSION).contains(&version) {
-            return Err(FmuError::new(format!(
-                "pathsnap_controller: FMU state payload version {version}, this binary reads \
-                 {OLDEST_STATE_VERSION} ..= {STATE_VERSION}"
-            )));
-        }
-        let params = Params::read(&mut r, version)?;
+        let version = read_version(&mut r, Self::MODEL_IDENTIFIER, OLDEST_STATE_VERSION..=STATE_VERSION)?;
+        let params = match version {
+            1 | 2 => read_params_v2(&mut r, version)?,
+            _ => rows().defaults().read(&mut r)?,
+        };
         let q = r.f64_array::<N>("q")?;
         let dq = r.f64_array::<N>("dq")?;
         let tau_ext = r.f64_array::<N>("tau_ext")?;
@@ -1334,5 +1174,70 @@ impl FmuModel for ControllerFmu {
             logger: self.logger.clone(),
         };
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pathsnap_fmu::StateWriter;
+
+    #[test]
+    fn a_version_2_payload_restores_its_parameters_into_the_store() {
+        let gains: Vec<f64> = (0..GAINS.len()).map(|k| k as f64 * 0.5 - 1.0).collect();
+        let mut bytes = Vec::new();
+        let mut w = StateWriter::new(&mut bytes);
+        w.str("{\"paths\": []}")
+            .str("path_switch")
+            .str("drake_menagerie")
+            .str("none")
+            .bool(true)
+            .bool(false)
+            .f64s(&gains)
+            .i32(4)
+            .i32(2)
+            .str("model.json");
+        for version in [1, 2] {
+            let p = read_params_v2(&mut StateReader::new(&bytes), version).expect("a version 1/2 layout");
+            assert_eq!(p.string("tasks"), Ok("{\"paths\": []}"));
+            assert_eq!(p.string("preset"), Ok("path_switch"));
+            assert_eq!(
+                (p.string("inertia_set"), p.string("tool")),
+                (Ok("drake_menagerie"), Ok("none"))
+            );
+            assert_eq!(p.boolean("tau_ext_feedback"), Ok(true));
+            assert_eq!(p.boolean("torque_saturation"), Ok(false));
+            for (g, v) in GAINS.iter().zip(&gains) {
+                assert_eq!(p.real(g.name), Ok(*v), "{}", g.name);
+            }
+            assert_eq!((p.integer("mode"), p.integer("follow_path")), (Ok(4), Ok(2)));
+            let id = if version == 2 { "model.json" } else { "" };
+            assert_eq!(p.string("identified_model"), Ok(id), "version 1 has none");
+            assert_eq!(mode_of(&p), Ok(Mode::PathFollowing { path: 1 }));
+        }
+        let cut = &bytes[..bytes.len() - 3];
+        assert!(
+            read_params_v2(&mut StateReader::new(cut), 2).is_err(),
+            "a truncated payload"
+        );
+    }
+
+    #[test]
+    fn the_overrides_are_the_gains_set_non_negative() {
+        let mut p = rows().defaults();
+        assert_eq!(describe(&p), "preset 'snap_in'", "every gain defaults to the preset's");
+        p.set("k_t", Value::Real(5000.0)).expect("k_t");
+        p.set("d_par", Value::Real(0.0)).expect("d_par");
+        assert_eq!(
+            describe(&p),
+            "preset 'snap_in', k_t = 5000, d_par = 0",
+            "in the order of GAINS"
+        );
+        let base = DEFAULT_PRESET.params();
+        let c = effective(&p, &base).expect("effective");
+        let k_t = GAINS.iter().find(|g| g.name == "k_t").expect("k_t");
+        let d_par = GAINS.iter().find(|g| g.name == "d_par").expect("d_par");
+        assert_eq!((k_t.get(&c), d_par.get(&c)), (5000.0, 0.0));
+        assert!(c.torque_saturation && !c.tau_ext_feedback, "the start values");
     }
 }
