@@ -3,29 +3,13 @@
 //! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
 //! steps it and exposes its signals.
 //!
-//! Variables (docs/interfaces.md; extend, never rename); `N` = [`MAX_PATHS`] = 8 path
-//! slots as in the controller FMU, entries beyond the cell's paths are 0:
-//!
-//! | name | causality | type, unit | meaning |
-//! |---|---|---|---|
-//! | `time` | independent | s | |
-//! | `scenario` | fixed parameter | String | a `.rhai` file: absolute, or relative to the FMU's resources directory (e.g. `scenarios/regression/switch.rhai`); empty (default) = the bundled [`DEFAULT_SCENARIO`] |
-//! | `set` | fixed parameter | String | `NAME=VALUE` overrides separated by `;`, exactly as `pathsnap run --set` (settings such as `snap.c_t=4`, or script variables such as `push_force=60`) |
-//! | `seed` | fixed parameter | Integer >= 0 | the run's seed (`pathsnap run --seed`) |
-//! | `out_dir` | fixed parameter | String | empty (default): the FMU writes no files; else a directory (absolute, or relative to the working directory) for `run.mcap`, `summary.json` and the files the script writes |
-//! | `tcp_pos[1..3]`, `tcp_quat[1..4]` | output | m, 1 | the plant's TCP pose (quaternion w, x, y, z; w >= 0) |
-//! | `q[1..7]` | output | rad | the plant's joint angles |
-//! | `mode` | output | Integer | the controller mode of the last step, encoded as the controller FMU's `mode` input (0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following) |
-//! | `active_path` | output | Integer | 1-based, 0 = none, as the controller FMU's (Snap-In: weight > 0.5; Path Switch: the followed path, 0 during a transition) |
-//! | `n_paths` | output | Integer | the cell's task paths (the used entries of the per-path outputs) |
-//! | `mu[1..N]`, `belief[1..N]` | output | 1 | as the controller FMU's (Snap-In weights; Path Switch beliefs) |
-//! | `distance[1..N]`, `attraction[1..N]` | output | m, N | distance of the TCP from each path and the Snap-In's weighted transversal spring force `mu_t |K_t e_t|` on it (path modes; 0 otherwise) |
-//! | `in_transition` | output | Boolean | a Path Switch transition runs |
-//! | `f_operator[1..6]`, `f_drill[1..6]` | output | N, N.m | the operator's and the drill's wrench at the TCP during the last step (base frame) |
-//! | `f_est[1..6]` | output | N, N.m | the controller's momentum-observer estimate of the TCP wrench |
-//! | `holes_drilled`, `switch_count`, `snap_count` | output | Integer | holes drilled through, completed Path Switches, Snap-Ins (weight above 0.95) so far |
-//! | `expectations_failed` | output | Integer | failed `expect...` of the script so far (at the last step: the final count) |
-//! | `scenario_done` | output | Boolean | the script has ended after this step (the last communication point of the scenario) |
+//! Variables: every one with its causality, unit, start value and meaning in
+//! `docs/fmu-variables.md` (generated from the table; the parameters are rows of a
+//! [`ParamStore`]); docs/interfaces.md (extend, never rename). `N` = [`MAX_PATHS`] = 8 path
+//! slots as in the controller FMU, entries beyond the cell's paths are 0. The parameters
+//! `scenario` (a `.rhai` file; empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set`
+//! overrides), `seed` and `out_dir` (empty: no files) are read at
+//! `fmi2ExitInitializationMode`.
 //!
 //! Timing: one FMU tick (1 ms) is one control step of the cell, so the scenario's `dt` must
 //! be 1 ms (checked). The outputs at a communication point are those after the last cell
@@ -73,10 +57,12 @@ use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
 use nalgebra::SVector;
-use pathsnap_fmu::adapter::{Access, Rows};
+use pathsnap_fmu::adapter::{Access, Get, Rows};
 use pathsnap_fmu::ffi::fmi2Status;
+use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::{
-    Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, Variable,
+    Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef,
+    Variable,
 };
 use pathsnap_models::{iiwa14, spatial::quat_wxyz};
 use pathsnap_plant::{Plant, PlantState};
@@ -84,7 +70,7 @@ use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Sce
 use pathsnap_sim::{Cell, EventLevel};
 
 use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
-use crate::slots::{WXYZ, XYZ};
+use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
@@ -500,72 +486,32 @@ fn rows() -> &'static Rows<CellFmu> {
 }
 
 fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
-    let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
-    (unit, format!("{whose}, {what} {} in the base frame", XYZ[i % 3]))
+    let (unit, what) = six(i, WRENCH);
+    (unit, format!("{whose}, {what} in the base frame"))
 }
 
 fn table() -> Rows<CellFmu> {
     let mut b = Rows::new("pathsnap_cell");
-    b.add(
-        Variable::real("time")
-            .independent()
-            .unit("s")
-            .description("Simulation time (the scenario's clock starts at the start time)"),
-        A::Independent,
-    );
-    b.add(
-        Variable::string("scenario").fixed_parameter("").description(format!(
-            "Scenario .rhai file: absolute, or relative to the FMU's resources directory (which holds the \
+    b.time("Simulation time (the scenario's clock starts at the start time)");
+    b.param(Variable::string("scenario").fixed_parameter("").description(format!(
+        "Scenario .rhai file: absolute, or relative to the FMU's resources directory (which holds the \
              repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
-            SWEEP_SCENARIO.0
-        )),
-        A::string_set(
-            |m, _| Ok(m.params.scenario.clone()),
-            |m, _, v| {
-                m.params.scenario = v.to_string();
-                Ok(())
-            },
-        ),
-    );
-    b.add(
-        Variable::string("set").fixed_parameter("").description(
-            "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
+        SWEEP_SCENARIO.0
+    )));
+    b.param(Variable::string("set").fixed_parameter("").description(
+        "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
              switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
-        ),
-        A::string_set(
-            |m, _| Ok(m.params.set.clone()),
-            |m, _, v| {
-                m.params.set = v.to_string();
-                Ok(())
-            },
-        ),
-    );
-    b.add(
+    ));
+    b.param(
         Variable::integer("seed")
             .fixed_parameter(0)
             .min(0)
             .description("Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`"),
-        A::integer_set(
-            |m, _| Ok(m.params.seed),
-            |m, _, v| {
-                m.params.seed = v;
-                Ok(())
-            },
-        ),
     );
-    b.add(
-        Variable::string("out_dir").fixed_parameter("").description(
-            "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
+    b.param(Variable::string("out_dir").fixed_parameter("").description(
+        "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
              run.mcap, summary.json and the files the script writes",
-        ),
-        A::string_set(
-            |m, _| Ok(m.params.out_dir.clone()),
-            |m, _, v| {
-                m.params.out_dir = v.to_string();
-                Ok(())
-            },
-        ),
-    );
+    ));
 
     // No output depends on an input (the cell has none). The initial outputs (after
     // fmi2ExitInitializationMode: the scenario's first step) depend on the scenario and how it
@@ -628,28 +574,9 @@ fn table() -> Rows<CellFmu> {
         int_out("n_paths").description("Number of the cell's task paths (the used entries of the per-path outputs)"),
         A::integer(|m, _| Ok(m.outputs.n_paths)),
     );
-    b.array(
-        out("mu").unit("1"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs.mu[i])),
-        |i, v| {
-            v.description(format!(
-                "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
-                i + 1
-            ))
-        },
-    );
-    b.array(
-        out("belief").unit("1"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs.belief[i])),
-        |i, v| {
-            v.description(format!(
-                "Path Switch belief of path {} (0 in other modes and if unused)",
-                i + 1
-            ))
-        },
-    );
+    let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
+        (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
+    path_weights(&mut b, out, mu, belief);
     b.array(
         out("distance").unit("m"),
         MAX_PATHS,
@@ -919,14 +846,6 @@ impl Drop for Worker {
 
 // ------------------------------------------------------------------------------------- FMU
 
-#[derive(Debug, Clone, PartialEq, Default)]
-struct Params {
-    scenario: String,
-    set: String,
-    seed: i32,
-    out_dir: String,
-}
-
 /// The running scenario: its worker and the step in hand.
 struct Run {
     worker: Worker,
@@ -935,7 +854,7 @@ struct Run {
 
 /// The cell FMU.
 pub struct CellFmu {
-    params: Params,
+    params: ParamStore,
     resources: Option<PathBuf>,
     logger: Logger,
     outputs: CellOutputs,
@@ -1015,11 +934,24 @@ fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> 
     ))
 }
 
+impl Parametrized for CellFmu {
+    fn params(&self) -> &ParamStore {
+        &self.params
+    }
+    fn params_mut(&mut self) -> &mut ParamStore {
+        &mut self.params
+    }
+    /// Nothing to follow: the cell reads its parameters at `fmi2ExitInitializationMode`.
+    fn parameter_changed(&mut self, _: ValueRef) -> Result<(), FmuError> {
+        Ok(())
+    }
+}
+
 impl CellFmu {
     /// An FMU at rest (nothing running) that shows `outputs`.
     fn showing(outputs: CellOutputs) -> CellFmu {
         CellFmu {
-            params: Params::default(),
+            params: rows().defaults(),
             resources: None,
             logger: Logger::disabled(),
             outputs,
@@ -1031,15 +963,17 @@ impl CellFmu {
 
     /// The scenario source, the overrides and the output directory from the parameters.
     fn job(&self) -> Result<Job, FmuError> {
-        let value = self.params.scenario.trim();
+        let (value, set) = (self.params.string("scenario")?.trim(), self.params.string("set")?);
         let rel = if value.is_empty() { DEFAULT_SCENARIO } else { value };
         let (source, how) = resolve_scenario(rel, std::env::current_dir().ok().as_deref(), self.resources.as_deref())
             .map_err(|e| FmuError::new(format!("parameter 'scenario' = '{value}': {e}")))?;
         self.logger.info(LOG_SCENARIO, &format!("scenario '{rel}': {how}"));
-        let overrides = parse_set(&self.params.set).map_err(FmuError::new)?;
-        let seed = u64::try_from(self.params.seed)
-            .map_err(|_| FmuError::new(format!("parameter 'seed' = {} (allowed: >= 0)", self.params.seed)))?;
-        let out_dir = (!self.params.out_dir.trim().is_empty()).then(|| PathBuf::from(self.params.out_dir.trim()));
+        let overrides = parse_set(set).map_err(FmuError::new)?;
+        let seed = self.params.integer("seed")?;
+        let seed =
+            u64::try_from(seed).map_err(|_| FmuError::new(format!("parameter 'seed' = {seed} (allowed: >= 0)")))?;
+        let out_dir = self.params.string("out_dir")?.trim();
+        let out_dir = (!out_dir.is_empty()).then(|| PathBuf::from(out_dir));
         Ok(Job {
             source,
             overrides,
@@ -1122,17 +1056,12 @@ impl FmuModel for CellFmu {
                 LOG_SCENARIO,
                 "Scenario events: snaps, switches, drilling, script notes, failed expectations, the end of the run",
             )
-            .with_default_experiment(DefaultExperiment {
-                start_time: Some(0.0),
-                stop_time: Some(DEFAULT_STOP_TIME),
-                tolerance: None,
-                step_size: Some(TICK),
-            })
+            .with_default_experiment(DefaultExperiment::span(0.0, DEFAULT_STOP_TIME, TICK))
     }
 
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
         Ok(CellFmu {
-            params: Params::default(),
+            params: rows().defaults(),
             resources: ctx.resources.map(Path::to_path_buf),
             logger: ctx.logger.clone(),
             outputs: CellOutputs::initial(),
@@ -1151,7 +1080,7 @@ impl FmuModel for CellFmu {
                 Source::File(p) => p.display().to_string(),
                 Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
             },
-            self.params.set,
+            self.params.string("set")?,
             job.seed,
             job.out_dir.as_ref().map_or_else(
                 || "no files written".to_string(),

@@ -50,7 +50,7 @@ use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
 use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
-use pathsnap_fmu::adapter::{put, read_version, Access, Built, Phase, Rows};
+use pathsnap_fmu::adapter::{put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
@@ -60,7 +60,7 @@ use pathsnap_fmu::{
 use pathsnap_models::{iiwa14, InertiaSet, ToolKind, IIWA_DOF};
 use serde::{Deserialize, Serialize};
 
-use crate::slots::{WXYZ, XYZ};
+use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
 
 const N: usize = IIWA_DOF;
@@ -263,28 +263,9 @@ fn table() -> Rows<ControllerFmu> {
             .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
         A::integer(|m, _| Ok(m.outputs()?.active_orientation)),
     );
-    b.array(
-        out("mu").unit("1"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs()?.mu[i])),
-        |i, v| {
-            v.description(format!(
-                "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
-                i + 1
-            ))
-        },
-    );
-    b.array(
-        out("belief").unit("1"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs()?.belief[i])),
-        |i, v| {
-            v.description(format!(
-                "Path Switch belief of path {} (0 in other modes and if unused)",
-                i + 1
-            ))
-        },
-    );
+    let (mu, belief): (Get<ControllerFmu, f64>, Get<ControllerFmu, f64>) =
+        (|m, i| Ok(m.outputs()?.mu[i]), |m, i| Ok(m.outputs()?.belief[i]));
+    path_weights(&mut b, out, mu, belief);
     let bool_out = |name: &str| {
         Variable::boolean(name)
             .output()
@@ -303,10 +284,9 @@ fn table() -> Rows<ControllerFmu> {
         A::real(|m, _| Ok(m.outputs()?.transition_progress)),
     );
     b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs()?.f_est[i])), |i, v| {
-        let (unit, what) = if i < 3 { ("N", "force") } else { ("N.m", "torque") };
+        let (unit, what) = six(i, WRENCH);
         v.unit(unit).description(format!(
-            "Momentum-observer estimate of the external TCP wrench, {what} {} in the base frame",
-            XYZ[i % 3]
+            "Momentum-observer estimate of the external TCP wrench, {what} in the base frame"
         ))
     });
     b.add(

@@ -1,4 +1,10 @@
-//! Names of vector and quaternion components in the adapters' variable descriptions.
+//! What the adapters' variable tables share: the names of vector and quaternion components
+//! in descriptions and the per-path rows.
+
+use pathsnap_fmu::adapter::{Access, Get, Rows};
+use pathsnap_fmu::Variable;
+
+use crate::controller::MAX_PATHS;
 
 /// Axis names of vector elements in descriptions.
 pub(crate) const XYZ: [&str; 3] = ["x", "y", "z"];
@@ -15,3 +21,20 @@ pub(crate) fn six(i: usize, parts: [(&'static str, &'static str); 2]) -> (&'stat
 
 /// The halves of a wrench.
 pub(crate) const WRENCH: [(&str, &str); 2] = [("N", "force"), ("N.m", "torque")];
+
+/// The per-path rows `mu[1..N]` and `belief[1..N]` (`N` = [`MAX_PATHS`]) of the controller and
+/// the cell FMU: `out` makes an output variable of a name, `mu` and `belief` read path `i`.
+pub(crate) fn path_weights<M>(b: &mut Rows<M>, out: impl Fn(&str) -> Variable, mu: Get<M, f64>, belief: Get<M, f64>) {
+    b.array(out("mu").unit("1"), MAX_PATHS, Access::real(mu), |i, v| {
+        v.description(format!(
+            "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
+            i + 1
+        ))
+    });
+    b.array(out("belief").unit("1"), MAX_PATHS, Access::real(belief), |i, v| {
+        v.description(format!(
+            "Path Switch belief of path {} (0 in other modes and if unused)",
+            i + 1
+        ))
+    });
+}
