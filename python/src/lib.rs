@@ -118,8 +118,8 @@ pub fn model_json(q: &[f64], dq: &[f64], ddq: &[f64], inertia: &str, tool: &str)
 /// Records what the plant and controller FMUs need to replay a scenario
 /// (`examples/fmpy_cosim.py --replay DIR`): `setup.json`, `wrench.csv`, `tcp.csv` in `dir`.
 pub fn record_replay(scenario: &Path, set: &str, seed: u64, dir: &Path) -> Result<usize, String> {
-    let rec = pathsnap_fmus::replay::record(scenario, set, seed)?;
-    rec.write(dir)?;
+    let rec = pathsnap_fmus::replay::record(scenario, set, seed).map_err(|e| e.to_string())?;
+    rec.write(dir).map_err(|e| e.to_string())?;
     Ok(rec.steps.len())
 }
 

@@ -20,6 +20,56 @@ use crate::controller::{default_controller, mode_from_code, thesis_preset, Contr
 /// Tolerance of the schedule's time look-up: a row applies from `t_row - SCHEDULE_TOL` on.
 pub const SCHEDULE_TOL: f64 = 1e-9;
 
+/// Why a wrench schedule or the native co-simulation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CosimError {
+    /// A schedule row (1-based) holds a non-finite time or value.
+    #[error("wrench row {row}: non-finite value")]
+    NonFinite {
+        /// The row, 1-based.
+        row: usize,
+    },
+    /// A schedule row (1-based) goes back in time.
+    #[error("wrench row {row}: time {t} s before the previous row's")]
+    Unordered {
+        /// The row, 1-based.
+        row: usize,
+        /// Its time \[s\].
+        t: f64,
+    },
+    /// A CSV line (1-based) does not have the 7 columns `t, fx, fy, fz, tx, ty, tz`.
+    #[error("wrench line {line}: {columns} columns, expected 7")]
+    Columns {
+        /// The line, 1-based.
+        line: usize,
+        /// Its number of columns.
+        columns: usize,
+    },
+    /// A CSV line (1-based) holds a field that is not a number.
+    #[error("wrench line {line}: {reason}: {text:?}")]
+    NotANumber {
+        /// The line, 1-based.
+        line: usize,
+        /// The parser's message.
+        reason: String,
+        /// The line's text.
+        text: String,
+    },
+    /// The plant or the controller could not be built as the FMUs build them.
+    #[error("{0}")]
+    Setup(String),
+    /// A step failed (`what` = controller or plant).
+    #[error("{what} step at t = {t} s: {reason}")]
+    Step {
+        /// `controller` or `plant`.
+        what: &'static str,
+        /// Time of the step \[s\].
+        t: f64,
+        /// The step's error.
+        reason: String,
+    },
+}
+
 /// A piecewise-constant TCP wrench `[force; torque]` (base frame) over time.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct WrenchSchedule {
@@ -28,13 +78,13 @@ pub struct WrenchSchedule {
 
 impl WrenchSchedule {
     /// From `(t, wrench)` rows with non-decreasing, finite times and finite values.
-    pub fn new(rows: Vec<(f64, [f64; 6])>) -> Result<Self, String> {
+    pub fn new(rows: Vec<(f64, [f64; 6])>) -> Result<Self, CosimError> {
         for (i, (t, w)) in rows.iter().enumerate() {
             if !t.is_finite() || w.iter().any(|x| !x.is_finite()) {
-                return Err(format!("wrench row {}: non-finite value", i + 1));
+                return Err(CosimError::NonFinite { row: i + 1 });
             }
             if i > 0 && *t < rows[i - 1].0 {
-                return Err(format!("wrench row {}: time {t} s before the previous row's", i + 1));
+                return Err(CosimError::Unordered { row: i + 1, t: *t });
             }
         }
         Ok(Self { rows })
@@ -42,7 +92,7 @@ impl WrenchSchedule {
 
     /// Parses CSV lines `t, fx, fy, fz, tx, ty, tz` (s, N, N.m). Blank lines, lines starting
     /// with `#` and a first line that is not numeric (a header) are skipped.
-    pub fn parse_csv(text: &str) -> Result<Self, String> {
+    pub fn parse_csv(text: &str) -> Result<Self, CosimError> {
         let mut rows = Vec::new();
         for (n, line) in text.lines().enumerate() {
             let line = line.trim();
@@ -53,9 +103,20 @@ impl WrenchSchedule {
             let parsed: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
             match parsed {
                 Ok(v) if v.len() == 7 => rows.push((v[0], [v[1], v[2], v[3], v[4], v[5], v[6]])),
-                Ok(v) => return Err(format!("wrench line {}: {} columns, expected 7", n + 1, v.len())),
+                Ok(v) => {
+                    return Err(CosimError::Columns {
+                        line: n + 1,
+                        columns: v.len(),
+                    })
+                }
                 Err(_) if rows.is_empty() && n == 0 => continue,
-                Err(e) => return Err(format!("wrench line {}: {e}: {line:?}", n + 1)),
+                Err(e) => {
+                    return Err(CosimError::NotANumber {
+                        line: n + 1,
+                        reason: e.to_string(),
+                        text: line.to_string(),
+                    })
+                }
             }
         }
         Self::new(rows)
@@ -124,16 +185,17 @@ pub struct NativeCosim {
 impl NativeCosim {
     /// The plant as `pathsnap_plant.fmu` builds it with default parameters and `q0`, the
     /// controller as `pathsnap_controller.fmu` builds it (bundled tasks).
-    pub fn new(setup: &CosimSetup) -> Result<Self, String> {
-        let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).map_err(|e| e.to_string())?;
+    pub fn new(setup: &CosimSetup) -> Result<Self, CosimError> {
+        let setup_error = |e: &dyn std::fmt::Display| CosimError::Setup(e.to_string());
+        let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).map_err(|e| setup_error(&e))?;
         let plant = Plant::new(
             model,
             PlantConfig::default(),
             PlantState::at_rest(SVector::from(setup.q0)),
         )
-        .map_err(|e| e.to_string())?;
-        let mode = mode_from_code(setup.mode, setup.follow_path).map_err(|e| e.to_string())?;
-        let controller = default_controller(&setup.preset_name(), mode).map_err(|e| e.to_string())?;
+        .map_err(|e| setup_error(&e))?;
+        let mode = mode_from_code(setup.mode, setup.follow_path).map_err(|e| setup_error(&e))?;
+        let controller = default_controller(&setup.preset_name(), mode).map_err(|e| setup_error(&e))?;
         Ok(Self {
             plant,
             controller,
@@ -149,7 +211,7 @@ impl NativeCosim {
 
     /// One 1 ms period: controller step with the plant's outputs, then plant step with that
     /// torque and `wrench` at the TCP.
-    pub fn step(&mut self, wrench: [f64; 6]) -> Result<(), String> {
+    pub fn step(&mut self, wrench: [f64; 6]) -> Result<(), CosimError> {
         let o = *self.plant.output();
         let mode = self.controller.mode();
         let t = self.time();
@@ -160,16 +222,22 @@ impl NativeCosim {
                 qd: o.qd,
                 tau_ext: o.tau_ext,
             })
-            .map_err(|e| format!("controller step at t = {t} s: {e}"))?;
+            .map_err(|e| CosimError::Step {
+                what: "controller",
+                t,
+                reason: e.to_string(),
+            })?;
         self.stepped = Some(mode);
         let input = PlantInput {
             tau,
             tcp_wrench: Vector6::from(wrench),
             ..PlantInput::default()
         };
-        self.plant
-            .step(TICK, &input)
-            .map_err(|e| format!("plant step at t = {t} s: {e}"))?;
+        self.plant.step(TICK, &input).map_err(|e| CosimError::Step {
+            what: "plant",
+            t,
+            reason: e.to_string(),
+        })?;
         self.steps += 1;
         Ok(())
     }
@@ -189,6 +257,28 @@ impl NativeCosim {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bad_schedule_is_an_error_naming_the_line_and_the_problem() {
+        let e = WrenchSchedule::parse_csv("0,1,2\n").expect_err("3 columns");
+        assert_eq!(e, CosimError::Columns { line: 1, columns: 3 });
+        assert_eq!(e.to_string(), "wrench line 1: 3 columns, expected 7");
+        let e = WrenchSchedule::parse_csv("0,0,0,0,0,0,0\nx,0,0,0,0,0,0\n").expect_err("x");
+        assert_eq!(e.to_string(), "wrench line 2: invalid float literal: \"x,0,0,0,0,0,0\"");
+        let e = WrenchSchedule::parse_csv("1,0,0,0,0,0,0\n0,0,0,0,0,0,0\n").expect_err("back in time");
+        assert_eq!(e, CosimError::Unordered { row: 2, t: 0.0 });
+        let e = WrenchSchedule::new(vec![(0.0, [f64::NAN; 6])]).expect_err("NaN");
+        assert_eq!(e.to_string(), "wrench row 1: non-finite value");
+        let setup = CosimSetup {
+            mode: 7,
+            ..CosimSetup::default()
+        };
+        let e = NativeCosim::new(&setup).expect_err("no mode 7");
+        assert!(
+            matches!(&e, CosimError::Setup(m) if m.starts_with("input 'mode' = 7")),
+            "{e}"
+        );
+    }
 
     #[test]
     fn the_schedule_holds_each_row_from_its_time_on() {

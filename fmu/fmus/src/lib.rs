@@ -147,6 +147,30 @@ pub fn library_file_name() -> String {
 /// Environment variable that overrides where [`locate_library`] looks.
 pub const LIBRARY_ENV: &str = "PATHSNAP_FMUS_LIB";
 
+/// Why [`locate_library`] found no library.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LibraryError {
+    /// `$PATHSNAP_FMUS_LIB` names something that is not a file.
+    #[error("{}={} is not a file", LIBRARY_ENV, .0.display())]
+    NotAFile(PathBuf),
+    /// No library in any of the places looked at.
+    #[error(
+        "{name} not found (looked for {}); build it with `cargo build{} -p pathsnap` (builds pathsnap-fmus as \
+         its dependency, in the same profile as this executable), or point {} at it",
+        .tried.join(", "),
+        if *.release { " --release" } else { "" },
+        LIBRARY_ENV
+    )]
+    NotFound {
+        /// The library's file name.
+        name: String,
+        /// The paths looked at, in order.
+        tried: Vec<String>,
+        /// The executable runs from a release build.
+        release: bool,
+    },
+}
+
 /// Finds the compiled shared library for an executable in a cargo target directory.
 ///
 /// Order: `$PATHSNAP_FMUS_LIB` if set; else, with `<profile>` the executable's directory (or
@@ -156,13 +180,13 @@ pub const LIBRARY_ENV: &str = "PATHSNAP_FMUS_LIB";
 /// that depends on `pathsnap-fmus` (e.g. `cargo build -p pathsnap`), while the copy in
 /// `<profile>/` is only refreshed when `pathsnap-fmus` itself is built. The error says where
 /// it looked and which cargo command builds the library.
-pub fn locate_library(exe: &Path) -> Result<PathBuf, String> {
+pub fn locate_library(exe: &Path) -> Result<PathBuf, LibraryError> {
     if let Some(p) = std::env::var_os(LIBRARY_ENV) {
         let p = PathBuf::from(p);
         return if p.is_file() {
             Ok(p)
         } else {
-            Err(format!("{LIBRARY_ENV}={} is not a file", p.display()))
+            Err(LibraryError::NotAFile(p))
         };
     }
     let name = library_file_name();
@@ -187,12 +211,7 @@ pub fn locate_library(exe: &Path) -> Result<PathBuf, String> {
         }
     }
     let release = profile_dir.file_name().and_then(|n| n.to_str()) == Some("release");
-    Err(format!(
-        "{name} not found (looked for {}); build it with `cargo build{} -p pathsnap` (builds pathsnap-fmus as \
-         its dependency, in the same profile as this executable), or point {LIBRARY_ENV} at it",
-        tried.join(", "),
-        if release { " --release" } else { "" }
-    ))
+    Err(LibraryError::NotFound { name, tried, release })
 }
 
 /// A written `.fmu`.
@@ -271,7 +290,9 @@ mod tests {
         }
         let dir = std::env::temp_dir().join(format!("pathsnap_fmus_locate_{}/release", std::process::id()));
         std::fs::create_dir_all(&dir).expect("temp dir");
-        let err = locate_library(&dir.join("pathsnap")).expect_err("no library there");
+        let err = locate_library(&dir.join("pathsnap"))
+            .expect_err("no library there")
+            .to_string();
         assert!(err.contains("cargo build --release -p pathsnap"), "{err}");
         std::fs::write(dir.join(library_file_name()), b"").expect("write");
         let uplifted = Some(dir.join(library_file_name()));

@@ -33,7 +33,7 @@
 
 use std::cell::RefCell;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
 use pathsnap_control::{ControllerParams, Mode, TaskFile};
@@ -115,6 +115,41 @@ pub fn mode_inputs(mode: Mode, last_follow: i32) -> (i32, i32) {
     (mode_code(mode), follow)
 }
 
+/// Why a scenario could not be recorded for the replay, or the recording not written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The scenario could not be run (a missing file, a bad `set` entry, ...).
+    #[error("{0}")]
+    Run(String),
+    /// The scenario does something the plant and controller FMUs cannot express.
+    #[error("{}: cannot replay through the FMUs: {reason}", .scenario.display())]
+    NotReplayable {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// What it does.
+        reason: String,
+    },
+    /// The run ended with an error.
+    #[error("{}: the run ended with an error: {reason}", .scenario.display())]
+    Failed {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The run's error.
+        reason: String,
+    },
+    /// The script ended before its first control step.
+    #[error("{}: the scenario made no control step", .0.display())]
+    NoStep(PathBuf),
+    /// A file of the recording could not be written.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file (or directory).
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
 /// What the FMU pair cannot replay, checked at the first step.
 fn check_replayable(cell: &Cell) -> Result<(), String> {
     let c = cell.config();
@@ -179,7 +214,7 @@ fn setup_of(cell: &Cell, scenario: &Path, params: &ControllerParams) -> Result<R
 /// and `seed`, recording nothing to disk, and returns every step's wrench, mode and TCP pose.
 /// The run must end without an error (failed expectations are fine: the replay reproduces
 /// whatever the scenario did).
-pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, String> {
+pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, ReplayError> {
     #[derive(Default)]
     struct Acc {
         setup: Option<ReplaySetup>,
@@ -235,17 +270,17 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, String
         });
         true
     });
-    let report = run_hooked(scenario, set, seed, hook)?;
+    let report = run_hooked(scenario, set, seed, hook).map_err(ReplayError::Run)?;
     let mut acc = acc.take();
-    if let Some(e) = acc.failure.take() {
-        return Err(format!("{}: cannot replay through the FMUs: {e}", scenario.display()));
+    let scenario = scenario.to_path_buf();
+    if let Some(reason) = acc.failure.take() {
+        return Err(ReplayError::NotReplayable { scenario, reason });
     }
     if let Some(e) = &report.error {
-        return Err(format!("{}: the run ended with an error: {e}", scenario.display()));
+        let reason = e.to_string();
+        return Err(ReplayError::Failed { scenario, reason });
     }
-    let mut setup = acc
-        .setup
-        .ok_or_else(|| format!("{}: the scenario made no control step", scenario.display()))?;
+    let mut setup = acc.setup.ok_or(ReplayError::NoStep(scenario))?;
     setup.steps = acc.steps.len();
     Ok(Recording {
         setup,
@@ -300,10 +335,13 @@ impl Recording {
     }
 
     /// Writes `setup.json`, `wrench.csv` and `tcp.csv` into `dir` (created if missing).
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
-        let io = |what: &str, e: std::io::Error| format!("{}: {e}", dir.join(what).display());
+    pub fn write(&self, dir: &Path) -> Result<(), ReplayError> {
+        let io = |what: &str, source| ReplayError::Io {
+            path: dir.join(what),
+            source,
+        };
         std::fs::create_dir_all(dir).map_err(|e| io("", e))?;
-        let setup = serde_json::to_string_pretty(&self.setup).map_err(|e| format!("setup.json: {e}"))?;
+        let setup = serde_json::to_string_pretty(&self.setup).map_err(|e| io("setup.json", e.into()))?;
         std::fs::write(dir.join("setup.json"), setup).map_err(|e| io("setup.json", e))?;
         std::fs::write(dir.join("wrench.csv"), self.wrench_csv()).map_err(|e| io("wrench.csv", e))?;
         std::fs::write(dir.join("tcp.csv"), self.tcp_csv()).map_err(|e| io("tcp.csv", e))?;

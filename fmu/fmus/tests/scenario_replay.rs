@@ -215,7 +215,9 @@ fn mode_changes_are_replayed_too() {
 #[test]
 fn a_scenario_the_fmu_pair_cannot_express_is_refused_with_the_reason() {
     // A plant configured away from the plant FMU's defaults: refused at the first step.
-    let e = record(&scenario(), "plant.integrator=semi_implicit_euler", 0).expect_err("not the FMU's plant");
+    let e = record(&scenario(), "plant.integrator=semi_implicit_euler", 0)
+        .expect_err("not the FMU's plant")
+        .to_string();
     assert!(
         e.contains("configures the plant") && e.contains("semi_implicit_euler"),
         "{e}"
@@ -230,7 +232,7 @@ fn a_scenario_the_fmu_pair_cannot_express_is_refused_with_the_reason() {
          set_param(\"switch.b_th\", 0.7);\nrun(0.01);\n",
     )
     .expect("write");
-    let e = record(&file, "", 0).expect_err("parameters change");
+    let e = record(&file, "", 0).expect_err("parameters change").to_string();
     assert!(e.contains("changes controller parameters at t = 0.010 s"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
