@@ -148,15 +148,65 @@ pub fn bundled(rel: &str) -> Option<&'static str> {
     resource_files().find(|(p, _)| *p == rel).map(|(_, text)| text)
 }
 
+/// Why a native run of the cell, or the setup of the cell FMU's run, failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CellError {
+    /// An entry (1-based) of the `set` parameter is not `NAME=VALUE`.
+    #[error("parameter 'set', entry {entry} ({text:?}): {reason}")]
+    SetEntry {
+        /// The entry, 1-based.
+        entry: usize,
+        /// Its text.
+        text: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The scenario's control period is not the FMU's tick.
+    #[error(
+        "the scenario's control period is dt = {dt} s, but the cell FMU steps the cell at its tick of {} s: \
+         remove the dt setting (from 'set' or the script's configure)",
+        TICK
+    )]
+    Period {
+        /// The scenario's period \[s\].
+        dt: f64,
+    },
+    /// The plant of the cell's configuration could not be built (`what`: which part).
+    #[error("{what}: {reason}")]
+    Plant {
+        /// `plant model` or `initial plant`.
+        what: &'static str,
+        /// The error.
+        reason: String,
+    },
+    /// The scenario could not be loaded, or its run could not start.
+    #[error("{0}")]
+    Scenario(String),
+    /// A relative scenario path is in none of the places looked at.
+    #[error(
+        "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
+         (looked in {}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)",
+        .looked.join(" and ")
+    )]
+    NotFound {
+        /// The places looked at.
+        looked: Vec<String>,
+    },
+}
+
 /// Parses the `set` parameter: `NAME=VALUE` entries separated by `;` (blank entries are
 /// skipped), each exactly as `pathsnap run --set NAME=VALUE`.
-pub fn parse_set(value: &str) -> Result<Vec<Override>, String> {
+pub fn parse_set(value: &str) -> Result<Vec<Override>, CellError> {
     value
         .split(';')
         .enumerate()
         .filter(|(_, e)| !e.trim().is_empty())
         .map(|(i, e)| {
-            Override::parse(e.trim()).map_err(|m| format!("parameter 'set', entry {} ({:?}): {m}", i + 1, e.trim()))
+            Override::parse(e.trim()).map_err(|m| CellError::SetEntry {
+                entry: i + 1,
+                text: e.trim().to_string(),
+                reason: m.to_string(),
+            })
         })
         .collect()
 }
@@ -260,13 +310,17 @@ impl CellOutputs {
     /// the cell after its first step): the plant at rest at `q0` exactly as [`Cell::new`]
     /// builds it, the mode of the first step (a script may change the configured one before
     /// it), every signal and wrench 0.
-    pub fn at_start(cell: &Cell) -> Result<Self, String> {
+    pub fn at_start(cell: &Cell) -> Result<Self, CellError> {
         let c = cell.config();
-        let model = iiwa14(c.plant_inertia, c.tool).map_err(|e| format!("plant model: {e}"))?;
+        let plant_error = |what, e: &dyn std::fmt::Display| CellError::Plant {
+            what,
+            reason: e.to_string(),
+        };
+        let model = iiwa14(c.plant_inertia, c.tool).map_err(|e| plant_error("plant model", &e))?;
         let mut plant_cfg = c.plant.clone();
         plant_cfg.sensor_noise.seed = c.seed;
         let plant = Plant::new(model, plant_cfg, PlantState::at_rest(SVector::from(c.q0)))
-            .map_err(|e| format!("initial plant: {e}"))?;
+            .map_err(|e| plant_error("initial plant", &e))?;
         let o = plant.output();
         Ok(Self {
             tcp_pos: o.tcp_pos.into(),
@@ -369,15 +423,11 @@ pub struct CellObserver {
 
 impl CellObserver {
     /// Observes the cell after a step. Fails if the cell does not step at the FMU's tick.
-    pub fn observe(&mut self, cell: &Cell) -> Result<Observation, String> {
+    pub fn observe(&mut self, cell: &Cell) -> Result<Observation, CellError> {
         let mut events = Vec::new();
         let start = if self.steps == 0 {
             if cell.dt() != TICK {
-                return Err(format!(
-                    "the scenario's control period is dt = {} s, but the cell FMU steps the cell at its tick of \
-                     {TICK} s: remove the dt setting (from 'set' or the script's configure)",
-                    cell.dt()
-                ));
+                return Err(CellError::Period { dt: cell.dt() });
             }
             if cell.paths().len() > MAX_PATHS {
                 events.push(LogLine {
@@ -413,9 +463,9 @@ impl CellObserver {
 
 /// Runs `scenario` natively on this thread with the `set` overrides (as the `set` parameter),
 /// `seed` and a step hook, recording nothing.
-pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Result<RunReport, String> {
+pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Result<RunReport, CellError> {
     let overrides = parse_set(set)?;
-    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let sc = Scenario::load(scenario).map_err(|e| CellError::Scenario(e.to_string()))?;
     sc.run(RunOptions {
         record: false,
         seed: Some(seed),
@@ -423,7 +473,7 @@ pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Resu
         step_hook: Some(hook),
         ..RunOptions::default()
     })
-    .map_err(|e| e.to_string())
+    .map_err(|e| CellError::Scenario(e.to_string()))
 }
 
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
@@ -440,11 +490,11 @@ pub struct NativeRun {
 /// Runs `scenario` natively with the `set` overrides and `seed`, for at most `max_steps` steps
 /// (the hook then stops the run, as `fmi2Terminate` does), recording nothing: the reference
 /// the FMU-in-the-loop tests compare against.
-pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, String> {
+pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, CellError> {
     use std::cell::RefCell;
     use std::rc::Rc;
     let rows = Rc::new(RefCell::new(Vec::<CellOutputs>::new()));
-    let failure = Rc::new(RefCell::new(None::<String>));
+    let failure = Rc::new(RefCell::new(None::<CellError>));
     let (r, f) = (rows.clone(), failure.clone());
     let mut observer = CellObserver::default();
     let mut steps = 0u64;
@@ -884,7 +934,7 @@ impl std::fmt::Debug for CellFmu {
 ///    resource location).
 ///
 /// The error names every place looked at.
-fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), String> {
+fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), CellError> {
     let p = Path::new(rel);
     if p.is_absolute() {
         return Ok((Source::File(p.to_path_buf()), format!("absolute path {}", p.display())));
@@ -927,11 +977,7 @@ fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> 
     if looked.is_empty() {
         looked.push("no working directory and no resources directory".to_string());
     }
-    Err(format!(
-        "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
-         (looked in {}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)",
-        looked.join(" and ")
-    ))
+    Err(CellError::NotFound { looked })
 }
 
 impl Parametrized for CellFmu {
@@ -968,7 +1014,7 @@ impl CellFmu {
         let (source, how) = resolve_scenario(rel, std::env::current_dir().ok().as_deref(), self.resources.as_deref())
             .map_err(|e| FmuError::new(format!("parameter 'scenario' = '{value}': {e}")))?;
         self.logger.info(LOG_SCENARIO, &format!("scenario '{rel}': {how}"));
-        let overrides = parse_set(set).map_err(FmuError::new)?;
+        let overrides = parse_set(set).map_err(|e| FmuError::new(e.to_string()))?;
         let seed = self.params.integer("seed")?;
         let seed =
             u64::try_from(seed).map_err(|_| FmuError::new(format!("parameter 'seed' = {seed} (allowed: >= 0)")))?;
@@ -1209,7 +1255,9 @@ mod tests {
         let abs = res.join("scenarios/theirs.rhai");
         let (src, _) = found(&abs.display().to_string(), Some(&cwd), None).expect("absolute");
         assert_eq!(src, Source::File(abs));
-        let e = found("scenarios/none.rhai", Some(&cwd), Some(&res)).expect_err("missing");
+        let e = found("scenarios/none.rhai", Some(&cwd), Some(&res))
+            .expect_err("missing")
+            .to_string();
         assert!(
             e.contains(&cwd.display().to_string()) && e.contains(&res.display().to_string()),
             "{e}"
@@ -1264,7 +1312,7 @@ mod tests {
         assert_eq!(o[0].name, "snap.c_t");
         assert_eq!(o[1].name, "push_force");
         assert_eq!(o[1].value, serde_json::json!(60));
-        let e = parse_set("snap.c_t=4;novalue").expect_err("bad entry");
+        let e = parse_set("snap.c_t=4;novalue").expect_err("bad entry").to_string();
         assert!(e.contains("entry 2") && e.contains("novalue"), "{e}");
         assert!(parse_set("").expect("empty").is_empty());
     }

@@ -119,8 +119,8 @@ pub fn mode_inputs(mode: Mode, last_follow: i32) -> (i32, i32) {
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// The scenario could not be run (a missing file, a bad `set` entry, ...).
-    #[error("{0}")]
-    Run(String),
+    #[error(transparent)]
+    Run(#[from] crate::cell::CellError),
     /// The scenario does something the plant and controller FMUs cannot express.
     #[error("{}: cannot replay through the FMUs: {reason}", .scenario.display())]
     NotReplayable {
@@ -232,7 +232,7 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, Replay
         if a.setup.is_none() {
             let first = check_replayable(cell).and_then(|()| {
                 let s = setup_of(cell, &path, &params)?;
-                let start = crate::cell::CellOutputs::at_start(cell)?;
+                let start = crate::cell::CellOutputs::at_start(cell).map_err(|e| e.to_string())?;
                 Ok((s, start))
             });
             match first {
@@ -270,7 +270,7 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, Replay
         });
         true
     });
-    let report = run_hooked(scenario, set, seed, hook).map_err(ReplayError::Run)?;
+    let report = run_hooked(scenario, set, seed, hook)?;
     let mut acc = acc.take();
     let scenario = scenario.to_path_buf();
     if let Some(reason) = acc.failure.take() {
