@@ -6,8 +6,7 @@
 //!
 //! ```ignore
 //! impl Parametrized for PlantFmu {
-//!     fn params(&self) -> &ParamStore { &self.params }
-//!     fn params_mut(&mut self) -> &mut ParamStore { &mut self.params }
+//!     pathsnap_fmu::params_in!(params);
 //!     fn parameter_changed(&mut self, _vr: ValueRef) -> Result<(), FmuError> { self.rebuild(); Ok(()) }
 //! }
 //! rows.param(Variable::string("tool").fixed_parameter("drill"));  // in the table
@@ -29,6 +28,20 @@ pub trait Parametrized: Sized + 'static {
     /// The value of `vr` has just changed in the store. An error refuses the value: the
     /// store gets the old one back and the setter reports the error.
     fn parameter_changed(&mut self, vr: ValueRef) -> Result<(), FmuError>;
+}
+
+/// Writes [`Parametrized::params`] and [`Parametrized::params_mut`] for a store kept in the
+/// field `$field`: `pathsnap_fmu::params_in!(params);` inside the `impl Parametrized`.
+#[macro_export]
+macro_rules! params_in {
+    ($field:ident) => {
+        fn params(&self) -> &$crate::params::ParamStore {
+            &self.$field
+        }
+        fn params_mut(&mut self) -> &mut $crate::params::ParamStore {
+            &mut self.$field
+        }
+    };
 }
 
 /// One stored parameter: its value reference, name, type and start value.
@@ -305,12 +318,7 @@ mod tests {
     }
 
     impl Parametrized for Toy {
-        fn params(&self) -> &ParamStore {
-            &self.params
-        }
-        fn params_mut(&mut self) -> &mut ParamStore {
-            &mut self.params
-        }
+        crate::params_in!(params);
         fn parameter_changed(&mut self, vr: ValueRef) -> Result<(), FmuError> {
             if self.params.real("k")? >= 10.0 {
                 return Err(FmuError::new("parameter 'k' >= 10"));

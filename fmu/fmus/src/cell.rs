@@ -981,12 +981,7 @@ fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> 
 }
 
 impl Parametrized for CellFmu {
-    fn params(&self) -> &ParamStore {
-        &self.params
-    }
-    fn params_mut(&mut self) -> &mut ParamStore {
-        &mut self.params
-    }
+    pathsnap_fmu::params_in!(params);
     /// Nothing to follow: the cell reads its parameters at `fmi2ExitInitializationMode`.
     fn parameter_changed(&mut self, _: ValueRef) -> Result<(), FmuError> {
         Ok(())

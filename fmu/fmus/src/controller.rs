@@ -763,12 +763,7 @@ pub struct ControllerFmu {
 }
 
 impl Parametrized for ControllerFmu {
-    fn params(&self) -> &ParamStore {
-        &self.params
-    }
-    fn params_mut(&mut self) -> &mut ParamStore {
-        &mut self.params
-    }
+    pathsnap_fmu::params_in!(params);
     /// A fixed parameter rebuilds the controller (in initialization mode); a tunable one or a
     /// mode input is staged. `follow_path` is a mode input only in mode 4; otherwise the next
     /// mode 4 takes it.

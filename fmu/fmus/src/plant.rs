@@ -379,12 +379,7 @@ pub struct PlantFmu {
 }
 
 impl Parametrized for PlantFmu {
-    fn params(&self) -> &ParamStore {
-        &self.params
-    }
-    fn params_mut(&mut self) -> &mut ParamStore {
-        &mut self.params
-    }
+    pathsnap_fmu::params_in!(params);
     /// In initialization mode the plant follows (an invalid value is reported by
     /// `fmi2ExitInitializationMode` and the output getters, not by the setter).
     fn parameter_changed(&mut self, _: ValueRef) -> Result<(), FmuError> {
