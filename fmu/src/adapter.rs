@@ -501,6 +501,23 @@ mod tests {
     }
 
     #[test]
+    fn a_state_of_another_version_is_refused_naming_what_this_binary_reads() {
+        let mut bytes = Vec::new();
+        crate::StateWriter::new(&mut bytes).u32(4);
+        let read = |reads| read_version(&mut StateReader::new(&bytes), "toy", reads);
+        assert_eq!(read(4..=4), Ok(4));
+        assert_eq!(read(1..=5), Ok(4));
+        assert_eq!(
+            read(3..=3).expect_err("4 is not 3").message(),
+            "toy: FMU state payload version 4, this binary reads 3"
+        );
+        assert_eq!(
+            read(1..=3).expect_err("above the range").message(),
+            "toy: FMU state payload version 4, this binary reads 1 ..= 3"
+        );
+    }
+
+    #[test]
     fn built_follows_parameters_only_in_initialization_mode() {
         let mut b: Built<i32> = Built::new();
         b.parameter_changed(|| Ok(1));
@@ -517,7 +534,12 @@ mod tests {
         assert_eq!(b.get(), Ok(&2));
         assert!(b.exit_initialization(Err(FmuError::new("no"))).is_err());
         assert_eq!(b.phase(), Phase::Initializing);
+        assert_eq!(
+            b.running("toy").expect_err("nothing built").message(),
+            "toy: tick before initialization"
+        );
         b.exit_initialization(Ok(3)).expect("valid");
+        assert_eq!(b.running("toy").map(|s| *s), Ok(3));
         assert_eq!(b.phase(), Phase::Running);
         b.parameter_changed(|| Ok(4));
         assert_eq!(b.get(), Ok(&3), "a running model is not rebuilt");

@@ -686,6 +686,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_markdown_table_has_one_row_per_variable_and_escapes_pipes() {
+        let mut t = VariableTable::new();
+        t.add(Variable::real("time").independent().unit("s"));
+        t.add_array_with(Variable::integer("n").fixed_parameter(3).min(1).max(9), 2, |i, v| {
+            v.description(format!("count {} of |a|", i + 1))
+        });
+        assert_eq!(element_names("n", 2), ["n[1]", "n[2]"]);
+        let md = t.markdown();
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(lines.len(), 2 + 3, "header, rule and one row per variable");
+        assert_eq!(
+            lines[2],
+            "| 0 | `time` | independent | continuous | Real | s |  |  |  |  |"
+        );
+        assert_eq!(
+            lines[4],
+            "| 2 | `n[2]` | parameter | fixed | Integer |  | 3 | 1 | 9 | count 2 of \\|a\\| |"
+        );
+        // Cell borders: every '|' but the escaped ones.
+        let columns = |l: &str| l.matches('|').count() - l.matches("\\|").count();
+        assert!(lines.iter().all(|l| columns(l) == columns(lines[0])), "{md}");
+    }
+
+    #[test]
     fn structured_names() {
         for ok in [
             "x",

@@ -167,9 +167,9 @@ fn table() -> Rows<ControllerFmu> {
     );
     b.param(Variable::string("identified_model").fixed_parameter("").description(
         "Identified model installed at initialisation (the JSON `pathsnap identify` writes: tool load data \
-                 and base gravity parameters): inline JSON if it starts with '{', else a file, absolute or relative \
-                 (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
-                 model",
+         and base gravity parameters): inline JSON if it starts with '{', else a file, absolute or relative \
+         (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
+         model",
     ));
     b.add(
         Variable::integer("n_paths")
