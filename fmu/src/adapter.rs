@@ -439,6 +439,14 @@ pub fn read_version(r: &mut StateReader<'_>, model: &str, reads: RangeInclusive<
     Ok(version)
 }
 
+/// Logs `message()` in the category `logEvents` (status OK) if the logger passes such a
+/// message on; otherwise nothing is formatted (or allocated), so a step may call it.
+pub fn log_event(logger: &Logger, message: impl FnOnce() -> String) {
+    if logger.is_enabled(crate::ffi::fmi2Status::fmi2OK, crate::logger::LOG_EVENTS) {
+        logger.info(crate::logger::LOG_EVENTS, &message());
+    }
+}
+
 /// Stores `value` in `slot`: the body of a setter that only keeps the value (an input the
 /// model reads at its next tick), `|m, i, v| put(&mut m.tau[i], v)`.
 pub fn put<T>(slot: &mut T, value: T) -> Result<(), FmuError> {

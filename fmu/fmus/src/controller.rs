@@ -50,7 +50,7 @@ use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
 use pathsnap_control::path_switch::SwitchEvent;
 use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
-use pathsnap_fmu::adapter::{put, read_version, Access, Built, Get, Phase, Rows};
+use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
@@ -825,17 +825,12 @@ impl ControllerFmu {
             return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
         }
         self.pending = self.params != self.applied;
-        if self.pending
-            && self
-                .logger
-                .is_enabled(pathsnap_fmu::ffi::fmi2Status::fmi2OK, pathsnap_fmu::logger::LOG_EVENTS)
-        {
-            self.logger.info(
-                pathsnap_fmu::logger::LOG_EVENTS,
-                &format!(
+        if self.pending {
+            log_event(&self.logger, || {
+                format!(
                     "'{name}' = {shown}: applied with the other changes of this communication point at the next tick"
-                ),
-            );
+                )
+            });
         }
         Ok(())
     }
@@ -865,20 +860,10 @@ impl ControllerFmu {
         match result {
             Ok(mode) => {
                 self.applied = self.params.clone();
-                if self
-                    .logger
-                    .is_enabled(pathsnap_fmu::ffi::fmi2Status::fmi2OK, pathsnap_fmu::logger::LOG_EVENTS)
-                {
-                    self.logger.info(
-                        pathsnap_fmu::logger::LOG_EVENTS,
-                        &format!(
-                            "configured: mode {} ({}), {}",
-                            mode_code(mode),
-                            mode.label(),
-                            describe(&self.params)
-                        ),
-                    );
-                }
+                log_event(&self.logger, || {
+                    let (code, label, from) = (mode_code(mode), mode.label(), describe(&self.params));
+                    format!("configured: mode {code} ({label}), {from}")
+                });
                 Ok(())
             }
             Err(e) => {
@@ -898,41 +883,32 @@ impl ControllerFmu {
             return;
         }
         sim.events_logged = s.event_count;
-        // Nothing to format (and allocate) for a logger that would drop the message.
-        if !self
-            .logger
-            .is_enabled(pathsnap_fmu::ffi::fmi2Status::fmi2OK, pathsnap_fmu::logger::LOG_EVENTS)
-        {
-            return;
-        }
+        let Some(event) = s.last_event else { return };
         let names = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
-        let msg = match s.last_event {
-            Some(SwitchEvent::Started { t0, t1, from, to }) => format!(
+        // Nothing is formatted (and allocated) for a logger that would drop the message.
+        log_event(&self.logger, || match event {
+            SwitchEvent::Started { t0, t1, from, to } => format!(
                 "t = {t} s: Path Switch transition {} -> {} ({} -> {}) from {t0} s to {t1} s",
                 from + 1,
                 to + 1,
                 names(from),
                 names(to)
             ),
-            Some(SwitchEvent::Completed { path, .. }) => {
+            SwitchEvent::Completed { path, .. } => {
                 format!("t = {t} s: Path Switch on path {} ({})", path + 1, names(path))
             }
-            Some(SwitchEvent::Entering { t0, t1, to }) => format!(
+            SwitchEvent::Entering { t0, t1, to } => format!(
                 "t = {t} s: transition onto path {} ({}) after a mode change, from {t0} s to {t1} s",
                 to + 1,
                 names(to)
             ),
-            Some(SwitchEvent::Entered { path, .. }) => {
-                format!("t = {t} s: on path {} ({})", path + 1, names(path))
-            }
-            Some(SwitchEvent::Refused { to, .. }) => format!(
+            SwitchEvent::Entered { path, .. } => format!("t = {t} s: on path {} ({})", path + 1, names(path)),
+            SwitchEvent::Refused { to, .. } => format!(
                 "t = {t} s: Path Switch to path {} ({}) refused: target pose unreachable",
                 to + 1,
                 names(to)
             ),
-            None => return,
-        };
-        self.logger.info(pathsnap_fmu::logger::LOG_EVENTS, &msg);
+        });
     }
 }
 
