@@ -1087,18 +1087,11 @@ impl FmuModel for ControllerFmu {
             r.finish()?;
             let p: SimPayload = ciborium::de::from_reader(blob)
                 .map_err(|e| FmuError::new(format!("FMU state: decoding the controller: {e}")))?;
-            let mut sim = Sim::from_parts(
-                &params,
-                p.controller.mode,
-                p.tasks_json,
-                p.tasks_source,
-                p.identified,
-                p.base,
-            )
-            .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
-            sim.ctrl
-                .restore(&p.controller)
-                .map_err(|e| FmuError::new(format!("FMU state: {e}")))?;
+            let in_state = |e: &dyn std::fmt::Display| FmuError::new(format!("FMU state: {e}"));
+            let (mode, tasks, source) = (p.controller.mode, p.tasks_json, p.tasks_source);
+            let sim = Sim::from_parts(&params, mode, tasks, source, p.identified, p.base);
+            let mut sim = sim.map_err(|e| in_state(&e))?;
+            sim.ctrl.restore(&p.controller).map_err(|e| in_state(&e))?;
             sim.stepped = p.stepped;
             sim.events_logged = p.events_logged;
             Some(sim)
@@ -1106,24 +1099,12 @@ impl FmuModel for ControllerFmu {
             r.finish()?;
             None
         };
-        let life = Built::restored(phase, sim, || {
-            Sim::build(&params, self.resources.as_deref())
-                .err()
-                .map(|e| e.message().to_string())
+        let resources = self.resources.as_deref();
+        self.life = Built::restored(phase, sim, || {
+            Sim::build(&params, resources).err().map(|e| e.message().to_string())
         });
-        let params_applied = params.clone();
-        *self = ControllerFmu {
-            params,
-            q,
-            dq,
-            tau_ext,
-            start_time,
-            resources: self.resources.clone(),
-            life,
-            applied: params_applied,
-            pending: false,
-            logger: self.logger.clone(),
-        };
+        (self.q, self.dq, self.tau_ext, self.start_time) = (q, dq, tau_ext, start_time);
+        (self.applied, self.params, self.pending) = (params.clone(), params, false);
         Ok(())
     }
 }
