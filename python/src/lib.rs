@@ -45,8 +45,8 @@ pub enum Error {
         value: f64,
     },
     /// The replay recording of the FMU pair failed (the scenario, its settings or a file).
-    #[error("{0}")]
-    Replay(String),
+    #[error(transparent)]
+    Replay(#[from] pathsnap_fmus::replay::ReplayError),
     /// A recording that cannot be read.
     #[error("{}: {source}", path.display())]
     Read {
@@ -172,8 +172,8 @@ pub fn model_json(q: &[f64], dq: &[f64], ddq: &[f64], inertia: &str, tool: &str)
 /// Records what the plant and controller FMUs need to replay a scenario
 /// (`examples/fmpy_cosim.py --replay DIR`): `setup.json`, `wrench.csv`, `tcp.csv` in `dir`.
 pub fn record_replay(scenario: &Path, set: &str, seed: u64, dir: &Path) -> Result<usize, Error> {
-    let rec = pathsnap_fmus::replay::record(scenario, set, seed).map_err(Error::Replay)?;
-    rec.write(dir).map_err(Error::Replay)?;
+    let rec = pathsnap_fmus::replay::record(scenario, set, seed)?;
+    rec.write(dir)?;
     Ok(rec.steps.len())
 }
 
