@@ -201,4 +201,34 @@ mod tests {
         let (lo, hi) = apparent_mass_range(&l, &j);
         assert!((lo - 2.0).abs() < 1e-12 && (hi - 2.0).abs() < 1e-12);
     }
+
+    #[test]
+    fn the_filter_is_the_exact_discretisation_of_the_first_order_lag() {
+        // It starts at the first measurement; after a step to f1 at a constant cutoff the
+        // output is f1 + (f0 - f1) exp(-w_c t) at every sample (the zero-order-hold solution).
+        let (w_c, dt) = (2.0 * std::f64::consts::PI * 15.0, 1e-3);
+        let mut s = FeedbackState::default();
+        let f0 = Vector3::new(3.0, -1.0, 0.5);
+        assert_eq!(s.filter(&f0, w_c, dt), f0);
+        let f1 = Vector3::new(-7.0, 4.0, 2.0);
+        for k in 1..=200 {
+            let out = s.filter(&f1, w_c, dt);
+            let want = f1 + (f0 - f1) * (-w_c * dt * k as f64).exp();
+            assert!((out - want).amax() < 1e-12, "step {k}: {out:?} vs {want:?}");
+        }
+        assert_eq!(s.cutoff, w_c);
+    }
+
+    #[test]
+    fn the_largest_cutoff_must_be_positive_and_finite() {
+        assert!(FeedbackParams::default().validate().is_ok());
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            let p = FeedbackParams {
+                max_cutoff_hz: bad,
+                ..Default::default()
+            };
+            let e = p.validate().expect_err("refused").to_string();
+            assert!(e.contains("feedback.max_cutoff_hz"), "{bad}: {e}");
+        }
+    }
 }

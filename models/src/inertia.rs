@@ -218,4 +218,31 @@ mod tests {
         assert!((sum.h - comb.h).norm() < 1e-14);
         assert!((sum.i_o - comb.i_o).norm() < 1e-14);
     }
+
+    #[test]
+    fn a_solid_box_is_the_sum_of_its_halves_and_a_cube_has_m_a2_over_6() {
+        // The cube of edge 1 m and 12 kg: I = m a^2 / 6 = 2 kg m^2 about each axis.
+        let cube = RigidBodyInertia::solid_box("c", 12.0, Vector3::zeros(), Vector3::repeat(1.0)).unwrap();
+        assert!(
+            (cube.inertia_com - Matrix3::identity() * 2.0).amax() < 1e-15,
+            "{}",
+            cube.inertia_com
+        );
+        // A 0.3 x 0.2 x 0.1 box cut in two along each axis: the halves, combined by the
+        // parallel-axis theorem, are the whole box (an identity only the true box formula keeps).
+        let edges = Vector3::new(0.3, 0.2, 0.1);
+        let c = Vector3::new(0.05, -0.02, 0.1);
+        let whole = RigidBodyInertia::solid_box("w", 2.4, c, edges).unwrap();
+        for axis in 0..3 {
+            let mut half = edges;
+            half[axis] /= 2.0;
+            let shift = Vector3::from_fn(|i, _| if i == axis { edges[axis] / 4.0 } else { 0.0 });
+            let a = RigidBodyInertia::solid_box("a", 1.2, c - shift, half).unwrap();
+            let b = RigidBodyInertia::solid_box("b", 1.2, c + shift, half).unwrap();
+            let ab = a.combined(&b);
+            assert!((ab.com - c).norm() < 1e-16);
+            let err = (ab.inertia_com - whole.inertia_com).amax();
+            assert!(err < 1e-16, "axis {axis}: {err:e}");
+        }
+    }
 }

@@ -210,3 +210,121 @@ fn visual_cylinders_join_the_joints_and_the_drill_bit_ends_at_the_tcp() {
         "{lo:?} {hi:?}"
     );
 }
+
+#[test]
+fn the_tool_is_a_link_of_its_own_only_when_there_is_a_tool() {
+    for tool in ToolKind::ALL {
+        let model = iiwa14(InertiaSet::LbrstackCad, tool).expect("model");
+        let robot = urdf_rs::read_from_string(&iiwa14_urdf(&model)).expect("parses");
+        let link = robot.links.iter().find(|l| l.name == frames::TOOL);
+        let tcp = robot
+            .joints
+            .iter()
+            .find(|j| j.child.link == frames::TCP)
+            .expect("tcp joint");
+        match model.spec().tool.inertia {
+            Some(t) => {
+                let link = link.expect("a tool link");
+                assert_eq!(
+                    (link.inertial.mass.value, Vector3::from(*link.inertial.origin.xyz)),
+                    (t.mass, t.com)
+                );
+                assert_eq!(tcp.parent.link, frames::TOOL);
+            }
+            None => {
+                assert!(link.is_none(), "{tool:?}: no tool, no tool link");
+                assert_eq!(tcp.parent.link, frames::FLANGE);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_visuals_are_sized_by_the_cad_set_whatever_set_the_dynamics_use() {
+    let cad = link_radii(&iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model"));
+    for set in InertiaSet::ALL {
+        for tool in ToolKind::ALL {
+            assert_eq!(link_radii(&iiwa14(set, tool).expect("model")), cad, "{set:?}, {tool:?}");
+        }
+    }
+}
+
+#[test]
+fn rpy_inverts_the_urdf_rotation_and_writes_no_negative_zero() {
+    let mut rng = UniformStream::new(5);
+    for _ in 0..200 {
+        let axis = Unit::new_normalize(Vector3::new(
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+        ));
+        let r = Rotation3::from_axis_angle(&axis, 3.0 * (rng.next_f64() - 0.5));
+        let back = urdf_rpy(&pathsnap_models::urdf::rpy(&r));
+        assert!((back.matrix() - r.matrix()).amax() < 1e-12, "{r:?}");
+    }
+    // Rotations about one axis leave two angles zero, which the Euler angles can give as -0:
+    // single-axis turns, and the identity with every sign pattern of zeros off its diagonal.
+    let mut rotations: Vec<Rotation3<f64>> = [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis()]
+        .iter()
+        .flat_map(|a| [-0.3, 0.3].map(|t| Rotation3::from_axis_angle(a, t)))
+        .collect();
+    for signs in 0..64u32 {
+        let z = |bit: u32| if signs & (1 << bit) != 0 { -0.0 } else { 0.0 };
+        let m = Matrix3::new(1.0, z(0), z(1), z(2), 1.0, z(3), z(4), z(5), 1.0);
+        rotations.push(Rotation3::from_matrix_unchecked(m));
+    }
+    for r in rotations {
+        let a = pathsnap_models::urdf::rpy(&r);
+        assert!(a.iter().all(|x| *x != 0.0 || x.is_sign_positive()), "{a:?} of {r:?}");
+    }
+    let text = iiwa14_urdf(&iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model"));
+    assert!(
+        !text.contains("\"-0 ") && !text.contains(" -0 ") && !text.contains(" -0\""),
+        "a -0 in the URDF"
+    );
+}
+
+#[test]
+fn the_drill_is_drawn_along_its_bit_axis_from_the_flange_to_the_tcp_without_gaps() {
+    // Plate, housing, chuck and bit follow each other along z from the flange (0) to the
+    // TCP; the bit is the 8 mm one the tool has.
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let visuals = iiwa14_visuals(&model);
+    let drill = visuals.iter().find(|v| v.frame == frames::TOOL).expect("drill visual");
+    let mut on_axis: Vec<(f64, f64, &Geometry)> = drill
+        .shapes
+        .iter()
+        .filter(|s| s.position.x.abs() < 1e-12 && s.position.y.abs() < 1e-12)
+        .map(|s| {
+            let half = match s.geometry {
+                Geometry::Box { size } => size[2] / 2.0,
+                Geometry::Cylinder { length, .. } => {
+                    assert!(
+                        (s.rotation * Vector3::z()).cross(&Vector3::z()).norm() < 1e-12,
+                        "along z"
+                    );
+                    length / 2.0
+                }
+                _ => panic!("unexpected shape on the bit axis"),
+            };
+            (s.position.z - half, s.position.z + half, &s.geometry)
+        })
+        .collect();
+    on_axis.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(on_axis.len(), 4, "plate, housing, chuck, bit");
+    assert!(on_axis[0].0.abs() < 1e-12, "starts at the flange: {}", on_axis[0].0);
+    for w in on_axis.windows(2) {
+        assert!(
+            (w[0].1 - w[1].0).abs() < 1e-12,
+            "a gap or an overlap: {:?}",
+            (w[0].1, w[1].0)
+        );
+    }
+    let (_, end, bit) = on_axis[3];
+    assert!((end - model.tool().flange_tcp_pos.z).abs() < 1e-12);
+    let Geometry::Cylinder { radius, .. } = bit else {
+        panic!("the bit is a cylinder")
+    };
+    assert_eq!(*radius, pathsnap_models::urdf::DRILL_BIT_DIAMETER / 2.0);
+    assert_eq!(pathsnap_models::urdf::DRILL_BIT_DIAMETER, 8e-3);
+}
