@@ -108,3 +108,16 @@ fn the_spec_round_trips_through_json() {
         RobotModel::new(s).expect("model")
     );
 }
+
+#[test]
+fn each_inertia_set_gives_the_model_its_own_name() {
+    let names: Vec<String> = pathsnap_models::InertiaSet::ALL
+        .iter()
+        .map(|&set| {
+            let m = pathsnap_models::iiwa14(set, pathsnap_models::ToolKind::Drill).expect("model");
+            assert_eq!(m.name(), format!("kuka_lbr_iiwa14_r820/{}", set.name()));
+            m.name().to_string()
+        })
+        .collect();
+    assert_ne!(names[0], names[1]);
+}
