@@ -134,4 +134,15 @@ mod tests {
         let rhs = -f.dot(&motion_cross(&m, &u));
         assert!((lhs - rhs).abs() < 1e-14);
     }
+
+    #[test]
+    fn rot_x_and_rot_z_turn_right_handed() {
+        for t in [-2.0f64, -0.4, 0.3, 1.7] {
+            let (s, c) = t.sin_cos();
+            let x = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), t);
+            let z = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), t);
+            assert!((rot_x(c, s) - x.matrix()).amax() < 1e-15, "rot_x({t})");
+            assert!((rot_z(c, s) - z.matrix()).amax() < 1e-15, "rot_z({t})");
+        }
+    }
 }

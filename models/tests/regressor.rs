@@ -155,3 +155,88 @@ fn the_base_set_depends_on_the_kinematics_only() {
     let tool: Vec<usize> = (28..32).collect();
     assert!(tool.iter().all(|k| all[0].independent.contains(k)));
 }
+
+#[test]
+fn the_flat_parameter_order_reads_writes_and_names_each_body_s_four() {
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let pi = GravityParams::of_model(&model);
+    let spec = model.spec();
+    let tool = spec.tool.inertia.expect("the drill");
+    for k in 0..GravityParams::<7>::LEN {
+        let (b, p) = (k / 4, k % 4);
+        let (mass, com) = if b < 7 {
+            (spec.links[b].mass, spec.links[b].com)
+        } else {
+            (tool.mass, tool.com)
+        };
+        let want = if p == 0 { mass } else { mass * com[p - 1] };
+        assert!(
+            (pi.get(k) - want).abs() < 1e-15,
+            "parameter {k}: {} vs {want}",
+            pi.get(k)
+        );
+    }
+    let v = pi.to_vector();
+    assert_eq!(GravityParams::<7>::from_slice(v.as_slice()), Some(pi));
+    assert_eq!(GravityParams::<7>::from_slice(&v.as_slice()[1..]), None);
+    assert_eq!(GravityParams::<7>::from_slice(&[0.0; 33]), None);
+    let names: Vec<String> = (0..GravityParams::<7>::LEN).map(GravityParams::<7>::name).collect();
+    assert_eq!(
+        (names[0].as_str(), names[9].as_str(), names[27].as_str()),
+        ("links[0].m", "links[2].mx", "links[6].mz")
+    );
+    assert_eq!((names[28].as_str(), names[31].as_str()), ("tool.m", "tool.mz"));
+    let base = BaseParameters::of_model(&model);
+    let want: Vec<String> = base.independent.iter().map(|&k| GravityParams::<7>::name(k)).collect();
+    assert_eq!(base.names(), want);
+    assert!(!base.is_empty());
+}
+
+#[test]
+fn the_base_set_does_not_depend_on_the_regressor_s_scale_and_a_zero_one_has_none() {
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let w = stacked_regressor(&model, &poses(&model, 60, 5));
+    let reference = BaseParameters::<7>::from_stacked(&w);
+    for scale in [1e-6, 1e6] {
+        assert_eq!(
+            BaseParameters::<7>::from_stacked(&(&w * scale)).independent,
+            reference.independent,
+            "x {scale}"
+        );
+    }
+    let none = BaseParameters::<7>::from_stacked(&DMatrix::zeros(14, GravityParams::<7>::LEN));
+    assert_eq!(none.len(), 0);
+    assert!(none.is_empty());
+}
+
+#[test]
+fn the_uniform_stream_is_splitmix64_and_poses_cover_the_joint_ranges() {
+    // The first three outputs of SplitMix64 from seed 0 (Steele, Lea and Flood 2014; the
+    // values of its reference implementation), as 53-bit fractions.
+    let mut s = UniformStream::new(0);
+    for want in [0xe220_a839_7b1d_cdafu64, 0x6e78_9e6a_a1b9_65f4, 0x06c4_5d18_8009_454f] {
+        assert_eq!(s.next_f64(), (want >> 11) as f64 / (1u64 << 53) as f64);
+    }
+    // 4000 poses: inside the limits, reaching within 1 % of each end, mean in the middle
+    // (within 4 standard errors of a uniform distribution).
+    let model = iiwa14(InertiaSet::LbrstackCad, ToolKind::Drill).expect("model");
+    let qs = poses(&model, 4000, 8);
+    for j in 0..7 {
+        let (lo, hi) = (model.q_min()[j], model.q_max()[j]);
+        let (mut min, mut max, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+        for q in &qs {
+            assert!(q[j] >= lo && q[j] < hi, "joint {j}: {} outside [{lo}, {hi})", q[j]);
+            (min, max, sum) = (min.min(q[j]), max.max(q[j]), sum + q[j]);
+        }
+        let range = hi - lo;
+        assert!(
+            min < lo + 0.01 * range && max > hi - 0.01 * range,
+            "joint {j}: {min} .. {max}"
+        );
+        let se = range / 12f64.sqrt() / (qs.len() as f64).sqrt();
+        assert!(
+            (sum / qs.len() as f64 - (lo + hi) / 2.0).abs() < 4.0 * se,
+            "joint {j}: mean"
+        );
+    }
+}
