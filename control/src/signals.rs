@@ -53,6 +53,30 @@ pub enum SwitchEvent {
     },
 }
 
+impl SwitchEvent {
+    /// The event in words, paths 1-based with their names (`name` of a 0-based path), e.g.
+    /// "Path Switch transition 2 -> 3 (hole2 -> hole3) from 1.2 s to 1.7 s": the wording of
+    /// the controller FMU's log and of a cell's events.
+    pub fn describe(&self, name: impl Fn(usize) -> String) -> String {
+        let on = |i: usize| format!("path {} ({})", i + 1, name(i));
+        match *self {
+            SwitchEvent::Started { t0, t1, from, to } => format!(
+                "Path Switch transition {} -> {} ({} -> {}) from {t0} s to {t1} s",
+                from + 1,
+                to + 1,
+                name(from),
+                name(to)
+            ),
+            SwitchEvent::Completed { path, .. } => format!("Path Switch on {}", on(path)),
+            SwitchEvent::Entering { t0, t1, to } => {
+                format!("transition onto {} after a mode change, from {t0} s to {t1} s", on(to))
+            }
+            SwitchEvent::Entered { path, .. } => format!("on {}", on(path)),
+            SwitchEvent::Refused { to, .. } => format!("Path Switch to {} refused: target pose unreachable", on(to)),
+        }
+    }
+}
+
 /// Per-path internal signals.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PathSignals {

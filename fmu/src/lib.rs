@@ -119,6 +119,7 @@ mod clock;
 mod error;
 pub mod export;
 pub mod ffi;
+pub mod files;
 mod info;
 mod instance;
 pub mod logger;

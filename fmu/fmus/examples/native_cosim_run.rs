@@ -22,7 +22,7 @@
 use std::fmt::Write as _;
 use std::io::Write as _;
 
-use pathsnap_fmus::controller::TICK;
+use pathsnap_fmus::controller::{self, TICK};
 use pathsnap_fmus::cosim::{CosimSetup, NativeCosim, WrenchSchedule};
 
 fn parse_args() -> Result<(CosimSetup, f64, WrenchSchedule), String> {
@@ -80,16 +80,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut out = header.join(",") + "\n";
     let row = |sim: &NativeCosim, out: &mut String| {
         let (p, quat) = sim.tcp();
-        let o = sim.outputs();
+        let o = sim.last();
         let mut cols = vec![sim.time()];
         cols.extend_from_slice(&p);
         cols.extend_from_slice(&quat);
         cols.extend_from_slice(sim.plant.output().q.as_slice());
-        cols.extend_from_slice(&o.tau);
-        cols.push(f64::from(o.active_path));
-        cols.push(f64::from(u8::from(o.in_transition)));
-        cols.extend_from_slice(&o.mu[..n]);
-        cols.extend_from_slice(&o.belief[..n]);
+        cols.extend((0..7).map(|i| controller::tau(o, i)));
+        cols.push(f64::from(controller::active_path(o)));
+        cols.push(f64::from(u8::from(controller::in_transition(o))));
+        cols.extend((0..n).map(|i| controller::mu(o, i)));
+        cols.extend((0..n).map(|i| controller::belief(o, i)));
         let line: Vec<String> = cols.iter().map(|x| format!("{x:?}")).collect();
         let _ = writeln!(out, "{}", line.join(","));
     };

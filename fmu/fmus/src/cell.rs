@@ -69,7 +69,7 @@ use pathsnap_plant::{Plant, PlantState};
 use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Scenario, StepHook};
 use pathsnap_sim::{Cell, EventLevel};
 
-use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
+use crate::controller::{self, mode_code, MAX_PATHS, TICK};
 use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
@@ -336,7 +336,7 @@ impl CellOutputs {
     pub fn of(cell: &Cell) -> Self {
         let ctrl = cell.controller();
         let mode = ctrl.mode();
-        let c = ControllerOutputs::of(ctrl, Some(mode));
+        let c = Some((ctrl, mode));
         let o = cell.plant().output();
         let s = ctrl.signals();
         let n = s.paths.len().min(MAX_PATHS);
@@ -354,16 +354,16 @@ impl CellOutputs {
             tcp_quat: quat_wxyz(&o.tcp_rot),
             q: std::array::from_fn(|i| o.q[i]),
             mode: mode_code(mode),
-            active_path: c.active_path,
+            active_path: controller::active_path(c),
             n_paths: count(cell.paths().len()),
-            mu: c.mu,
-            belief: c.belief,
+            mu: std::array::from_fn(|i| controller::mu(c, i)),
+            belief: std::array::from_fn(|i| controller::belief(c, i)),
             distance,
             attraction,
-            in_transition: c.in_transition,
+            in_transition: controller::in_transition(c),
             f_operator: std::array::from_fn(|i| w_op[i]),
             f_drill: std::array::from_fn(|i| w_drill[i]),
-            f_est: c.f_est,
+            f_est: s.f_est,
             holes_drilled: i32::try_from(cell.holes_drilled()).unwrap_or(i32::MAX),
             switch_count: count(cell.switches().iter().filter(|s| s.completed).count()),
             snap_count: count(cell.snaps().iter().filter(|s| s.event == "in").count()),

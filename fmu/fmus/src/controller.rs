@@ -48,9 +48,11 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
-use pathsnap_control::path_switch::SwitchEvent;
-use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
+use pathsnap_control::{
+    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, PathSignals, Preset, Signals, TaskFile,
+};
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
+use pathsnap_fmu::files::{read_text, Dir};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
@@ -232,83 +234,74 @@ fn table() -> Rows<ControllerFmu> {
     );
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
-    let none = Vec::<String>::new();
-    let out = |name: &str| {
-        Variable::real(name)
-            .output()
-            .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
-    };
-    b.array(
-        out("tau").unit("N.m"),
-        N,
-        A::real(|m, i| Ok(m.outputs()?.tau[i])),
-        |i, v| v.description(format!("Commanded torque of joint {}", i + 1)),
-    );
-    let int_out = |name: &str| {
-        Variable::integer(name)
-            .output()
-            .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
-    };
+    let out = |v: Variable| v.output().depends_on_none().initial_depends_on(Vec::<String>::new());
+    let real = |name: &str, unit: &str| out(Variable::real(name)).unit(unit);
+    let flag = |name: &str| out(Variable::boolean(name).discrete());
+    let desc = |i: usize, v: Variable, what: String| v.description(format!("{what} {}", i + 1));
+    b.array(real("tau", "N.m"), N, A::real(|m, i| Ok(tau(m.last()?, i))), |i, v| {
+        desc(i, v, "Commanded torque of joint".into())
+    });
     b.add(
-        int_out("active_path").description(
+        out(Variable::integer("active_path")).description(
             "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
              followed (0 during a transition), path following its path",
         ),
-        A::integer(|m, _| Ok(m.outputs()?.active_path)),
+        A::integer(|m, _| Ok(active_path(m.last()?))),
     );
     b.add(
-        int_out("active_orientation")
+        out(Variable::integer("active_orientation"))
             .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
-        A::integer(|m, _| Ok(m.outputs()?.active_orientation)),
+        A::integer(|m, _| {
+            Ok(match m.last()? {
+                Some((c, Mode::OrientationSnap)) => one_based(c.signals().active),
+                _ => 0,
+            })
+        }),
     );
     let (mu, belief): (Get<ControllerFmu, f64>, Get<ControllerFmu, f64>) =
-        (|m, i| Ok(m.outputs()?.mu[i]), |m, i| Ok(m.outputs()?.belief[i]));
-    path_weights(&mut b, out, mu, belief);
-    let bool_out = |name: &str| {
-        Variable::boolean(name)
-            .output()
-            .discrete()
-            .depends_on_none()
-            .initial_depends_on(none.clone())
-    };
+        (|m, i| Ok(mu(m.last()?, i)), |m, i| Ok(belief(m.last()?, i)));
+    path_weights(&mut b, |name| out(Variable::real(name)), mu, belief);
     b.add(
-        bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        A::boolean(|m, _| Ok(m.outputs()?.in_transition)),
+        flag("in_transition").description("Path Switch: a transition between paths runs"),
+        A::boolean(|m, _| Ok(in_transition(m.last()?))),
     );
     b.add(
-        out("transition_progress")
-            .unit("1")
+        real("transition_progress", "1")
             .description("Path Switch: progress of the running transition in [0, 1] (0 when none)"),
-        A::real(|m, _| Ok(m.outputs()?.transition_progress)),
-    );
-    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs()?.f_est[i])), |i, v| {
-        let (unit, what) = six(i, WRENCH);
-        v.unit(unit).description(format!(
-            "Momentum-observer estimate of the external TCP wrench, {what} in the base frame"
-        ))
-    });
-    b.add(
-        bool_out("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
-        A::boolean(|m, _| Ok(m.outputs()?.f_est_valid)),
-    );
-    b.add(
-        out("nu_t")
-            .unit("1")
-            .description("Translational damping weight nu_t (4.10)"),
-        A::real(|m, _| Ok(m.outputs()?.nu_t)),
-    );
-    b.add(
-        out("nu_r")
-            .unit("1")
-            .description("Rotational damping weight nu_r (4.10)"),
-        A::real(|m, _| Ok(m.outputs()?.nu_r)),
+        A::real(|m, _| {
+            Ok(match m.last()? {
+                Some((c, Mode::PathSwitch)) => c.signals().transition_progress,
+                _ => 0.0,
+            })
+        }),
     );
     b.array(
-        out("tcp_pos").unit("m"),
+        out(Variable::real("f_est")),
+        6,
+        A::real(|m, i| Ok(signal(m.last()?, 0.0, |s| s.f_est[i]))),
+        |i, v| {
+            let (unit, what) = six(i, WRENCH);
+            v.unit(unit).description(format!(
+                "Momentum-observer estimate of the external TCP wrench, {what} in the base frame"
+            ))
+        },
+    );
+    b.add(
+        flag("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
+        A::boolean(|m, _| Ok(signal(m.last()?, false, |s| s.f_est_valid))),
+    );
+    b.add(
+        real("nu_t", "1").description("Translational damping weight nu_t (4.10)"),
+        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.nu_t))),
+    );
+    b.add(
+        real("nu_r", "1").description("Rotational damping weight nu_r (4.10)"),
+        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.nu_r))),
+    );
+    b.array(
+        real("tcp_pos", "m"),
         3,
-        A::real(|m, i| Ok(m.outputs()?.tcp_pos[i])),
+        A::real(|m, i| Ok(signal(m.last()?, 0.0, |s| s.tcp_pos[i]))),
         |i, v| {
             v.description(format!(
                 "TCP position {} in the base frame (controller's model at the input q)",
@@ -316,34 +309,26 @@ fn table() -> Rows<ControllerFmu> {
             ))
         },
     );
-    b.array(
-        out("tcp_quat").unit("1"),
-        4,
-        A::real(|m, i| Ok(m.outputs()?.tcp_quat[i])),
-        |i, v| {
-            v.description(format!(
-                "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
-                WXYZ[i]
-            ))
-        },
-    );
+    let quat: Get<ControllerFmu, f64> = |m, i| Ok(signal(m.last()?, [1.0, 0.0, 0.0, 0.0][i], |s| s.tcp_quat[i]));
+    b.array(real("tcp_quat", "1"), 4, A::real(quat), |i, v| {
+        v.description(format!(
+            "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
+            WXYZ[i]
+        ))
+    });
     b.add(
-        out("transversal_error")
-            .unit("m")
+        real("transversal_error", "m")
             .description("Transversal distance of the TCP from the active path (0 when none)"),
-        A::real(|m, _| Ok(m.outputs()?.transversal_error)),
+        A::real(|m, _| Ok(on_active(m.last()?, |p| p.xi[1].hypot(p.xi[2])))),
     );
     b.add(
-        out("rotation_error")
-            .unit("1")
+        real("rotation_error", "1")
             .description("Rotation error ||eps|| to the active path's orientation (0 when none)"),
-        A::real(|m, _| Ok(m.outputs()?.rotation_error)),
+        A::real(|m, _| Ok(on_active(m.last()?, |p| p.d_r))),
     );
     b.add(
-        out("manipulability")
-            .unit("1")
-            .description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
-        A::real(|m, _| Ok(m.outputs()?.manipulability)),
+        real("manipulability", "1").description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
+        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.manipulability))),
     );
     b
 }
@@ -401,75 +386,17 @@ fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, F
     Ok(p)
 }
 
-/// A file named by a String parameter: absolute, or relative to the resources directory.
-fn resolve(name: &str, value: &str, resources: Option<&Path>) -> Result<PathBuf, FmuError> {
-    let p = Path::new(value);
-    if p.is_absolute() {
-        return Ok(p.to_path_buf());
-    }
-    match resources {
-        Some(dir) => Ok(dir.join(p)),
-        None => Err(FmuError::new(format!(
-            "parameter '{name}': '{value}' is a relative path, but the FMU has no resources directory \
-             (fmuResourceLocation was not given); use an absolute path"
-        ))),
-    }
-}
-
-fn read_file(name: &str, value: &str, resources: Option<&Path>) -> Result<(String, String), FmuError> {
-    let path = resolve(name, value, resources)?;
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| FmuError::new(format!("parameter '{name}': cannot read {}: {e}", path.display())))?;
-    Ok((text, path.display().to_string()))
+/// Where the tasks file and a preset file are looked up.
+fn in_resources(resources: Option<&Path>) -> [Dir<'_>; 1] {
+    [("the FMU's resources directory", resources)]
 }
 
 /// The tasks JSON text and where it came from.
 fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String), FmuError> {
-    let v = value.trim();
-    if v.is_empty() {
-        Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")))
-    } else if v.starts_with('{') {
-        Ok((v.to_string(), "inline JSON".to_string()))
-    } else {
-        read_file("tasks", v, resources)
+    if value.trim().is_empty() {
+        return Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")));
     }
-}
-
-/// The `identified_model` JSON text and where it came from (`None`: empty, the nominal model).
-/// A relative path is looked up in the working directory `cwd`, then in `resources`.
-fn load_identified_model(
-    value: &str,
-    cwd: Option<&Path>,
-    resources: Option<&Path>,
-) -> Result<Option<(String, String)>, FmuError> {
-    let v = value.trim();
-    if v.is_empty() {
-        return Ok(None);
-    }
-    if v.starts_with('{') {
-        return Ok(Some((v.to_string(), "inline JSON".to_string())));
-    }
-    let p = Path::new(v);
-    let mut looked = Vec::new();
-    let candidates: Vec<PathBuf> = if p.is_absolute() {
-        vec![p.to_path_buf()]
-    } else {
-        cwd.iter().chain(resources.iter()).map(|d| d.join(p)).collect()
-    };
-    for c in &candidates {
-        match std::fs::read_to_string(c) {
-            Ok(text) => return Ok(Some((text, c.display().to_string()))),
-            Err(e) => looked.push(format!("{}: {e}", c.display())),
-        }
-    }
-    if looked.is_empty() {
-        looked.push("no working directory and no resources directory to resolve a relative path".into());
-    }
-    Err(FmuError::new(format!(
-        "parameter 'identified_model': cannot read \"{v}\" (a relative path is looked up in the working \
-         directory, then in the FMU's resources directory): {}",
-        looked.join("; ")
-    )))
+    read_text("tasks", value, &in_resources(resources))
 }
 
 /// Parses an identified model (the JSON `pathsnap identify` writes; its `report` is ignored)
@@ -516,11 +443,7 @@ fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams
              file of controller parameters such as presets/snap_in.json)"
         )));
     }
-    let (text, source) = if v.starts_with('{') {
-        (v.to_string(), "inline JSON".to_string())
-    } else {
-        read_file("preset", v, resources)?
-    };
+    let (text, source) = read_text("preset", v, &in_resources(resources))?;
     let p: ControllerParams = serde_json::from_str(&text)
         .map_err(|e| FmuError::new(format!("parameter 'preset': {source}: not controller parameters: {e}")))?;
     if p.sample_time != TICK {
@@ -553,7 +476,11 @@ impl Sim {
         let (tasks_json, tasks_source) = load_tasks(params.string("tasks")?, resources)?;
         let base = load_preset(params.string("preset")?, resources)?;
         let cwd = std::env::current_dir().ok();
-        let identified = load_identified_model(params.string("identified_model")?, cwd.as_deref(), resources)?;
+        let dirs = [("the working directory", cwd.as_deref()), in_resources(resources)[0]];
+        let identified = match params.string("identified_model")?.trim() {
+            "" => None,
+            v => Some(read_text("identified_model", v, &dirs)?),
+        };
         Sim::from_parts(params, mode_of(params)?, tasks_json, tasks_source, identified, base)
     }
 
@@ -598,120 +525,68 @@ impl Sim {
     }
 }
 
-/// Every output of the controller FMU at one instant, computed from the controller's
-/// signals of the last step and the mode that step ran in (`None`: no step yet).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControllerOutputs {
-    /// Joint torque command \[Nm\].
-    pub tau: [f64; N],
-    /// 1-based, 0 = none.
-    pub active_path: i32,
-    /// Orientation Snap: the grid orientation with weight above 0.5, 1-based, 0 = none.
-    pub active_orientation: i32,
-    /// Each path's Snap-In weight `mu_i` (4.11).
-    pub mu: [f64; MAX_PATHS],
-    /// Each path's Path Switch belief (4.35).
-    pub belief: [f64; MAX_PATHS],
-    /// A transition is running.
-    pub in_transition: bool,
-    /// Its progress in [0, 1].
-    pub transition_progress: f64,
-    /// The estimated external TCP wrench `[force; torque]` [N, Nm] (4.27).
-    pub f_est: [f64; 6],
-    /// The force estimate passed the belief system's threshold.
-    pub f_est_valid: bool,
-    /// Translational damping weight `nu_t` (4.10).
-    pub nu_t: f64,
-    /// Rotational damping weight `nu_r` (4.10).
-    pub nu_r: f64,
-    /// TCP position \[m\] (the controller's model, base frame).
-    pub tcp_pos: [f64; 3],
-    /// TCP orientation (w, x, y, z), w >= 0.
-    pub tcp_quat: [f64; 4],
-    /// Transversal distance from the active path \[m\] (0 when none).
-    pub transversal_error: f64,
-    /// Rotation error `||eps||` from the active path (0 when none).
-    pub rotation_error: f64,
-    /// Manipulability `sqrt(det(J J^T))` of the TCP Jacobian.
-    pub manipulability: f64,
+/// The controller after its last tick and the mode that tick ran in (`None` before the first
+/// tick): what the outputs read, in the FMU and in a native run.
+pub type Last<'a> = Option<(&'a Controller<N>, Mode)>;
+
+/// A signal of the last tick (`before`: its value before the first tick).
+fn signal<T>(l: Last<'_>, before: T, f: impl FnOnce(&Signals) -> T) -> T {
+    l.map_or(before, |(c, _)| f(c.signals()))
 }
 
-impl ControllerOutputs {
-    /// The outputs before the first step.
-    pub fn initial() -> Self {
-        Self {
-            tau: [0.0; N],
-            active_path: 0,
-            active_orientation: 0,
-            mu: [0.0; MAX_PATHS],
-            belief: [0.0; MAX_PATHS],
-            in_transition: false,
-            transition_progress: 0.0,
-            f_est: [0.0; 6],
-            f_est_valid: false,
-            nu_t: 0.0,
-            nu_r: 0.0,
-            tcp_pos: [0.0; 3],
-            tcp_quat: [1.0, 0.0, 0.0, 0.0],
-            transversal_error: 0.0,
-            rotation_error: 0.0,
-            manipulability: 0.0,
-        }
-    }
+/// The active path (0-based) in the modes that follow paths (Snap-In, Path Switch, path
+/// following).
+fn active(c: &Controller<N>, mode: Mode) -> Option<usize> {
+    let path_mode = !matches!(mode, Mode::GravityCompensation | Mode::OrientationSnap);
+    c.signals()
+        .active
+        .filter(|&a| path_mode && a < c.paths().len().min(MAX_PATHS))
+}
 
-    /// The outputs of `ctrl` after a step in mode `stepped` (as the FMU reports them).
-    pub fn of(ctrl: &Controller<N>, stepped: Option<Mode>) -> Self {
-        let Some(mode) = stepped else {
-            return Self::initial();
-        };
-        let s = ctrl.signals();
-        let n = ctrl.paths().len().min(MAX_PATHS);
-        let switch = mode == Mode::PathSwitch;
-        let path_mode = !matches!(mode, Mode::GravityCompensation | Mode::OrientationSnap);
-        let active = if path_mode { s.active.filter(|&a| a < n) } else { None };
-        let mut mu = [0.0; MAX_PATHS];
-        let mut belief = [0.0; MAX_PATHS];
-        for i in 0..n {
-            mu[i] = match mode {
-                Mode::SnapIn | Mode::PathSwitch => s.paths[i].mu,
-                Mode::PathFollowing { path } => f64::from(u8::from(i == path)),
-                Mode::GravityCompensation | Mode::OrientationSnap => 0.0,
-            };
-            if switch {
-                belief[i] = s.beliefs[i];
-            }
-        }
-        let one_based = |i: Option<usize>| i.and_then(|a| i32::try_from(a + 1).ok()).unwrap_or(0);
-        let (transversal_error, rotation_error) = match active {
-            Some(a) => {
-                let p = &s.paths[a];
-                (p.xi[1].hypot(p.xi[2]), p.d_r)
-            }
-            None => (0.0, 0.0),
-        };
-        Self {
-            tau: std::array::from_fn(|i| ctrl.tau()[i]),
-            active_path: one_based(active),
-            active_orientation: if mode == Mode::OrientationSnap {
-                one_based(s.active)
-            } else {
-                0
-            },
-            mu,
-            belief,
-            in_transition: switch && s.in_transition,
-            transition_progress: if switch { s.transition_progress } else { 0.0 },
-            f_est: s.f_est,
-            f_est_valid: s.f_est_valid,
-            nu_t: s.nu_t,
-            nu_r: s.nu_r,
-            tcp_pos: s.tcp_pos,
-            tcp_quat: s.tcp_quat,
-            transversal_error,
-            rotation_error,
-            manipulability: s.manipulability,
-        }
+/// A signal of the active path (0 when none).
+fn on_active(l: Last<'_>, f: fn(&PathSignals) -> f64) -> f64 {
+    l.and_then(|(c, mode)| active(c, mode).map(|a| f(&c.signals().paths[a])))
+        .unwrap_or(0.0)
+}
+
+fn one_based(i: Option<usize>) -> i32 {
+    i.and_then(|a| i32::try_from(a + 1).ok()).unwrap_or(0)
+}
+
+/// Output `tau[i + 1]`: the commanded torque of joint `i` \[Nm\].
+pub fn tau(l: Last<'_>, i: usize) -> f64 {
+    l.map_or(0.0, |(c, _)| c.tau()[i])
+}
+
+/// Output `active_path`: 1-based, 0 = none.
+pub fn active_path(l: Last<'_>) -> i32 {
+    one_based(l.and_then(|(c, mode)| active(c, mode)))
+}
+
+/// Output `mu[i + 1]`: path `i`'s Snap-In weight `mu_i` (4.11); in path following 1 on the
+/// followed path; 0 for an unused slot.
+pub fn mu(l: Last<'_>, i: usize) -> f64 {
+    match l {
+        Some((c, mode)) if i < c.paths().len().min(MAX_PATHS) => match mode {
+            Mode::SnapIn | Mode::PathSwitch => c.signals().paths[i].mu,
+            Mode::PathFollowing { path } => f64::from(u8::from(i == path)),
+            Mode::GravityCompensation | Mode::OrientationSnap => 0.0,
+        },
+        _ => 0.0,
     }
+}
+
+/// Output `belief[i + 1]`: path `i`'s Path Switch belief (4.35), 0 in other modes.
+pub fn belief(l: Last<'_>, i: usize) -> f64 {
+    match l {
+        Some((c, Mode::PathSwitch)) if i < c.paths().len().min(MAX_PATHS) => c.signals().beliefs[i],
+        _ => 0.0,
+    }
+}
+
+/// Output `in_transition`: a Path Switch transition runs.
+pub fn in_transition(l: Last<'_>) -> bool {
+    matches!(l, Some((c, Mode::PathSwitch)) if c.signals().in_transition)
 }
 
 /// The controller exactly as the FMU builds it with its default parameters except `preset`
@@ -795,9 +670,9 @@ impl ControllerFmu {
         self.life.get()
     }
 
-    fn outputs(&self) -> Result<ControllerOutputs, FmuError> {
+    fn last(&self) -> Result<Last<'_>, FmuError> {
         let sim = self.sim()?;
-        Ok(ControllerOutputs::of(&sim.ctrl, sim.stepped))
+        Ok(sim.stepped.map(|mode| (&sim.ctrl, mode)))
     }
 
     /// A tunable parameter or an input that configures the controller, `name` (value
@@ -884,31 +759,9 @@ impl ControllerFmu {
         }
         sim.events_logged = s.event_count;
         let Some(event) = s.last_event else { return };
-        let names = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
+        let name = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
         // Nothing is formatted (and allocated) for a logger that would drop the message.
-        log_event(&self.logger, || match event {
-            SwitchEvent::Started { t0, t1, from, to } => format!(
-                "t = {t} s: Path Switch transition {} -> {} ({} -> {}) from {t0} s to {t1} s",
-                from + 1,
-                to + 1,
-                names(from),
-                names(to)
-            ),
-            SwitchEvent::Completed { path, .. } => {
-                format!("t = {t} s: Path Switch on path {} ({})", path + 1, names(path))
-            }
-            SwitchEvent::Entering { t0, t1, to } => format!(
-                "t = {t} s: transition onto path {} ({}) after a mode change, from {t0} s to {t1} s",
-                to + 1,
-                names(to)
-            ),
-            SwitchEvent::Entered { path, .. } => format!("t = {t} s: on path {} ({})", path + 1, names(path)),
-            SwitchEvent::Refused { to, .. } => format!(
-                "t = {t} s: Path Switch to path {} ({}) refused: target pose unreachable",
-                to + 1,
-                names(to)
-            ),
-        });
+        log_event(&self.logger, || format!("t = {t} s: {}", event.describe(name)));
     }
 }
 

@@ -15,7 +15,7 @@ use pathsnap_control::{Controller, ControllerInput, Mode};
 use pathsnap_models::{iiwa14, spatial::quat_wxyz, InertiaSet, ToolKind};
 use pathsnap_plant::{Plant, PlantConfig, PlantInput, PlantState};
 
-use crate::controller::{default_controller, mode_from_code, thesis_preset, ControllerOutputs, TICK};
+use crate::controller::{default_controller, mode_from_code, thesis_preset, Last, TICK};
 
 /// Tolerance of the schedule's time look-up: a row applies from `t_row - SCHEDULE_TOL` on.
 pub const SCHEDULE_TOL: f64 = 1e-9;
@@ -242,9 +242,9 @@ impl NativeCosim {
         Ok(())
     }
 
-    /// The controller FMU's outputs now.
-    pub fn outputs(&self) -> ControllerOutputs {
-        ControllerOutputs::of(&self.controller, self.stepped)
+    /// What the controller FMU's outputs read now ([`crate::controller::tau`], ...).
+    pub fn last(&self) -> Last<'_> {
+        self.stepped.map(|mode| (&self.controller, mode))
     }
 
     /// The plant's TCP pose: position and quaternion (w, x, y, z), as the plant FMU reports it.

@@ -8,7 +8,7 @@ mod support;
 use nalgebra::Vector3;
 use pathsnap_control::TaskFile;
 use pathsnap_fmu::ModelSpec;
-use pathsnap_fmus::controller::{ControllerOutputs, MAX_PATHS, TICK};
+use pathsnap_fmus::controller::{self, MAX_PATHS, TICK};
 use pathsnap_fmus::cosim::{CosimSetup, NativeCosim, WrenchSchedule};
 use pathsnap_fmus::{ControllerFmu, PlantFmu};
 use support::{Instance, Library, ERROR, OK};
@@ -84,14 +84,14 @@ struct Row {
 
 fn native_row(n: &NativeCosim) -> Row {
     let (p, quat) = n.tcp();
-    let o: ControllerOutputs = n.outputs();
+    let o = n.last();
     Row {
         tcp: p.iter().chain(&quat).copied().collect(),
         q: n.plant.output().q.as_slice().to_vec(),
-        tau: o.tau.to_vec(),
-        active_path: o.active_path,
-        in_transition: o.in_transition,
-        belief: o.belief.to_vec(),
+        tau: (0..7).map(|i| controller::tau(o, i)).collect(),
+        active_path: controller::active_path(o),
+        in_transition: controller::in_transition(o),
+        belief: (0..MAX_PATHS).map(|i| controller::belief(o, i)).collect(),
     }
 }
 

@@ -119,7 +119,7 @@ impl Cell {
                         .get(i)
                         .map_or_else(|| i.to_string(), |p| p.name().to_string())
                 };
-                match e {
+                let level = match e {
                     SwitchEvent::Started { t0, t1, from, to } => {
                         self.switches.push(SwitchSummary {
                             t0_s: t0,
@@ -129,35 +129,20 @@ impl Cell {
                             completed: false,
                         });
                         self.switch_started_now = true;
-                        let msg = format!(
-                            "switch started: {} -> {} (transition {:.2} s)",
-                            name(from),
-                            name(to),
-                            t1 - t0
-                        );
-                        self.event(EventLevel::Info, "controller", msg);
+                        EventLevel::Info
                     }
-                    SwitchEvent::Completed { t, path } => {
+                    SwitchEvent::Completed { t, .. } => {
                         if let Some(last) = self.switches.last_mut() {
                             last.t1_s = t;
                             last.completed = true;
                         }
-                        let msg = format!("switch completed: {} active", name(path));
-                        self.event(EventLevel::Info, "controller", msg);
+                        EventLevel::Info
                     }
-                    SwitchEvent::Entering { t0, t1, to } => {
-                        let msg = format!("entering {} (transition {:.2} s)", name(to), t1 - t0);
-                        self.event(EventLevel::Info, "controller", msg);
-                    }
-                    SwitchEvent::Entered { path, .. } => {
-                        let msg = format!("entered {}: its path controller is active", name(path));
-                        self.event(EventLevel::Info, "controller", msg);
-                    }
-                    SwitchEvent::Refused { to, .. } => {
-                        let msg = format!("switch to {} refused: target pose unreachable", name(to));
-                        self.event(EventLevel::Warning, "controller", msg);
-                    }
-                }
+                    SwitchEvent::Refused { .. } => EventLevel::Warning,
+                    SwitchEvent::Entering { .. } | SwitchEvent::Entered { .. } => EventLevel::Info,
+                };
+                let msg = e.describe(name);
+                self.event(level, "controller", msg);
             }
         }
         Ok(())
