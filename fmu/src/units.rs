@@ -138,6 +138,8 @@ pub const KNOWN_UNITS: &[(&str, BaseUnit)] = &[
     ("N.m.s/rad", BaseUnit::e(1, 2, -1, 0, 0, -1, 1.0)),
     ("N.m/A", BaseUnit::e(1, 2, -2, -1, 0, 0, 1.0)),
     ("1/s", BaseUnit::e(0, 0, -1, 0, 0, 0, 1.0)),
+    ("1/(N.s)", BaseUnit::e(-1, -1, 1, 0, 0, 0, 1.0)),
+    ("1/(m.s)", BaseUnit::e(0, -1, -1, 0, 0, 0, 1.0)),
 ];
 
 /// Looks a unit up in [`KNOWN_UNITS`].

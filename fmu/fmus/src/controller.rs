@@ -1,48 +1,29 @@
 //! `pathsnap_controller`: the path-following / Path Snap-In / Orientation Snap / Path Switch
 //! controller ([`pathsnap_control::Controller`]) as an FMI 2.0 Co-Simulation FMU.
 //!
-//! The variable table (`table()`, each row with its getter and setter; the parameters and
-//! the mode inputs are rows of a [`ParamStore`]) is the single source of the value
-//! references, the `modelDescription.xml`, the GUID and the start values, so
-//! [`default_controller`] builds exactly what an FMU with default parameters builds. Every
-//! variable with its causality, unit, start value, range and meaning: `docs/fmu-variables.md`
-//! (generated from the table); docs/interfaces.md (extend, never rename). `N` =
-//! [`MAX_PATHS`] = 8 path slots of `mu[..]` and `belief[..]`, entries beyond the task's paths
-//! are 0; the gains are [`pathsnap_control::gains::GAINS`] (dotted path, axes, unit; a negative
-//! value, the default -1, keeps the preset's value).
+//! The variable table (`table()`: each row with its getter and setter, the parameters and the
+//! mode inputs rows of a [`ParamStore`]) is the single source of the value references, the
+//! `modelDescription.xml`, the GUID and the start values, so [`default_controller`] builds
+//! what an FMU with default parameters builds. Every variable: `docs/fmu-variables.md`
+//! (generated from the table). `N` = [`MAX_PATHS`] path slots of `mu[..]` and `belief[..]`;
+//! the gains are [`pathsnap_control::gains::GAINS`] (a negative value keeps the preset's).
 //!
-//! Timing: internal tick 1 ms; one tick is one `Controller::step` with the inputs held. The
-//! outputs at a communication point are those of the last tick, computed from the inputs at
-//! the *start* of that tick (no direct feed-through, `dependencies=""`). Coupled with the plant
-//! in Gauss-Seidel order -- set the controller's inputs from the plant's outputs at `t`, step
-//! the controller to `t + h`, give its `tau` to the plant, step the plant -- the plant applies
-//! the torque computed from its own state at `t` during `[t, t + h]`, exactly the native
-//! sampled loop (`examples/fmpy_cosim.py`, [`crate::cosim`]). Before the first tick every
-//! output is 0 (`tcp_quat` = (1, 0, 0, 0)).
+//! One tick (1 ms) is one `Controller::step` with the inputs held; the outputs are read from
+//! the last tick's signals ([`Last`]), computed from the inputs at its start (no direct
+//! feed-through), so a Gauss-Seidel coupling with the plant, controller first, is the native
+//! sampled loop ([`crate::cosim`]). Before the first tick every output is 0 (`tcp_quat` =
+//! (1, 0, 0, 0)).
 //!
-//! Changes while stepping: `mode`/`follow_path` are validated when set (e.g. Path Switch needs
-//! at least 2 paths; an error is `fmi2Error` naming the value and the bound) and act from the next
-//! tick on; a tunable gain is validated through `Controller::set_params` when set. Fixed
-//! parameters are checked at `fmi2ExitInitializationMode` (missing or malformed tasks file,
-//! unknown preset, more than `N` paths, an identified model that is not JSON, of another
-//! robot or with the wrong number of parameters, ...): `fmi2Error`, logged with the reason.
+//! `mode`, `follow_path`, `preset` and the gains are checked when set and staged: the changes
+//! of one communication point are applied as one (`Controller::configure`, bumpless) at the
+//! next tick. Fixed parameters (`tasks`, `inertia_set`, `tool`, `identified_model`) are
+//! checked at `fmi2ExitInitializationMode`; `identified_model` is fixed because installing it
+//! is a torque step of the size of the model error ([`pathsnap_sim::IdentifiedModel::install`]).
 //!
-//! `identified_model` is fixed, not tunable: installing it replaces the gravity torque and the
-//! tool's load data at once, a torque step of the size of the model error (not bumpless), and
-//! the identification is a property of the robot and its tool, measured before a run. Its
-//! tool mass and centre of mass replace the tool's (rotational inertia scaled with the mass)
-//! and its base gravity parameters replace the model's `g(q)`
-//! ([`pathsnap_sim::IdentifiedModel::install`], as the scenario function `identify_load`
-//! installs them).
-//!
-//! FMU state payload (little-endian, [`pathsnap_fmu::StateWriter`]), version
-//! [`STATE_VERSION`]: `u32` version, the parameters and mode inputs ([`ParamStore::write`];
-//! versions 1 and 2 had a fixed layout, still read), the joint inputs, the phase, the start time,
-//! and if the controller exists a CBOR blob (`u64` length + bytes) with the resolved tasks
-//! JSON, the identified model's JSON (if any), the preset's parameters, the mode of the last tick and the complete
-//! [`ControllerSnapshot`] (observer, Path Switch beliefs and transition, time, signals), so a
-//! restore -- also into a fresh instance, independent of the tasks file on disk -- continues
-//! bit for bit.
+//! FMU state ([`STATE_VERSION`], versions from [`OLDEST_STATE_VERSION`] read): the parameters
+//! ([`ParamStore::write`]; versions 1 and 2 had a fixed layout), the joint inputs, the phase,
+//! the start time, and a CBOR `SimPayload` with the resolved tasks and identified model, the
+//! preset's parameters and the [`ControllerSnapshot`], so a restore continues bit for bit.
 
 use std::path::{Path, PathBuf};
 
@@ -54,7 +35,6 @@ use pathsnap_control::{
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::files::{read_text, Dir};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
-use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
     StepError, Tick, Value, ValueRef, Variability, Variable,
@@ -88,25 +68,18 @@ pub const MAX_MODE: i32 = 4;
 
 /// The controller mode of a `mode` input code (`follow_path` 1-based, used by code 4).
 pub fn mode_from_code(code: i32, follow_path: i32) -> Result<Mode, FmuError> {
-    Ok(match code {
-        0 => Mode::GravityCompensation,
-        1 => Mode::SnapIn,
-        2 => Mode::OrientationSnap,
-        3 => Mode::PathSwitch,
-        4 => Mode::PathFollowing {
-            path: usize::try_from(follow_path - 1).map_err(|_| {
-                FmuError::new(format!(
-                    "input 'follow_path' = {follow_path} (allowed: 1 ..= {MAX_PATHS})"
-                ))
-            })?,
-        },
-        c => {
-            return Err(FmuError::new(format!(
-                "input 'mode' = {c} (allowed: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
-                 Switch, 4 path following)"
-            )))
-        }
-    })
+    use Mode::*;
+    match (code, usize::try_from(follow_path - 1)) {
+        (0..=3, _) => Ok([GravityCompensation, SnapIn, OrientationSnap, PathSwitch][code as usize]),
+        (4, Ok(path)) => Ok(PathFollowing { path }),
+        (4, Err(_)) => Err(FmuError::new(format!(
+            "input 'follow_path' = {follow_path} (allowed: 1 ..= {MAX_PATHS})"
+        ))),
+        _ => Err(FmuError::new(format!(
+            "input 'mode' = {code} (allowed: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
+             Switch, 4 path following)"
+        ))),
+    }
 }
 
 /// The `mode` input code of a controller mode.
@@ -145,17 +118,16 @@ fn table() -> Rows<ControllerFmu> {
     // Fixed parameters.
     b.param(Variable::string("tasks").fixed_parameter("").description(format!(
         "Tasks JSON file of the paths (absolute, or relative to the FMU's resources directory); inline JSON \
-             if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
-             hole1..hole3); at most {MAX_PATHS} paths"
+         if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
+         hole1..hole3); at most {MAX_PATHS} paths"
     )));
+    let preset = "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file \
+        of ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running \
+        is applied with the mode and gains set at the same communication point, as one bumpless change";
     b.param(
         Variable::string("preset")
             .tunable_parameter(DEFAULT_PRESET.name())
-            .description(
-                "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file of \
-             ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running is \
-             applied with the mode and gains set at the same communication point, as one bumpless change",
-            ),
+            .description(preset),
     );
     b.param(
         Variable::string("inertia_set")
@@ -201,19 +173,19 @@ fn table() -> Rows<ControllerFmu> {
     b.array(
         Variable::real("q").input(0.0).unit("rad"),
         N,
-        A::real_set(|m, i| Ok(m.q[i]), |m, i, v| put(&mut m.q[i], v)),
+        A::real_set(|m, i| Ok(m.input.q[i]), |m, i, v| put(&mut m.input.q[i], v)),
         |i, v| v.description(format!("Measured position of joint {}", i + 1)),
     );
     b.array(
         Variable::real("dq").input(0.0).unit("rad/s"),
         N,
-        A::real_set(|m, i| Ok(m.dq[i]), |m, i, v| put(&mut m.dq[i], v)),
+        A::real_set(|m, i| Ok(m.input.qd[i]), |m, i, v| put(&mut m.input.qd[i], v)),
         |i, v| v.description(format!("Measured velocity of joint {}", i + 1)),
     );
     b.array(
         Variable::real("tau_ext").input(0.0).unit("N.m"),
         N,
-        A::real_set(|m, i| Ok(m.tau_ext[i]), |m, i, v| put(&mut m.tau_ext[i], v)),
+        A::real_set(|m, i| Ok(m.input.tau_ext[i]), |m, i, v| put(&mut m.input.tau_ext[i], v)),
         |i, v| {
             v.description(format!(
                 "Measured external torque of joint {} (used with tau_ext_feedback)",
@@ -223,7 +195,7 @@ fn table() -> Rows<ControllerFmu> {
     );
     b.param(Variable::integer("mode").input(0).min(0).max(MAX_MODE).description(
         "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
-                 path follow_path (validated when set, acts from the next tick)",
+         path follow_path (validated when set, acts from the next tick)",
     ));
     b.param(
         Variable::integer("follow_path")
@@ -623,9 +595,8 @@ struct SimPayload {
 #[derive(Debug)]
 pub struct ControllerFmu {
     params: ParamStore,
-    q: [f64; N],
-    dq: [f64; N],
-    tau_ext: [f64; N],
+    /// The inputs `q`, `dq`, `tau_ext`.
+    input: ControllerInput<N>,
     start_time: f64,
     resources: Option<PathBuf>,
     life: Built<Sim>,
@@ -765,54 +736,30 @@ impl ControllerFmu {
     }
 }
 
-fn extra_units() -> [UnitDefinition; 2] {
-    [
-        UnitDefinition::new(
-            "1/(N.s)",
-            BaseUnit {
-                kg: -1,
-                m: -1,
-                s: 1,
-                ..BaseUnit::ONE
-            },
-        ),
-        UnitDefinition::new(
-            "1/(m.s)",
-            BaseUnit {
-                m: -1,
-                s: -1,
-                ..BaseUnit::ONE
-            },
-        ),
-    ]
-}
-
 impl FmuModel for ControllerFmu {
     const MODEL_IDENTIFIER: &'static str = "pathsnap_controller";
 
     pathsnap_fmu::table_accessors!(rows());
 
     fn model_info() -> ModelInfo {
-        let mut info = ModelInfo::new("pathsnap iiwa 14 controller", TICK, rows().table().clone())
+        ModelInfo::new("pathsnap iiwa 14 controller", TICK, rows().table().clone())
             .with_description(
                 "Path-following impedance control with gravity compensation, Path Snap-In, Orientation Snap and \
                  Path Switch for the KUKA LBR iiwa 14 (pathsnap-control): measured joint state in, joint torques \
                  and the controller's internal signals out; 1 ms internal tick",
             )
             .with_fmu_state(true, true)
-            .with_default_experiment(DefaultExperiment::span(0.0, 10.0, TICK));
-        for u in extra_units() {
-            info = info.with_unit(u);
-        }
-        info
+            .with_default_experiment(DefaultExperiment::span(0.0, 10.0, TICK))
     }
 
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
         Ok(ControllerFmu {
             params: rows().defaults(),
-            q: [0.0; N],
-            dq: [0.0; N],
-            tau_ext: [0.0; N],
+            input: ControllerInput {
+                q: SVector::zeros(),
+                qd: SVector::zeros(),
+                tau_ext: SVector::zeros(),
+            },
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
             life: Built::new(),
@@ -871,14 +818,9 @@ impl FmuModel for ControllerFmu {
         self.life.running(Self::MODEL_IDENTIFIER)?;
         self.apply_staged()?;
         let sim = self.life.running(Self::MODEL_IDENTIFIER)?;
-        let input = ControllerInput {
-            q: SVector::from(self.q),
-            qd: SVector::from(self.dq),
-            tau_ext: SVector::from(self.tau_ext),
-        };
         let mode = sim.ctrl.mode();
         // A rejected step leaves the controller as it was (the step is transactional).
-        sim.ctrl.step(&input).map_err(|e| {
+        sim.ctrl.step(&self.input).map_err(|e| {
             FmuError::new(format!(
                 "controller step at t = {} s ({}) failed: {e}",
                 tick.time,
@@ -894,31 +836,26 @@ impl FmuModel for ControllerFmu {
         let mut w = StateWriter::new(out);
         w.u32(STATE_VERSION);
         self.params.write(&mut w);
-        w.f64s(&self.q)
-            .f64s(&self.dq)
-            .f64s(&self.tau_ext)
-            .u8(self.life.phase().code())
-            .f64(self.start_time);
-        match self.life.as_ref() {
-            None => {
-                w.bool(false);
-            }
-            Some(sim) => {
-                let payload = SimPayload {
-                    tasks_json: sim.tasks_json.clone(),
-                    tasks_source: sim.tasks_source.clone(),
-                    identified: sim.identified.clone(),
-                    base: sim.base,
-                    stepped: sim.stepped,
-                    events_logged: sim.events_logged,
-                    controller: sim.ctrl.snapshot(),
-                };
-                let mut blob = Vec::new();
-                ciborium::ser::into_writer(&payload, &mut blob)
-                    .map_err(|e| FmuError::new(format!("FMU state: encoding the controller: {e}")))?;
-                w.bool(true).u64(blob.len() as u64).bytes_raw(&blob);
-            }
-        }
+        let i = &self.input;
+        w.f64s(i.q.as_slice()).f64s(i.qd.as_slice()).f64s(i.tau_ext.as_slice());
+        w.u8(self.life.phase().code()).f64(self.start_time);
+        let Some(sim) = self.life.as_ref() else {
+            w.bool(false);
+            return Ok(());
+        };
+        let payload = SimPayload {
+            tasks_json: sim.tasks_json.clone(),
+            tasks_source: sim.tasks_source.clone(),
+            identified: sim.identified.clone(),
+            base: sim.base,
+            stepped: sim.stepped,
+            events_logged: sim.events_logged,
+            controller: sim.ctrl.snapshot(),
+        };
+        let mut blob = Vec::new();
+        ciborium::ser::into_writer(&payload, &mut blob)
+            .map_err(|e| FmuError::new(format!("FMU state: encoding the controller: {e}")))?;
+        w.bool(true).u64(blob.len() as u64).bytes_raw(&blob);
         Ok(())
     }
 
@@ -929,9 +866,11 @@ impl FmuModel for ControllerFmu {
             1 | 2 => read_params_v2(&mut r, version)?,
             _ => rows().defaults().read(&mut r)?,
         };
-        let q = r.f64_array::<N>("q")?;
-        let dq = r.f64_array::<N>("dq")?;
-        let tau_ext = r.f64_array::<N>("tau_ext")?;
+        let input = ControllerInput {
+            q: SVector::from(r.f64_array::<N>("q")?),
+            qd: SVector::from(r.f64_array::<N>("dq")?),
+            tau_ext: SVector::from(r.f64_array::<N>("tau_ext")?),
+        };
         let phase = Phase::from_code(r.u8()?)?;
         let start_time = r.f64()?;
         let sim = if r.bool()? {
@@ -956,7 +895,7 @@ impl FmuModel for ControllerFmu {
         self.life = Built::restored(phase, sim, || {
             Sim::build(&params, resources).err().map(|e| e.message().to_string())
         });
-        (self.q, self.dq, self.tau_ext, self.start_time) = (q, dq, tau_ext, start_time);
+        (self.input, self.start_time) = (input, start_time);
         (self.applied, self.params, self.pending) = (params.clone(), params, false);
         Ok(())
     }
