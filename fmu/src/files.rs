@@ -11,29 +11,45 @@ use crate::FmuError;
 /// resources directory"); `None` if the FMU has no such directory.
 pub type Dir<'a> = (&'a str, Option<&'a Path>);
 
-/// Where the file `value` is found: an absolute path as it is (`None`: no directory), a
-/// relative one in the first of `dirs` that holds it (with that directory's name). Otherwise
-/// every place looked at ("the working directory /x: no such file").
-pub fn locate<'a>(value: &str, dirs: &[Dir<'a>]) -> Result<(PathBuf, Option<&'a str>), Vec<String>> {
+/// A file [`locate`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found<'a> {
+    /// Its path.
+    pub path: PathBuf,
+    /// The name of the directory it was found in (`None`: an absolute path).
+    pub dir: Option<&'a str>,
+    /// The directories looked at before, that do not hold it ("the working directory /x").
+    pub missed: Vec<String>,
+}
+
+/// Where the file `value` is: an absolute path as it is, a relative one in the first of `dirs`
+/// that holds it. Otherwise every directory looked at ("the working directory /x"; empty if
+/// none of `dirs` is known).
+pub fn locate<'a>(value: &str, dirs: &[Dir<'a>]) -> Result<Found<'a>, Vec<String>> {
     let p = Path::new(value);
+    let mut missed = Vec::new();
     if p.is_absolute() {
-        return Ok((p.to_path_buf(), None));
+        let path = p.to_path_buf();
+        return Ok(Found {
+            path,
+            dir: None,
+            missed,
+        });
     }
-    let mut looked = Vec::new();
     for &(label, dir) in dirs {
         if let Some(dir) = dir {
-            let f = dir.join(p);
-            if f.is_file() {
-                return Ok((f, Some(label)));
+            let path = dir.join(p);
+            if path.is_file() {
+                return Ok(Found {
+                    path,
+                    dir: Some(label),
+                    missed,
+                });
             }
-            looked.push(format!("{label} {}: no such file", dir.display()));
+            missed.push(format!("{label} {}", dir.display()));
         }
     }
-    if looked.is_empty() {
-        let labels: Vec<&str> = dirs.iter().map(|d| d.0).collect();
-        looked.push(format!("no {} to resolve a relative path", labels.join(" and no ")));
-    }
-    Err(looked)
+    Err(missed)
 }
 
 /// The text the String parameter `name` = `value` gives and where it came from: inline JSON
@@ -44,14 +60,18 @@ pub fn read_text(name: &str, value: &str, dirs: &[Dir<'_>]) -> Result<(String, S
     if v.starts_with('{') {
         return Ok((v.to_string(), "inline JSON".to_string()));
     }
-    let (path, _) = locate(v, dirs).map_err(|looked| {
+    let found = locate(v, dirs).map_err(|looked| {
         let labels: Vec<&str> = dirs.iter().map(|d| d.0).collect();
+        let why = match looked.is_empty() {
+            true => format!("none of {} is known", labels.join(", ")),
+            false => format!("no such file in {}", looked.join(", ")),
+        };
         FmuError::new(format!(
-            "parameter '{name}': cannot read \"{v}\" (a relative path is looked up in {}): {}",
-            labels.join(", then in "),
-            looked.join("; ")
+            "parameter '{name}': cannot read \"{v}\" (a relative path is looked up in {}): {why}",
+            labels.join(", then in ")
         ))
     })?;
+    let path = found.path;
     let text = std::fs::read_to_string(&path)
         .map_err(|e| FmuError::new(format!("parameter '{name}': cannot read {}: {e}", path.display())))?;
     Ok((text, path.display().to_string()))
@@ -69,7 +89,9 @@ mod tests {
         std::fs::create_dir_all(&b).expect("dir b");
         std::fs::write(b.join("x.json"), "{}").expect("b/x.json");
         let dirs = [("a", Some(a.as_path())), ("b", Some(b.as_path()))];
-        assert_eq!(locate("x.json", &dirs), Ok((b.join("x.json"), Some("b"))));
+        let found = locate("x.json", &dirs).expect("in b");
+        assert_eq!((found.path, found.dir), (b.join("x.json"), Some("b")));
+        assert_eq!(found.missed, vec![format!("a {}", a.display())]);
         std::fs::write(a.join("x.json"), "[1]").expect("a/x.json");
         assert_eq!(read_text("p", "x.json", &dirs).map(|t| t.0), Ok("[1]".to_string()));
         let missing = read_text("p", "y.json", &dirs).expect_err("y.json is nowhere");
@@ -83,14 +105,24 @@ mod tests {
         ] {
             assert!(missing.message().contains(part), "{part:?} in {}", missing.message());
         }
-        let nowhere = locate("x.json", &[("a", None), ("b", None)]).expect_err("no directory");
-        assert_eq!(nowhere, vec!["no a and no b to resolve a relative path".to_string()]);
+        assert_eq!(
+            locate("x.json", &[("a", None), ("b", None)]),
+            Err(Vec::new()),
+            "no directory"
+        );
+        let nowhere = read_text("p", "x.json", &[("a", None)]).expect_err("no directory");
+        assert!(
+            nowhere.message().ends_with("none of a is known"),
+            "{}",
+            nowhere.message()
+        );
         assert_eq!(
             read_text("p", " {\"k\": 1}", &[]).map(|t| t.1),
             Ok("inline JSON".to_string())
         );
         let abs = b.join("x.json");
-        assert_eq!(locate(abs.to_str().expect("utf-8"), &[]), Ok((abs.clone(), None)));
+        let found = locate(abs.to_str().expect("utf-8"), &dirs).expect("absolute");
+        assert_eq!((found.path, found.dir, found.missed.len()), (abs, None, 0));
         std::fs::remove_dir_all(&root).expect("clean up");
     }
 }

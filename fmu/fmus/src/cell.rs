@@ -1,55 +1,33 @@
 //! `pathsnap_cell`: the whole drilling cell -- plant, controller, synthetic operator and drill
 //! ([`pathsnap_sim::Cell`]) driven by a Rhai scenario ([`pathsnap_scripting::Scenario`]) -- as
 //! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
-//! steps it and exposes its signals.
+//! steps it and exposes its signals (every variable: `docs/fmu-variables.md`, generated from
+//! the table; [`MAX_PATHS`] path slots as in the controller FMU). The parameters `scenario`
+//! (empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set` overrides), `seed` and
+//! `out_dir` (empty: no files) are read at `fmi2ExitInitializationMode`.
 //!
-//! Variables: every one with its causality, unit, start value and meaning in
-//! `docs/fmu-variables.md` (generated from the table; the parameters are rows of a
-//! [`ParamStore`]); docs/interfaces.md (extend, never rename). `N` = [`MAX_PATHS`] = 8 path
-//! slots as in the controller FMU, entries beyond the cell's paths are 0. The parameters
-//! `scenario` (a `.rhai` file; empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set`
-//! overrides), `seed` and `out_dir` (empty: no files) are read at
-//! `fmi2ExitInitializationMode`.
-//!
-//! Timing: one FMU tick (1 ms) is one control step of the cell, so the scenario's `dt` must
-//! be 1 ms (checked). The outputs at a communication point are those after the last cell
-//! step: the plant's state at that time, the controller's signals and the wrenches of the step
-//! that led there. At `t = 0` (after initialization) they are the cell's initial state: the
-//! plant at rest at the scenario's start joints, the initial controller mode, every signal and
-//! wrench 0. The scenario's clock starts at the experiment's start time.
+//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; the outputs are those after
+//! the last step, at `t = 0` the cell's initial state (plant at rest at the start joints,
+//! every signal and wrench 0).
 //!
 //! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
-//! dedicated worker thread that loads the scenario and runs it (everything is built on that
-//! thread) with a step hook that, after every cell step, sends the step's outputs to the FMU
-//! through a bounded channel: the worker computes up to [`RUN_AHEAD`] steps beyond the master's
-//! last communication point
-//! (the cell has no inputs, so nothing the master does can change a step it has not reached
-//! yet; a hand-over per tick would cost more than the step). At each tick the FMU takes the
-//! next step's outputs and also waits for the one after it (one step in hand), so it knows at
-//! the scenario's last step that the script has ended (`scenario_done`, the final
-//! `expectations_failed`). Initialization waits for the first step, so a missing or
-//! malformed scenario, a bad `set` entry or a script error before the first step fail
-//! `fmi2ExitInitializationMode` with `fmi2Error` and a logged reason. Once the script has
-//! ended, `fmi2DoStep` returns `fmi2Discard` ("scenario finished at t = ...", terminated
-//! status true); a script that fails while running (a runtime error, a failing simulation)
-//! makes that step `fmi2Error` with the script's `file:line:column: reason`.
-//! `fmi2Terminate`, `fmi2Reset` and `fmi2FreeInstance` stop the worker (they drop the
-//! channel's receiver; the hook's next send fails, it returns false, which ends the run) and
-//! join it. A panic on the worker is caught there and reported as `fmi2Error`. The run is
-//! deterministic: the FMU's outputs equal the native run of the same scenario, seed and
-//! overrides ([`run_native`]) bit for bit. A script that ends without a single control step
-//! is done at initialization: its outputs are those before initialization (all 0, no
-//! cell was stepped), `scenario_done` true, and the first `fmi2DoStep` is discarded.
+//! worker thread that loads and runs the scenario with a step hook sending each step's
+//! outputs through a bounded channel: the worker runs up to [`RUN_AHEAD`] steps ahead (the
+//! cell has no inputs, so the master cannot change a step it has not reached). The FMU keeps
+//! one step in hand, so at the last step it knows the script has ended (`scenario_done`, the
+//! final `expectations_failed`). Initialization waits for the first step: a missing scenario,
+//! a bad `set` entry or an early script error fail it with `fmi2Error` and a logged reason.
+//! After the end `fmi2DoStep` is `fmi2Discard`; a script failing while running makes that step
+//! `fmi2Error` with `file:line:column: reason`. `fmi2Terminate`, `fmi2Reset` and
+//! `fmi2FreeInstance` stop and join the worker; a panic there is caught and is `fmi2Error`.
+//! The outputs equal the native run of the same scenario, seed and overrides ([`run_native`])
+//! bit for bit. A script that ends without a step is done at initialization (outputs all 0,
+//! `scenario_done` true, the first `fmi2DoStep` discarded).
 //!
-//! Logging: the cell's events (snaps, switches, drilling, script notes) are logged in the
-//! category `logScenario` (info), failed expectations and cell warnings as `fmi2Warning`, the
-//! end of the scenario with its outcome. No FMU state (`canGetAndSetFMUstate="false"`: the
-//! layer answers those calls with `fmi2Error`).
-//!
-//! The archive's resources hold the repository's scenarios ([`BUNDLED_FILES`], compiled in
-//! with `include_str!` from `scenarios/`, so the bundle cannot drift from the committed files;
-//! a test checks that no file is left out) and the parameter-sweep scenario
-//! [`SWEEP_SCENARIO`] (`scenarios/sweep/snap_in_release.rhai`).
+//! Logging: the cell's events in `logScenario` (info), failed expectations and warnings as
+//! `fmi2Warning`, the end with its outcome. No FMU state. The resources hold the repository's
+//! scenarios ([`BUNDLED_FILES`], compiled in from `scenarios/`, a test checks none is left
+//! out) and [`SWEEP_SCENARIO`].
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -59,6 +37,7 @@ use std::thread::JoinHandle;
 use nalgebra::SVector;
 use pathsnap_fmu::adapter::{Access, Get, Rows};
 use pathsnap_fmu::ffi::fmi2Status;
+use pathsnap_fmu::files::{locate, Found};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::{
     Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef,
@@ -231,7 +210,7 @@ impl LogLine {
 }
 
 /// Every output of the cell FMU at one communication point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CellOutputs {
     /// Cell time \[s\] (0 at the start of the scenario).
     pub t: f64,
@@ -283,26 +262,8 @@ impl CellOutputs {
     /// Before initialization: every output 0 (`tcp_quat` = (1, 0, 0, 0)).
     pub fn initial() -> Self {
         Self {
-            t: 0.0,
-            tcp_pos: [0.0; 3],
             tcp_quat: [1.0, 0.0, 0.0, 0.0],
-            q: [0.0; 7],
-            mode: 0,
-            active_path: 0,
-            n_paths: 0,
-            mu: [0.0; MAX_PATHS],
-            belief: [0.0; MAX_PATHS],
-            distance: [0.0; MAX_PATHS],
-            attraction: [0.0; MAX_PATHS],
-            in_transition: false,
-            f_operator: [0.0; 6],
-            f_drill: [0.0; 6],
-            f_est: [0.0; 6],
-            holes_drilled: 0,
-            switch_count: 0,
-            snap_count: 0,
-            expectations_failed: 0,
-            scenario_done: false,
+            ..Self::default()
         }
     }
 
@@ -566,34 +527,22 @@ fn table() -> Rows<CellFmu> {
     // No output depends on an input (the cell has none). The initial outputs (after
     // fmi2ExitInitializationMode: the scenario's first step) depend on the scenario and how it
     // is run; `out_dir` only says where files go.
-    let initial = || INITIAL_DEPENDENCIES.map(str::to_string);
-    let out = |name: &str| {
-        Variable::real(name)
-            .output()
+    let out = |v: Variable| {
+        v.output()
             .depends_on_none()
-            .initial_depends_on(initial())
+            .initial_depends_on(INITIAL_DEPENDENCIES.map(str::to_string))
     };
-    let int_out = |name: &str| {
-        Variable::integer(name)
-            .output()
-            .depends_on_none()
-            .initial_depends_on(initial())
-    };
-    let bool_out = |name: &str| {
-        Variable::boolean(name)
-            .output()
-            .discrete()
-            .depends_on_none()
-            .initial_depends_on(initial())
-    };
+    let int_out = |name: &str| out(Variable::integer(name));
+    let bool_out = |name: &str| out(Variable::boolean(name).discrete());
+    let real = |name: &str| out(Variable::real(name));
     b.array(
-        out("tcp_pos").unit("m"),
+        real("tcp_pos").unit("m"),
         3,
         A::real(|m, i| Ok(m.outputs.tcp_pos[i])),
         |i, v| v.description(format!("Plant TCP position {} in the base frame", XYZ[i])),
     );
     b.array(
-        out("tcp_quat").unit("1"),
+        real("tcp_quat").unit("1"),
         4,
         A::real(|m, i| Ok(m.outputs.tcp_quat[i])),
         |i, v| {
@@ -603,7 +552,7 @@ fn table() -> Rows<CellFmu> {
             ))
         },
     );
-    b.array(out("q").unit("rad"), 7, A::real(|m, i| Ok(m.outputs.q[i])), |i, v| {
+    b.array(real("q").unit("rad"), 7, A::real(|m, i| Ok(m.outputs.q[i])), |i, v| {
         v.description(format!("Plant position of joint {}", i + 1))
     });
     b.add(
@@ -626,9 +575,9 @@ fn table() -> Rows<CellFmu> {
     );
     let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
         (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
-    path_weights(&mut b, out, mu, belief);
+    path_weights(&mut b, real, mu, belief);
     b.array(
-        out("distance").unit("m"),
+        real("distance").unit("m"),
         MAX_PATHS,
         A::real(|m, i| Ok(m.outputs.distance[i])),
         |i, v| {
@@ -639,7 +588,7 @@ fn table() -> Rows<CellFmu> {
         },
     );
     b.array(
-        out("attraction").unit("N"),
+        real("attraction").unit("N"),
         MAX_PATHS,
         A::real(|m, i| Ok(m.outputs.attraction[i])),
         |i, v| {
@@ -655,7 +604,7 @@ fn table() -> Rows<CellFmu> {
         A::boolean(|m, _| Ok(m.outputs.in_transition)),
     );
     b.array(
-        out("f_operator"),
+        real("f_operator"),
         6,
         A::real(|m, i| Ok(m.outputs.f_operator[i])),
         |i, v| {
@@ -666,11 +615,11 @@ fn table() -> Rows<CellFmu> {
             v.unit(unit).description(what)
         },
     );
-    b.array(out("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
+    b.array(real("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
         v.unit(unit).description(what)
     });
-    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
+    b.array(real("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
         v.unit(unit).description(what)
     });
@@ -935,49 +884,40 @@ impl std::fmt::Debug for CellFmu {
 ///
 /// The error names every place looked at.
 fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), CellError> {
-    let p = Path::new(rel);
-    if p.is_absolute() {
-        return Ok((Source::File(p.to_path_buf()), format!("absolute path {}", p.display())));
-    }
-    let mut looked = Vec::new();
-    if let Some(cwd) = cwd {
-        let f = cwd.join(p);
-        if f.is_file() {
-            return Ok((
-                Source::File(f.clone()),
-                format!("found in the working directory: {}", f.display()),
-            ));
+    let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
+    match locate(rel, &dirs) {
+        Ok(Found { path, dir: None, .. }) => {
+            let how = format!("absolute path {}", path.display());
+            Ok((Source::File(path), how))
         }
-        looked.push(format!("the working directory {}", cwd.display()));
-    }
-    if let Some(dir) = resources {
-        let f = dir.join(p);
-        if f.is_file() {
-            let mut how = format!("found in the FMU's resources: {}", f.display());
-            if !looked.is_empty() {
-                how.push_str(&format!(" (not in {})", looked.join(", ")));
+        Ok(Found {
+            path,
+            dir: Some(dir),
+            missed,
+        }) => {
+            let mut how = format!("found in {dir}: {}", path.display());
+            if !missed.is_empty() {
+                how.push_str(&format!(" (not in {})", missed.join(", ")));
             }
-            return Ok((Source::File(f), how));
+            Ok((Source::File(path), how))
         }
-        looked.push(format!("the FMU's resources {}", dir.display()));
-    }
-    if let Some(text) = bundled(rel) {
-        return Ok((
-            Source::Embedded(PathBuf::from(rel), text),
-            format!(
-                "running the copy compiled into the FMU (fmuResourceLocation not given; not in {})",
-                if looked.is_empty() {
+        Err(looked) => match bundled(rel) {
+            Some(text) => {
+                let not_in = if looked.is_empty() {
                     "the working directory".to_string()
                 } else {
                     looked.join(", ")
-                }
-            ),
-        ));
+                };
+                let how =
+                    format!("running the copy compiled into the FMU (fmuResourceLocation not given; not in {not_in})");
+                Ok((Source::Embedded(PathBuf::from(rel), text), how))
+            }
+            None if looked.is_empty() => Err(CellError::NotFound {
+                looked: vec!["no working directory and no resources directory".to_string()],
+            }),
+            None => Err(CellError::NotFound { looked }),
+        },
     }
-    if looked.is_empty() {
-        looked.push("no working directory and no resources directory".to_string());
-    }
-    Err(CellError::NotFound { looked })
 }
 
 impl Parametrized for CellFmu {
