@@ -133,6 +133,7 @@ mod state;
 pub mod units;
 pub mod uri;
 pub mod variables;
+pub mod worker;
 pub mod xml;
 
 pub use clock::{tol as time_tolerance, TIME_RTOL};

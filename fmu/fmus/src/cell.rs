@@ -29,10 +29,8 @@
 //! scenarios ([`BUNDLED_FILES`], compiled in from `scenarios/`, a test checks none is left
 //! out) and [`SWEEP_SCENARIO`].
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver, SyncSender};
-use std::thread::JoinHandle;
+use std::sync::mpsc::SyncSender;
 
 use nalgebra::SVector;
 use pathsnap_fmu::adapter::{Access, Get, Rows};
@@ -506,12 +504,12 @@ fn table() -> Rows<CellFmu> {
     b.time("Simulation time (the scenario's clock starts at the start time)");
     b.param(Variable::string("scenario").fixed_parameter("").description(format!(
         "Scenario .rhai file: absolute, or relative to the FMU's resources directory (which holds the \
-             repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
+         repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
         SWEEP_SCENARIO.0
     )));
     b.param(Variable::string("set").fixed_parameter("").description(
         "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
-             switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
+         switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
     ));
     b.param(
         Variable::integer("seed")
@@ -521,7 +519,7 @@ fn table() -> Rows<CellFmu> {
     );
     b.param(Variable::string("out_dir").fixed_parameter("").description(
         "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
-             run.mcap, summary.json and the files the script writes",
+         run.mcap, summary.json and the files the script writes",
     ));
 
     // No output depends on an input (the cell has none). The initial outputs (after
@@ -594,7 +592,7 @@ fn table() -> Rows<CellFmu> {
         |i, v| {
             v.description(format!(
                 "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path modes; \
-             0 otherwise)",
+                 0 otherwise)",
                 i + 1
             ))
         },
@@ -789,58 +787,20 @@ fn run_scenario(job: Job, tx: SyncSender<FromWorker>) -> FromWorker {
     }
 }
 
-/// The worker thread and its channel.
-struct Worker {
-    /// `None` once stopped.
-    rx: Option<Receiver<FromWorker>>,
-    handle: Option<JoinHandle<()>>,
+/// The worker thread of a run.
+type Worker = pathsnap_fmu::worker::Worker<FromWorker>;
+
+/// Starts the worker of `job` running `body` (the scenario run, or a test's stand-in).
+fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
+    let panicked = |m: String| FromWorker::Failed(format!("the scenario worker thread panicked: {m}"));
+    Worker::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, move |tx| body(job, tx), panicked)
 }
 
-impl Worker {
-    fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
-        let (tx, rx) = mpsc::sync_channel::<FromWorker>(RUN_AHEAD - 2);
-        let handle = std::thread::Builder::new()
-            .name(WORKER_THREAD_NAME.to_string())
-            .spawn(move || {
-                let tx_body = tx.clone();
-                let last = match catch_unwind(AssertUnwindSafe(move || body(job, tx_body))) {
-                    Ok(m) => m,
-                    Err(p) => FromWorker::Failed(format!(
-                        "the scenario worker thread panicked: {}",
-                        pathsnap_fmu::adapter::panic_message(p.as_ref())
-                    )),
-                };
-                let _ = tx.send(last);
-            })
-            .map_err(|e| FmuError::new(format!("cannot start the scenario worker thread: {e}")))?;
-        Ok(Worker {
-            rx: Some(rx),
-            handle: Some(handle),
-        })
-    }
-
-    /// The next message (a vanished worker is a failure).
-    fn recv(&self) -> FromWorker {
-        self.rx.as_ref().and_then(|rx| rx.recv().ok()).unwrap_or_else(|| {
-            FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string())
-        })
-    }
-
-    /// Stops the run (the hook's next send fails, so it returns false and the run ends) and
-    /// joins the thread.
-    fn stop(&mut self) {
-        self.rx = None;
-        if let Some(h) = self.handle.take() {
-            // Panics were caught on the thread; a join error cannot carry anything new.
-            let _ = h.join();
-        }
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        self.stop();
-    }
+/// The worker's next message (a vanished worker is a failure).
+fn recv(worker: &Worker) -> FromWorker {
+    worker
+        .recv()
+        .unwrap_or_else(|| FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string()))
 }
 
 // ------------------------------------------------------------------------------------- FMU
@@ -1069,14 +1029,14 @@ impl FmuModel for CellFmu {
             )
         );
         let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
-        let worker = Worker::spawn(job, body)?;
+        let worker = spawn(job, body)?;
         // The first step (the worker runs the script up to its first control step).
-        let first = worker.recv();
+        let first = recv(&worker);
         let mut run = Run { worker, pending: None };
         match first {
             FromWorker::Start(o) => {
                 self.outputs = *o;
-                let step = run.worker.recv();
+                let step = recv(&run.worker);
                 if let FromWorker::Step(..) = step {
                     run.pending = Some(step);
                 } else if let Some(e) = Self::failure(step) {
@@ -1118,11 +1078,11 @@ impl FmuModel for CellFmu {
         };
         let msg = match run.pending.take() {
             Some(m) => m,
-            None => run.worker.recv(),
+            None => recv(&run.worker),
         };
         match msg {
             FromWorker::Step(o, events) => {
-                let next = run.worker.recv();
+                let next = recv(&run.worker);
                 self.outputs = *o;
                 self.log_events(&events);
                 let pending = self.look_ahead(next)?;
