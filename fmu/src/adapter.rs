@@ -156,6 +156,14 @@ impl<M> Rows<M> {
         self.access.extend((0..n).map(|i| (access, i)));
     }
 
+    /// [`Rows::array`] with element `i` described by `description` with its first `{}`
+    /// replaced by the 1-based index `i + 1` ("Measured position of joint {}").
+    pub fn numbered(&mut self, template: Variable, n: usize, access: Access<M>, description: &str) {
+        self.array(template, n, access, |i, v| {
+            v.description(description.replacen("{}", &(i + 1).to_string(), 1))
+        });
+    }
+
     /// The variable table (for [`ModelInfo`](crate::ModelInfo)).
     pub fn table(&self) -> &VariableTable {
         &self.table

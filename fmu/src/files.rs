@@ -63,7 +63,7 @@ pub fn read_text(name: &str, value: &str, dirs: &[Dir<'_>]) -> Result<(String, S
     let found = locate(v, dirs).map_err(|looked| {
         let labels: Vec<&str> = dirs.iter().map(|d| d.0).collect();
         let why = match looked.is_empty() {
-            true => format!("none of {} is known", labels.join(", ")),
+            true => format!("{} unknown, so give an absolute path", labels.join(" and ")),
             false => format!("no such file in {}", looked.join(", ")),
         };
         FmuError::new(format!(
@@ -112,7 +112,7 @@ mod tests {
         );
         let nowhere = read_text("p", "x.json", &[("a", None)]).expect_err("no directory");
         assert!(
-            nowhere.message().ends_with("none of a is known"),
+            nowhere.message().ends_with("a unknown, so give an absolute path"),
             "{}",
             nowhere.message()
         );

@@ -550,9 +550,12 @@ fn table() -> Rows<CellFmu> {
             ))
         },
     );
-    b.array(real("q").unit("rad"), 7, A::real(|m, i| Ok(m.outputs.q[i])), |i, v| {
-        v.description(format!("Plant position of joint {}", i + 1))
-    });
+    b.numbered(
+        real("q").unit("rad"),
+        7,
+        A::real(|m, i| Ok(m.outputs.q[i])),
+        "Plant position of joint {}",
+    );
     b.add(
         int_out("mode").description(
             "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
@@ -574,29 +577,13 @@ fn table() -> Rows<CellFmu> {
     let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
         (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
     path_weights(&mut b, real, mu, belief);
-    b.array(
-        real("distance").unit("m"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs.distance[i])),
-        |i, v| {
-            v.description(format!(
-                "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)",
-                i + 1
-            ))
-        },
-    );
-    b.array(
-        real("attraction").unit("N"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs.attraction[i])),
-        |i, v| {
-            v.description(format!(
-                "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path modes; \
-                 0 otherwise)",
-                i + 1
-            ))
-        },
-    );
+    let distance = A::real(|m, i| Ok(m.outputs.distance[i]));
+    let about = "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)";
+    b.numbered(real("distance").unit("m"), MAX_PATHS, distance, about);
+    let attraction = A::real(|m, i| Ok(m.outputs.attraction[i]));
+    let about = "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
+        modes; 0 otherwise)";
+    b.numbered(real("attraction").unit("N"), MAX_PATHS, attraction, about);
     b.add(
         bool_out("in_transition").description("Path Switch: a transition between paths runs"),
         A::boolean(|m, _| Ok(m.outputs.in_transition)),

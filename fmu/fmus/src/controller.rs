@@ -170,28 +170,17 @@ fn table() -> Rows<ControllerFmu> {
     }
 
     // Inputs.
-    b.array(
-        Variable::real("q").input(0.0).unit("rad"),
+    let input = |name: &str, unit: &str| Variable::real(name).input(0.0).unit(unit);
+    let q = A::real_set(|m, i| Ok(m.input.q[i]), |m, i, v| put(&mut m.input.q[i], v));
+    b.numbered(input("q", "rad"), N, q, "Measured position of joint {}");
+    let dq = A::real_set(|m, i| Ok(m.input.qd[i]), |m, i, v| put(&mut m.input.qd[i], v));
+    b.numbered(input("dq", "rad/s"), N, dq, "Measured velocity of joint {}");
+    let tau_ext = A::real_set(|m, i| Ok(m.input.tau_ext[i]), |m, i, v| put(&mut m.input.tau_ext[i], v));
+    b.numbered(
+        input("tau_ext", "N.m"),
         N,
-        A::real_set(|m, i| Ok(m.input.q[i]), |m, i, v| put(&mut m.input.q[i], v)),
-        |i, v| v.description(format!("Measured position of joint {}", i + 1)),
-    );
-    b.array(
-        Variable::real("dq").input(0.0).unit("rad/s"),
-        N,
-        A::real_set(|m, i| Ok(m.input.qd[i]), |m, i, v| put(&mut m.input.qd[i], v)),
-        |i, v| v.description(format!("Measured velocity of joint {}", i + 1)),
-    );
-    b.array(
-        Variable::real("tau_ext").input(0.0).unit("N.m"),
-        N,
-        A::real_set(|m, i| Ok(m.input.tau_ext[i]), |m, i, v| put(&mut m.input.tau_ext[i], v)),
-        |i, v| {
-            v.description(format!(
-                "Measured external torque of joint {} (used with tau_ext_feedback)",
-                i + 1
-            ))
-        },
+        tau_ext,
+        "Measured external torque of joint {} (used with tau_ext_feedback)",
     );
     b.param(Variable::integer("mode").input(0).min(0).max(MAX_MODE).description(
         "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
@@ -209,10 +198,12 @@ fn table() -> Rows<ControllerFmu> {
     let out = |v: Variable| v.output().depends_on_none().initial_depends_on(Vec::<String>::new());
     let real = |name: &str, unit: &str| out(Variable::real(name)).unit(unit);
     let flag = |name: &str| out(Variable::boolean(name).discrete());
-    let desc = |i: usize, v: Variable, what: String| v.description(format!("{what} {}", i + 1));
-    b.array(real("tau", "N.m"), N, A::real(|m, i| Ok(tau(m.last()?, i))), |i, v| {
-        desc(i, v, "Commanded torque of joint".into())
-    });
+    b.numbered(
+        real("tau", "N.m"),
+        N,
+        A::real(|m, i| Ok(tau(m.last()?, i))),
+        "Commanded torque of joint {}",
+    );
     b.add(
         out(Variable::integer("active_path")).description(
             "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \

@@ -25,16 +25,9 @@ pub(crate) const WRENCH: [(&str, &str); 2] = [("N", "force"), ("N.m", "torque")]
 /// The per-path rows `mu[1..N]` and `belief[1..N]` (`N` = [`MAX_PATHS`]) of the controller and
 /// the cell FMU: `out` makes an output variable of a name, `mu` and `belief` read path `i`.
 pub(crate) fn path_weights<M>(b: &mut Rows<M>, out: impl Fn(&str) -> Variable, mu: Get<M, f64>, belief: Get<M, f64>) {
-    b.array(out("mu").unit("1"), MAX_PATHS, Access::real(mu), |i, v| {
-        v.description(format!(
-            "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)",
-            i + 1
-        ))
-    });
-    b.array(out("belief").unit("1"), MAX_PATHS, Access::real(belief), |i, v| {
-        v.description(format!(
-            "Path Switch belief of path {} (0 in other modes and if unused)",
-            i + 1
-        ))
-    });
+    let mu_about =
+        "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)";
+    b.numbered(out("mu").unit("1"), MAX_PATHS, Access::real(mu), mu_about);
+    let belief_about = "Path Switch belief of path {} (0 in other modes and if unused)";
+    b.numbered(out("belief").unit("1"), MAX_PATHS, Access::real(belief), belief_about);
 }
