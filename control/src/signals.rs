@@ -256,3 +256,44 @@ crate::clone_reusing!(Signals {
     handover_weight,
     tau_limit,
 });
+
+#[cfg(test)]
+mod tests {
+    use super::SwitchEvent;
+
+    #[test]
+    fn an_event_names_its_paths_one_based_with_their_names() {
+        let name = |i: usize| ["hole1", "hole2", "hole3"][i].to_string();
+        let cases = [
+            (
+                SwitchEvent::Started {
+                    t0: 1.5,
+                    t1: 2.25,
+                    from: 1,
+                    to: 2,
+                },
+                "Path Switch transition 2 -> 3 (hole2 -> hole3) from 1.5 s to 2.25 s",
+            ),
+            (
+                SwitchEvent::Completed { t: 2.25, path: 2 },
+                "Path Switch on path 3 (hole3)",
+            ),
+            (
+                SwitchEvent::Entering {
+                    t0: 0.5,
+                    t1: 1.0,
+                    to: 0,
+                },
+                "transition onto path 1 (hole1) after a mode change, from 0.5 s to 1 s",
+            ),
+            (SwitchEvent::Entered { t: 1.0, path: 0 }, "on path 1 (hole1)"),
+            (
+                SwitchEvent::Refused { t: 3.0, to: 1 },
+                "Path Switch to path 2 (hole2) refused: target pose unreachable",
+            ),
+        ];
+        for (event, words) in cases {
+            assert_eq!(event.describe(name), words);
+        }
+    }
+}
