@@ -93,16 +93,6 @@ pub fn mode_code(mode: Mode) -> i32 {
     }
 }
 
-/// The preset the thesis used for a mode (Table A.3 for Orientation Snap, A.5 for Path
-/// Switch, A.4 otherwise): what the examples pick for "auto".
-pub fn thesis_preset(code: i32) -> Preset {
-    match code {
-        2 => Preset::TeachIn,
-        3 => Preset::PathSwitch,
-        _ => Preset::SnapIn,
-    }
-}
-
 type A = Access<ControllerFmu>;
 
 /// The variable table with every row's getter and setter, built once.

@@ -11,11 +11,11 @@
 //! each row's time on).
 
 use nalgebra::{SVector, Vector6};
-use pathsnap_control::{Controller, ControllerInput, Mode};
+use pathsnap_control::{Controller, ControllerInput, Mode, Preset};
 use pathsnap_models::{iiwa14, spatial::quat_wxyz, InertiaSet, ToolKind};
 use pathsnap_plant::{Plant, PlantConfig, PlantInput, PlantState};
 
-use crate::controller::{default_controller, mode_from_code, thesis_preset, Last, TICK};
+use crate::controller::{default_controller, mode_from_code, Last, TICK};
 
 /// Tolerance of the schedule's time look-up: a row applies from `t_row - SCHEDULE_TOL` on.
 pub const SCHEDULE_TOL: f64 = 1e-9;
@@ -251,6 +251,16 @@ impl NativeCosim {
     pub fn tcp(&self) -> ([f64; 3], [f64; 4]) {
         let o = self.plant.output();
         (o.tcp_pos.into(), quat_wxyz(&o.tcp_rot))
+    }
+}
+
+/// The preset the thesis used for a mode (Table A.3 for Orientation Snap, A.5 for Path
+/// Switch, A.4 otherwise): what the examples pick for "auto".
+pub fn thesis_preset(code: i32) -> Preset {
+    match code {
+        2 => Preset::TeachIn,
+        3 => Preset::PathSwitch,
+        _ => Preset::SnapIn,
     }
 }
 
