@@ -8,7 +8,8 @@
 //!
 //! One tick (1 ms, the scenario's `dt`, checked) is one cell step; the outputs are those after
 //! the last step, at `t = 0` the cell's initial state (plant at rest at the start joints,
-//! every signal and wrench 0).
+//! every signal and wrench 0, the initial controller mode). The scenario's clock starts at the
+//! experiment's start time.
 //!
 //! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
 //! worker thread that loads and runs the scenario with a step hook sending each step's
