@@ -119,6 +119,7 @@ mod clock;
 mod error;
 pub mod export;
 pub mod ffi;
+pub mod files;
 mod info;
 mod instance;
 pub mod logger;
@@ -132,6 +133,7 @@ mod state;
 pub mod units;
 pub mod uri;
 pub mod variables;
+pub mod worker;
 pub mod xml;
 
 pub use clock::{tol as time_tolerance, TIME_RTOL};

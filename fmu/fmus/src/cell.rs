@@ -1,64 +1,42 @@
 //! `pathsnap_cell`: the whole drilling cell -- plant, controller, synthetic operator and drill
 //! ([`pathsnap_sim::Cell`]) driven by a Rhai scenario ([`pathsnap_scripting::Scenario`]) -- as
 //! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
-//! steps it and exposes its signals.
+//! steps it and exposes its signals (every variable: `docs/fmu-variables.md`, generated from
+//! the table; [`MAX_PATHS`] path slots as in the controller FMU). The parameters `scenario`
+//! (empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set` overrides), `seed` and
+//! `out_dir` (empty: no files) are read at `fmi2ExitInitializationMode`.
 //!
-//! Variables: every one with its causality, unit, start value and meaning in
-//! `docs/fmu-variables.md` (generated from the table; the parameters are rows of a
-//! [`ParamStore`]); docs/interfaces.md (extend, never rename). `N` = [`MAX_PATHS`] = 8 path
-//! slots as in the controller FMU, entries beyond the cell's paths are 0. The parameters
-//! `scenario` (a `.rhai` file; empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set`
-//! overrides), `seed` and `out_dir` (empty: no files) are read at
-//! `fmi2ExitInitializationMode`.
-//!
-//! Timing: one FMU tick (1 ms) is one control step of the cell, so the scenario's `dt` must
-//! be 1 ms (checked). The outputs at a communication point are those after the last cell
-//! step: the plant's state at that time, the controller's signals and the wrenches of the step
-//! that led there. At `t = 0` (after initialization) they are the cell's initial state: the
-//! plant at rest at the scenario's start joints, the initial controller mode, every signal and
-//! wrench 0. The scenario's clock starts at the experiment's start time.
+//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; the outputs are those after
+//! the last step, at `t = 0` the cell's initial state (plant at rest at the start joints,
+//! every signal and wrench 0, the initial controller mode). The scenario's clock starts at the
+//! experiment's start time.
 //!
 //! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
-//! dedicated worker thread that loads the scenario and runs it (everything is built on that
-//! thread) with a step hook that, after every cell step, sends the step's outputs to the FMU
-//! through a bounded channel: the worker computes up to [`RUN_AHEAD`] steps beyond the master's
-//! last communication point
-//! (the cell has no inputs, so nothing the master does can change a step it has not reached
-//! yet; a hand-over per tick would cost more than the step). At each tick the FMU takes the
-//! next step's outputs and also waits for the one after it (one step in hand), so it knows at
-//! the scenario's last step that the script has ended (`scenario_done`, the final
-//! `expectations_failed`). Initialization waits for the first step, so a missing or
-//! malformed scenario, a bad `set` entry or a script error before the first step fail
-//! `fmi2ExitInitializationMode` with `fmi2Error` and a logged reason. Once the script has
-//! ended, `fmi2DoStep` returns `fmi2Discard` ("scenario finished at t = ...", terminated
-//! status true); a script that fails while running (a runtime error, a failing simulation)
-//! makes that step `fmi2Error` with the script's `file:line:column: reason`.
-//! `fmi2Terminate`, `fmi2Reset` and `fmi2FreeInstance` stop the worker (they drop the
-//! channel's receiver; the hook's next send fails, it returns false, which ends the run) and
-//! join it. A panic on the worker is caught there and reported as `fmi2Error`. The run is
-//! deterministic: the FMU's outputs equal the native run of the same scenario, seed and
-//! overrides ([`run_native`]) bit for bit. A script that ends without a single control step
-//! is done at initialization: its outputs are those before initialization (all 0, no
-//! cell was stepped), `scenario_done` true, and the first `fmi2DoStep` is discarded.
+//! worker thread that loads and runs the scenario with a step hook sending each step's
+//! outputs through a bounded channel: the worker runs up to [`RUN_AHEAD`] steps ahead (the
+//! cell has no inputs, so the master cannot change a step it has not reached). The FMU keeps
+//! one step in hand, so at the last step it knows the script has ended (`scenario_done`, the
+//! final `expectations_failed`). Initialization waits for the first step: a missing scenario,
+//! a bad `set` entry or an early script error fail it with `fmi2Error` and a logged reason.
+//! After the end `fmi2DoStep` is `fmi2Discard`; a script failing while running makes that step
+//! `fmi2Error` with `file:line:column: reason`. `fmi2Terminate`, `fmi2Reset` and
+//! `fmi2FreeInstance` stop and join the worker; a panic there is caught and is `fmi2Error`.
+//! The outputs equal the native run of the same scenario, seed and overrides ([`run_native`])
+//! bit for bit. A script that ends without a step is done at initialization (outputs all 0,
+//! `scenario_done` true, the first `fmi2DoStep` discarded).
 //!
-//! Logging: the cell's events (snaps, switches, drilling, script notes) are logged in the
-//! category `logScenario` (info), failed expectations and cell warnings as `fmi2Warning`, the
-//! end of the scenario with its outcome. No FMU state (`canGetAndSetFMUstate="false"`: the
-//! layer answers those calls with `fmi2Error`).
-//!
-//! The archive's resources hold the repository's scenarios ([`BUNDLED_FILES`], compiled in
-//! with `include_str!` from `scenarios/`, so the bundle cannot drift from the committed files;
-//! a test checks that no file is left out) and the parameter-sweep scenario
-//! [`SWEEP_SCENARIO`] (`scenarios/sweep/snap_in_release.rhai`).
+//! Logging: the cell's events in `logScenario` (info), failed expectations and warnings as
+//! `fmi2Warning`, the end with its outcome. No FMU state. The resources hold the repository's
+//! scenarios ([`BUNDLED_FILES`], compiled in from `scenarios/`, a test checks none is left
+//! out) and [`SWEEP_SCENARIO`].
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver, SyncSender};
-use std::thread::JoinHandle;
+use std::sync::mpsc::SyncSender;
 
 use nalgebra::SVector;
 use pathsnap_fmu::adapter::{Access, Get, Rows};
 use pathsnap_fmu::ffi::fmi2Status;
+use pathsnap_fmu::files::{locate, Found};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::{
     Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef,
@@ -69,7 +47,7 @@ use pathsnap_plant::{Plant, PlantState};
 use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Scenario, StepHook};
 use pathsnap_sim::{Cell, EventLevel};
 
-use crate::controller::{mode_code, ControllerOutputs, MAX_PATHS, TICK};
+use crate::controller::{self, mode_code, MAX_PATHS, TICK};
 use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
@@ -231,7 +209,7 @@ impl LogLine {
 }
 
 /// Every output of the cell FMU at one communication point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CellOutputs {
     /// Cell time \[s\] (0 at the start of the scenario).
     pub t: f64,
@@ -283,26 +261,8 @@ impl CellOutputs {
     /// Before initialization: every output 0 (`tcp_quat` = (1, 0, 0, 0)).
     pub fn initial() -> Self {
         Self {
-            t: 0.0,
-            tcp_pos: [0.0; 3],
             tcp_quat: [1.0, 0.0, 0.0, 0.0],
-            q: [0.0; 7],
-            mode: 0,
-            active_path: 0,
-            n_paths: 0,
-            mu: [0.0; MAX_PATHS],
-            belief: [0.0; MAX_PATHS],
-            distance: [0.0; MAX_PATHS],
-            attraction: [0.0; MAX_PATHS],
-            in_transition: false,
-            f_operator: [0.0; 6],
-            f_drill: [0.0; 6],
-            f_est: [0.0; 6],
-            holes_drilled: 0,
-            switch_count: 0,
-            snap_count: 0,
-            expectations_failed: 0,
-            scenario_done: false,
+            ..Self::default()
         }
     }
 
@@ -336,7 +296,7 @@ impl CellOutputs {
     pub fn of(cell: &Cell) -> Self {
         let ctrl = cell.controller();
         let mode = ctrl.mode();
-        let c = ControllerOutputs::of(ctrl, Some(mode));
+        let c = Some((ctrl, mode));
         let o = cell.plant().output();
         let s = ctrl.signals();
         let n = s.paths.len().min(MAX_PATHS);
@@ -354,16 +314,16 @@ impl CellOutputs {
             tcp_quat: quat_wxyz(&o.tcp_rot),
             q: std::array::from_fn(|i| o.q[i]),
             mode: mode_code(mode),
-            active_path: c.active_path,
+            active_path: controller::active_path(c),
             n_paths: count(cell.paths().len()),
-            mu: c.mu,
-            belief: c.belief,
+            mu: std::array::from_fn(|i| controller::mu(c, i)),
+            belief: std::array::from_fn(|i| controller::belief(c, i)),
             distance,
             attraction,
-            in_transition: c.in_transition,
+            in_transition: controller::in_transition(c),
             f_operator: std::array::from_fn(|i| w_op[i]),
             f_drill: std::array::from_fn(|i| w_drill[i]),
-            f_est: c.f_est,
+            f_est: s.f_est,
             holes_drilled: i32::try_from(cell.holes_drilled()).unwrap_or(i32::MAX),
             switch_count: count(cell.switches().iter().filter(|s| s.completed).count()),
             snap_count: count(cell.snaps().iter().filter(|s| s.event == "in").count()),
@@ -545,12 +505,12 @@ fn table() -> Rows<CellFmu> {
     b.time("Simulation time (the scenario's clock starts at the start time)");
     b.param(Variable::string("scenario").fixed_parameter("").description(format!(
         "Scenario .rhai file: absolute, or relative to the FMU's resources directory (which holds the \
-             repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
+         repository's scenarios/, e.g. scenarios/regression/switch.rhai, and {}); empty = {DEFAULT_SCENARIO}",
         SWEEP_SCENARIO.0
     )));
     b.param(Variable::string("set").fixed_parameter("").description(
         "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
-             switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
+         switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
     ));
     b.param(
         Variable::integer("seed")
@@ -560,40 +520,28 @@ fn table() -> Rows<CellFmu> {
     );
     b.param(Variable::string("out_dir").fixed_parameter("").description(
         "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
-             run.mcap, summary.json and the files the script writes",
+         run.mcap, summary.json and the files the script writes",
     ));
 
     // No output depends on an input (the cell has none). The initial outputs (after
     // fmi2ExitInitializationMode: the scenario's first step) depend on the scenario and how it
     // is run; `out_dir` only says where files go.
-    let initial = || INITIAL_DEPENDENCIES.map(str::to_string);
-    let out = |name: &str| {
-        Variable::real(name)
-            .output()
+    let out = |v: Variable| {
+        v.output()
             .depends_on_none()
-            .initial_depends_on(initial())
+            .initial_depends_on(INITIAL_DEPENDENCIES.map(str::to_string))
     };
-    let int_out = |name: &str| {
-        Variable::integer(name)
-            .output()
-            .depends_on_none()
-            .initial_depends_on(initial())
-    };
-    let bool_out = |name: &str| {
-        Variable::boolean(name)
-            .output()
-            .discrete()
-            .depends_on_none()
-            .initial_depends_on(initial())
-    };
+    let int_out = |name: &str| out(Variable::integer(name));
+    let bool_out = |name: &str| out(Variable::boolean(name).discrete());
+    let real = |name: &str| out(Variable::real(name));
     b.array(
-        out("tcp_pos").unit("m"),
+        real("tcp_pos").unit("m"),
         3,
         A::real(|m, i| Ok(m.outputs.tcp_pos[i])),
         |i, v| v.description(format!("Plant TCP position {} in the base frame", XYZ[i])),
     );
     b.array(
-        out("tcp_quat").unit("1"),
+        real("tcp_quat").unit("1"),
         4,
         A::real(|m, i| Ok(m.outputs.tcp_quat[i])),
         |i, v| {
@@ -603,9 +551,12 @@ fn table() -> Rows<CellFmu> {
             ))
         },
     );
-    b.array(out("q").unit("rad"), 7, A::real(|m, i| Ok(m.outputs.q[i])), |i, v| {
-        v.description(format!("Plant position of joint {}", i + 1))
-    });
+    b.numbered(
+        real("q").unit("rad"),
+        7,
+        A::real(|m, i| Ok(m.outputs.q[i])),
+        "Plant position of joint {}",
+    );
     b.add(
         int_out("mode").description(
             "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
@@ -626,36 +577,20 @@ fn table() -> Rows<CellFmu> {
     );
     let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
         (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
-    path_weights(&mut b, out, mu, belief);
-    b.array(
-        out("distance").unit("m"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs.distance[i])),
-        |i, v| {
-            v.description(format!(
-                "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)",
-                i + 1
-            ))
-        },
-    );
-    b.array(
-        out("attraction").unit("N"),
-        MAX_PATHS,
-        A::real(|m, i| Ok(m.outputs.attraction[i])),
-        |i, v| {
-            v.description(format!(
-                "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path modes; \
-             0 otherwise)",
-                i + 1
-            ))
-        },
-    );
+    path_weights(&mut b, real, mu, belief);
+    let distance = A::real(|m, i| Ok(m.outputs.distance[i]));
+    let about = "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)";
+    b.numbered(real("distance").unit("m"), MAX_PATHS, distance, about);
+    let attraction = A::real(|m, i| Ok(m.outputs.attraction[i]));
+    let about = "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
+        modes; 0 otherwise)";
+    b.numbered(real("attraction").unit("N"), MAX_PATHS, attraction, about);
     b.add(
         bool_out("in_transition").description("Path Switch: a transition between paths runs"),
         A::boolean(|m, _| Ok(m.outputs.in_transition)),
     );
     b.array(
-        out("f_operator"),
+        real("f_operator"),
         6,
         A::real(|m, i| Ok(m.outputs.f_operator[i])),
         |i, v| {
@@ -666,11 +601,11 @@ fn table() -> Rows<CellFmu> {
             v.unit(unit).description(what)
         },
     );
-    b.array(out("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
+    b.array(real("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
         v.unit(unit).description(what)
     });
-    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
+    b.array(real("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
         v.unit(unit).description(what)
     });
@@ -840,58 +775,20 @@ fn run_scenario(job: Job, tx: SyncSender<FromWorker>) -> FromWorker {
     }
 }
 
-/// The worker thread and its channel.
-struct Worker {
-    /// `None` once stopped.
-    rx: Option<Receiver<FromWorker>>,
-    handle: Option<JoinHandle<()>>,
+/// The worker thread of a run.
+type Worker = pathsnap_fmu::worker::Worker<FromWorker>;
+
+/// Starts the worker of `job` running `body` (the scenario run, or a test's stand-in).
+fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
+    let panicked = |m: String| FromWorker::Failed(format!("the scenario worker thread panicked: {m}"));
+    Worker::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, move |tx| body(job, tx), panicked)
 }
 
-impl Worker {
-    fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
-        let (tx, rx) = mpsc::sync_channel::<FromWorker>(RUN_AHEAD - 2);
-        let handle = std::thread::Builder::new()
-            .name(WORKER_THREAD_NAME.to_string())
-            .spawn(move || {
-                let tx_body = tx.clone();
-                let last = match catch_unwind(AssertUnwindSafe(move || body(job, tx_body))) {
-                    Ok(m) => m,
-                    Err(p) => FromWorker::Failed(format!(
-                        "the scenario worker thread panicked: {}",
-                        pathsnap_fmu::adapter::panic_message(p.as_ref())
-                    )),
-                };
-                let _ = tx.send(last);
-            })
-            .map_err(|e| FmuError::new(format!("cannot start the scenario worker thread: {e}")))?;
-        Ok(Worker {
-            rx: Some(rx),
-            handle: Some(handle),
-        })
-    }
-
-    /// The next message (a vanished worker is a failure).
-    fn recv(&self) -> FromWorker {
-        self.rx.as_ref().and_then(|rx| rx.recv().ok()).unwrap_or_else(|| {
-            FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string())
-        })
-    }
-
-    /// Stops the run (the hook's next send fails, so it returns false and the run ends) and
-    /// joins the thread.
-    fn stop(&mut self) {
-        self.rx = None;
-        if let Some(h) = self.handle.take() {
-            // Panics were caught on the thread; a join error cannot carry anything new.
-            let _ = h.join();
-        }
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        self.stop();
-    }
+/// The worker's next message (a vanished worker is a failure).
+fn recv(worker: &Worker) -> FromWorker {
+    worker
+        .recv()
+        .unwrap_or_else(|| FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string()))
 }
 
 // ------------------------------------------------------------------------------------- FMU
@@ -935,49 +832,40 @@ impl std::fmt::Debug for CellFmu {
 ///
 /// The error names every place looked at.
 fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), CellError> {
-    let p = Path::new(rel);
-    if p.is_absolute() {
-        return Ok((Source::File(p.to_path_buf()), format!("absolute path {}", p.display())));
-    }
-    let mut looked = Vec::new();
-    if let Some(cwd) = cwd {
-        let f = cwd.join(p);
-        if f.is_file() {
-            return Ok((
-                Source::File(f.clone()),
-                format!("found in the working directory: {}", f.display()),
-            ));
+    let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
+    match locate(rel, &dirs) {
+        Ok(Found { path, dir: None, .. }) => {
+            let how = format!("absolute path {}", path.display());
+            Ok((Source::File(path), how))
         }
-        looked.push(format!("the working directory {}", cwd.display()));
-    }
-    if let Some(dir) = resources {
-        let f = dir.join(p);
-        if f.is_file() {
-            let mut how = format!("found in the FMU's resources: {}", f.display());
-            if !looked.is_empty() {
-                how.push_str(&format!(" (not in {})", looked.join(", ")));
+        Ok(Found {
+            path,
+            dir: Some(dir),
+            missed,
+        }) => {
+            let mut how = format!("found in {dir}: {}", path.display());
+            if !missed.is_empty() {
+                how.push_str(&format!(" (not in {})", missed.join(", ")));
             }
-            return Ok((Source::File(f), how));
+            Ok((Source::File(path), how))
         }
-        looked.push(format!("the FMU's resources {}", dir.display()));
-    }
-    if let Some(text) = bundled(rel) {
-        return Ok((
-            Source::Embedded(PathBuf::from(rel), text),
-            format!(
-                "running the copy compiled into the FMU (fmuResourceLocation not given; not in {})",
-                if looked.is_empty() {
+        Err(looked) => match bundled(rel) {
+            Some(text) => {
+                let not_in = if looked.is_empty() {
                     "the working directory".to_string()
                 } else {
                     looked.join(", ")
-                }
-            ),
-        ));
+                };
+                let how =
+                    format!("running the copy compiled into the FMU (fmuResourceLocation not given; not in {not_in})");
+                Ok((Source::Embedded(PathBuf::from(rel), text), how))
+            }
+            None if looked.is_empty() => Err(CellError::NotFound {
+                looked: vec!["no working directory and no resources directory".to_string()],
+            }),
+            None => Err(CellError::NotFound { looked }),
+        },
     }
-    if looked.is_empty() {
-        looked.push("no working directory and no resources directory".to_string());
-    }
-    Err(CellError::NotFound { looked })
 }
 
 impl Parametrized for CellFmu {
@@ -1129,14 +1017,14 @@ impl FmuModel for CellFmu {
             )
         );
         let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
-        let worker = Worker::spawn(job, body)?;
+        let worker = spawn(job, body)?;
         // The first step (the worker runs the script up to its first control step).
-        let first = worker.recv();
+        let first = recv(&worker);
         let mut run = Run { worker, pending: None };
         match first {
             FromWorker::Start(o) => {
                 self.outputs = *o;
-                let step = run.worker.recv();
+                let step = recv(&run.worker);
                 if let FromWorker::Step(..) = step {
                     run.pending = Some(step);
                 } else if let Some(e) = Self::failure(step) {
@@ -1178,11 +1066,11 @@ impl FmuModel for CellFmu {
         };
         let msg = match run.pending.take() {
             Some(m) => m,
-            None => run.worker.recv(),
+            None => recv(&run.worker),
         };
         match msg {
             FromWorker::Step(o, events) => {
-                let next = run.worker.recv();
+                let next = recv(&run.worker);
                 self.outputs = *o;
                 self.log_events(&events);
                 let pending = self.look_ahead(next)?;

@@ -1,58 +1,40 @@
 //! `pathsnap_controller`: the path-following / Path Snap-In / Orientation Snap / Path Switch
 //! controller ([`pathsnap_control::Controller`]) as an FMI 2.0 Co-Simulation FMU.
 //!
-//! The variable table (`table()`, each row with its getter and setter; the parameters and
-//! the mode inputs are rows of a [`ParamStore`]) is the single source of the value
-//! references, the `modelDescription.xml`, the GUID and the start values, so
-//! [`default_controller`] builds exactly what an FMU with default parameters builds. Every
-//! variable with its causality, unit, start value, range and meaning: `docs/fmu-variables.md`
-//! (generated from the table); docs/interfaces.md (extend, never rename). `N` =
-//! [`MAX_PATHS`] = 8 path slots of `mu[..]` and `belief[..]`, entries beyond the task's paths
-//! are 0; the gains are [`pathsnap_control::gains::GAINS`] (dotted path, axes, unit; a negative
-//! value, the default -1, keeps the preset's value).
+//! The variable table (`table()`: each row with its getter and setter, the parameters and the
+//! mode inputs rows of a [`ParamStore`]) is the single source of the value references, the
+//! `modelDescription.xml`, the GUID and the start values, so [`default_controller`] builds
+//! what an FMU with default parameters builds. Every variable: `docs/fmu-variables.md`
+//! (generated from the table). `N` = [`MAX_PATHS`] path slots of `mu[..]` and `belief[..]`;
+//! the gains are [`pathsnap_control::gains::GAINS`] (a negative value keeps the preset's).
 //!
-//! Timing: internal tick 1 ms; one tick is one `Controller::step` with the inputs held. The
-//! outputs at a communication point are those of the last tick, computed from the inputs at
-//! the *start* of that tick (no direct feed-through, `dependencies=""`). Coupled with the plant
-//! in Gauss-Seidel order -- set the controller's inputs from the plant's outputs at `t`, step
-//! the controller to `t + h`, give its `tau` to the plant, step the plant -- the plant applies
-//! the torque computed from its own state at `t` during `[t, t + h]`, exactly the native
-//! sampled loop (`examples/fmpy_cosim.py`, [`crate::cosim`]). Before the first tick every
-//! output is 0 (`tcp_quat` = (1, 0, 0, 0)).
+//! One tick (1 ms) is one `Controller::step` with the inputs held; the outputs are read from
+//! the last tick's signals ([`Last`]), computed from the inputs at its start (no direct
+//! feed-through), so a Gauss-Seidel coupling with the plant, controller first, is the native
+//! sampled loop ([`crate::cosim`]). Before the first tick every output is 0 (`tcp_quat` =
+//! (1, 0, 0, 0)).
 //!
-//! Changes while stepping: `mode`/`follow_path` are validated when set (e.g. Path Switch needs
-//! at least 2 paths; an error is `fmi2Error` naming the value and the bound) and act from the next
-//! tick on; a tunable gain is validated through `Controller::set_params` when set. Fixed
-//! parameters are checked at `fmi2ExitInitializationMode` (missing or malformed tasks file,
-//! unknown preset, more than `N` paths, an identified model that is not JSON, of another
-//! robot or with the wrong number of parameters, ...): `fmi2Error`, logged with the reason.
+//! `mode`, `follow_path`, `preset` and the gains are checked when set and staged: the changes
+//! of one communication point are applied as one (`Controller::configure`, bumpless) at the
+//! next tick. Fixed parameters (`tasks`, `inertia_set`, `tool`, `identified_model`) are
+//! checked at `fmi2ExitInitializationMode`; `identified_model` is fixed because installing it
+//! is a torque step of the size of the model error ([`pathsnap_sim::IdentifiedModel::install`]).
 //!
-//! `identified_model` is fixed, not tunable: installing it replaces the gravity torque and the
-//! tool's load data at once, a torque step of the size of the model error (not bumpless), and
-//! the identification is a property of the robot and its tool, measured before a run. Its
-//! tool mass and centre of mass replace the tool's (rotational inertia scaled with the mass)
-//! and its base gravity parameters replace the model's `g(q)`
-//! ([`pathsnap_sim::IdentifiedModel::install`], as the scenario function `identify_load`
-//! installs them).
-//!
-//! FMU state payload (little-endian, [`pathsnap_fmu::StateWriter`]), version
-//! [`STATE_VERSION`]: `u32` version, the parameters and mode inputs ([`ParamStore::write`];
-//! versions 1 and 2 had a fixed layout, still read), the joint inputs, the phase, the start time,
-//! and if the controller exists a CBOR blob (`u64` length + bytes) with the resolved tasks
-//! JSON, the identified model's JSON (if any), the preset's parameters, the mode of the last tick and the complete
-//! [`ControllerSnapshot`] (observer, Path Switch beliefs and transition, time, signals), so a
-//! restore -- also into a fresh instance, independent of the tasks file on disk -- continues
-//! bit for bit.
+//! FMU state ([`STATE_VERSION`], versions from [`OLDEST_STATE_VERSION`] read): the parameters
+//! ([`ParamStore::write`]; versions 1 and 2 had a fixed layout), the joint inputs, the phase,
+//! the start time, and a CBOR `SimPayload` with the resolved tasks and identified model, the
+//! preset's parameters and the [`ControllerSnapshot`], so a restore continues bit for bit.
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
-use pathsnap_control::path_switch::SwitchEvent;
-use pathsnap_control::{Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, TaskFile};
+use pathsnap_control::{
+    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, PathSignals, Preset, Signals, TaskFile,
+};
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
+use pathsnap_fmu::files::{read_text, Dir};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
-use pathsnap_fmu::units::{BaseUnit, UnitDefinition};
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
     StepError, Tick, Value, ValueRef, Variability, Variable,
@@ -86,25 +68,18 @@ pub const MAX_MODE: i32 = 4;
 
 /// The controller mode of a `mode` input code (`follow_path` 1-based, used by code 4).
 pub fn mode_from_code(code: i32, follow_path: i32) -> Result<Mode, FmuError> {
-    Ok(match code {
-        0 => Mode::GravityCompensation,
-        1 => Mode::SnapIn,
-        2 => Mode::OrientationSnap,
-        3 => Mode::PathSwitch,
-        4 => Mode::PathFollowing {
-            path: usize::try_from(follow_path - 1).map_err(|_| {
-                FmuError::new(format!(
-                    "input 'follow_path' = {follow_path} (allowed: 1 ..= {MAX_PATHS})"
-                ))
-            })?,
-        },
-        c => {
-            return Err(FmuError::new(format!(
-                "input 'mode' = {c} (allowed: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
-                 Switch, 4 path following)"
-            )))
-        }
-    })
+    use Mode::*;
+    match (code, usize::try_from(follow_path - 1)) {
+        (0..=3, _) => Ok([GravityCompensation, SnapIn, OrientationSnap, PathSwitch][code as usize]),
+        (4, Ok(path)) => Ok(PathFollowing { path }),
+        (4, Err(_)) => Err(FmuError::new(format!(
+            "input 'follow_path' = {follow_path} (allowed: 1 ..= {MAX_PATHS})"
+        ))),
+        _ => Err(FmuError::new(format!(
+            "input 'mode' = {code} (allowed: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
+             Switch, 4 path following)"
+        ))),
+    }
 }
 
 /// The `mode` input code of a controller mode.
@@ -115,16 +90,6 @@ pub fn mode_code(mode: Mode) -> i32 {
         Mode::OrientationSnap => 2,
         Mode::PathSwitch => 3,
         Mode::PathFollowing { .. } => 4,
-    }
-}
-
-/// The preset the thesis used for a mode (Table A.3 for Orientation Snap, A.5 for Path
-/// Switch, A.4 otherwise): what the examples pick for "auto".
-pub fn thesis_preset(code: i32) -> Preset {
-    match code {
-        2 => Preset::TeachIn,
-        3 => Preset::PathSwitch,
-        _ => Preset::SnapIn,
     }
 }
 
@@ -143,17 +108,16 @@ fn table() -> Rows<ControllerFmu> {
     // Fixed parameters.
     b.param(Variable::string("tasks").fixed_parameter("").description(format!(
         "Tasks JSON file of the paths (absolute, or relative to the FMU's resources directory); inline JSON \
-             if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
-             hole1..hole3); at most {MAX_PATHS} paths"
+         if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
+         hole1..hole3); at most {MAX_PATHS} paths"
     )));
+    let preset = "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file \
+        of ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running \
+        is applied with the mode and gains set at the same communication point, as one bumpless change";
     b.param(
         Variable::string("preset")
             .tunable_parameter(DEFAULT_PRESET.name())
-            .description(
-                "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file of \
-             ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running is \
-             applied with the mode and gains set at the same communication point, as one bumpless change",
-            ),
+            .description(preset),
     );
     b.param(
         Variable::string("inertia_set")
@@ -196,32 +160,21 @@ fn table() -> Rows<ControllerFmu> {
     }
 
     // Inputs.
-    b.array(
-        Variable::real("q").input(0.0).unit("rad"),
+    let input = |name: &str, unit: &str| Variable::real(name).input(0.0).unit(unit);
+    let q = A::real_set(|m, i| Ok(m.input.q[i]), |m, i, v| put(&mut m.input.q[i], v));
+    b.numbered(input("q", "rad"), N, q, "Measured position of joint {}");
+    let dq = A::real_set(|m, i| Ok(m.input.qd[i]), |m, i, v| put(&mut m.input.qd[i], v));
+    b.numbered(input("dq", "rad/s"), N, dq, "Measured velocity of joint {}");
+    let tau_ext = A::real_set(|m, i| Ok(m.input.tau_ext[i]), |m, i, v| put(&mut m.input.tau_ext[i], v));
+    b.numbered(
+        input("tau_ext", "N.m"),
         N,
-        A::real_set(|m, i| Ok(m.q[i]), |m, i, v| put(&mut m.q[i], v)),
-        |i, v| v.description(format!("Measured position of joint {}", i + 1)),
-    );
-    b.array(
-        Variable::real("dq").input(0.0).unit("rad/s"),
-        N,
-        A::real_set(|m, i| Ok(m.dq[i]), |m, i, v| put(&mut m.dq[i], v)),
-        |i, v| v.description(format!("Measured velocity of joint {}", i + 1)),
-    );
-    b.array(
-        Variable::real("tau_ext").input(0.0).unit("N.m"),
-        N,
-        A::real_set(|m, i| Ok(m.tau_ext[i]), |m, i, v| put(&mut m.tau_ext[i], v)),
-        |i, v| {
-            v.description(format!(
-                "Measured external torque of joint {} (used with tau_ext_feedback)",
-                i + 1
-            ))
-        },
+        tau_ext,
+        "Measured external torque of joint {} (used with tau_ext_feedback)",
     );
     b.param(Variable::integer("mode").input(0).min(0).max(MAX_MODE).description(
         "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
-                 path follow_path (validated when set, acts from the next tick)",
+         path follow_path (validated when set, acts from the next tick)",
     ));
     b.param(
         Variable::integer("follow_path")
@@ -232,83 +185,76 @@ fn table() -> Rows<ControllerFmu> {
     );
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
-    let none = Vec::<String>::new();
-    let out = |name: &str| {
-        Variable::real(name)
-            .output()
-            .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
-    };
-    b.array(
-        out("tau").unit("N.m"),
+    let out = |v: Variable| v.output().depends_on_none().initial_depends_on(Vec::<String>::new());
+    let real = |name: &str, unit: &str| out(Variable::real(name)).unit(unit);
+    let flag = |name: &str| out(Variable::boolean(name).discrete());
+    b.numbered(
+        real("tau", "N.m"),
         N,
-        A::real(|m, i| Ok(m.outputs()?.tau[i])),
-        |i, v| v.description(format!("Commanded torque of joint {}", i + 1)),
+        A::real(|m, i| Ok(tau(m.last()?, i))),
+        "Commanded torque of joint {}",
     );
-    let int_out = |name: &str| {
-        Variable::integer(name)
-            .output()
-            .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
-    };
     b.add(
-        int_out("active_path").description(
+        out(Variable::integer("active_path")).description(
             "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
              followed (0 during a transition), path following its path",
         ),
-        A::integer(|m, _| Ok(m.outputs()?.active_path)),
+        A::integer(|m, _| Ok(active_path(m.last()?))),
     );
     b.add(
-        int_out("active_orientation")
+        out(Variable::integer("active_orientation"))
             .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
-        A::integer(|m, _| Ok(m.outputs()?.active_orientation)),
+        A::integer(|m, _| {
+            Ok(match m.last()? {
+                Some((c, Mode::OrientationSnap)) => one_based(c.signals().active),
+                _ => 0,
+            })
+        }),
     );
     let (mu, belief): (Get<ControllerFmu, f64>, Get<ControllerFmu, f64>) =
-        (|m, i| Ok(m.outputs()?.mu[i]), |m, i| Ok(m.outputs()?.belief[i]));
-    path_weights(&mut b, out, mu, belief);
-    let bool_out = |name: &str| {
-        Variable::boolean(name)
-            .output()
-            .discrete()
-            .depends_on_none()
-            .initial_depends_on(none.clone())
-    };
+        (|m, i| Ok(mu(m.last()?, i)), |m, i| Ok(belief(m.last()?, i)));
+    path_weights(&mut b, |name| out(Variable::real(name)), mu, belief);
     b.add(
-        bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        A::boolean(|m, _| Ok(m.outputs()?.in_transition)),
+        flag("in_transition").description("Path Switch: a transition between paths runs"),
+        A::boolean(|m, _| Ok(in_transition(m.last()?))),
     );
     b.add(
-        out("transition_progress")
-            .unit("1")
+        real("transition_progress", "1")
             .description("Path Switch: progress of the running transition in [0, 1] (0 when none)"),
-        A::real(|m, _| Ok(m.outputs()?.transition_progress)),
-    );
-    b.array(out("f_est"), 6, A::real(|m, i| Ok(m.outputs()?.f_est[i])), |i, v| {
-        let (unit, what) = six(i, WRENCH);
-        v.unit(unit).description(format!(
-            "Momentum-observer estimate of the external TCP wrench, {what} in the base frame"
-        ))
-    });
-    b.add(
-        bool_out("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
-        A::boolean(|m, _| Ok(m.outputs()?.f_est_valid)),
-    );
-    b.add(
-        out("nu_t")
-            .unit("1")
-            .description("Translational damping weight nu_t (4.10)"),
-        A::real(|m, _| Ok(m.outputs()?.nu_t)),
-    );
-    b.add(
-        out("nu_r")
-            .unit("1")
-            .description("Rotational damping weight nu_r (4.10)"),
-        A::real(|m, _| Ok(m.outputs()?.nu_r)),
+        A::real(|m, _| {
+            Ok(match m.last()? {
+                Some((c, Mode::PathSwitch)) => c.signals().transition_progress,
+                _ => 0.0,
+            })
+        }),
     );
     b.array(
-        out("tcp_pos").unit("m"),
+        out(Variable::real("f_est")),
+        6,
+        A::real(|m, i| Ok(signal(m.last()?, 0.0, |s| s.f_est[i]))),
+        |i, v| {
+            let (unit, what) = six(i, WRENCH);
+            v.unit(unit).description(format!(
+                "Momentum-observer estimate of the external TCP wrench, {what} in the base frame"
+            ))
+        },
+    );
+    b.add(
+        flag("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
+        A::boolean(|m, _| Ok(signal(m.last()?, false, |s| s.f_est_valid))),
+    );
+    b.add(
+        real("nu_t", "1").description("Translational damping weight nu_t (4.10)"),
+        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.nu_t))),
+    );
+    b.add(
+        real("nu_r", "1").description("Rotational damping weight nu_r (4.10)"),
+        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.nu_r))),
+    );
+    b.array(
+        real("tcp_pos", "m"),
         3,
-        A::real(|m, i| Ok(m.outputs()?.tcp_pos[i])),
+        A::real(|m, i| Ok(signal(m.last()?, 0.0, |s| s.tcp_pos[i]))),
         |i, v| {
             v.description(format!(
                 "TCP position {} in the base frame (controller's model at the input q)",
@@ -316,34 +262,26 @@ fn table() -> Rows<ControllerFmu> {
             ))
         },
     );
-    b.array(
-        out("tcp_quat").unit("1"),
-        4,
-        A::real(|m, i| Ok(m.outputs()?.tcp_quat[i])),
-        |i, v| {
-            v.description(format!(
-                "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
-                WXYZ[i]
-            ))
-        },
-    );
+    let quat: Get<ControllerFmu, f64> = |m, i| Ok(signal(m.last()?, [1.0, 0.0, 0.0, 0.0][i], |s| s.tcp_quat[i]));
+    b.array(real("tcp_quat", "1"), 4, A::real(quat), |i, v| {
+        v.description(format!(
+            "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
+            WXYZ[i]
+        ))
+    });
     b.add(
-        out("transversal_error")
-            .unit("m")
+        real("transversal_error", "m")
             .description("Transversal distance of the TCP from the active path (0 when none)"),
-        A::real(|m, _| Ok(m.outputs()?.transversal_error)),
+        A::real(|m, _| Ok(on_active(m.last()?, |p| p.xi[1].hypot(p.xi[2])))),
     );
     b.add(
-        out("rotation_error")
-            .unit("1")
+        real("rotation_error", "1")
             .description("Rotation error ||eps|| to the active path's orientation (0 when none)"),
-        A::real(|m, _| Ok(m.outputs()?.rotation_error)),
+        A::real(|m, _| Ok(on_active(m.last()?, |p| p.d_r))),
     );
     b.add(
-        out("manipulability")
-            .unit("1")
-            .description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
-        A::real(|m, _| Ok(m.outputs()?.manipulability)),
+        real("manipulability", "1").description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
+        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.manipulability))),
     );
     b
 }
@@ -401,75 +339,17 @@ fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, F
     Ok(p)
 }
 
-/// A file named by a String parameter: absolute, or relative to the resources directory.
-fn resolve(name: &str, value: &str, resources: Option<&Path>) -> Result<PathBuf, FmuError> {
-    let p = Path::new(value);
-    if p.is_absolute() {
-        return Ok(p.to_path_buf());
-    }
-    match resources {
-        Some(dir) => Ok(dir.join(p)),
-        None => Err(FmuError::new(format!(
-            "parameter '{name}': '{value}' is a relative path, but the FMU has no resources directory \
-             (fmuResourceLocation was not given); use an absolute path"
-        ))),
-    }
-}
-
-fn read_file(name: &str, value: &str, resources: Option<&Path>) -> Result<(String, String), FmuError> {
-    let path = resolve(name, value, resources)?;
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| FmuError::new(format!("parameter '{name}': cannot read {}: {e}", path.display())))?;
-    Ok((text, path.display().to_string()))
+/// Where the tasks file and a preset file are looked up.
+fn in_resources(resources: Option<&Path>) -> [Dir<'_>; 1] {
+    [("the FMU's resources directory", resources)]
 }
 
 /// The tasks JSON text and where it came from.
 fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String), FmuError> {
-    let v = value.trim();
-    if v.is_empty() {
-        Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")))
-    } else if v.starts_with('{') {
-        Ok((v.to_string(), "inline JSON".to_string()))
-    } else {
-        read_file("tasks", v, resources)
+    if value.trim().is_empty() {
+        return Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")));
     }
-}
-
-/// The `identified_model` JSON text and where it came from (`None`: empty, the nominal model).
-/// A relative path is looked up in the working directory `cwd`, then in `resources`.
-fn load_identified_model(
-    value: &str,
-    cwd: Option<&Path>,
-    resources: Option<&Path>,
-) -> Result<Option<(String, String)>, FmuError> {
-    let v = value.trim();
-    if v.is_empty() {
-        return Ok(None);
-    }
-    if v.starts_with('{') {
-        return Ok(Some((v.to_string(), "inline JSON".to_string())));
-    }
-    let p = Path::new(v);
-    let mut looked = Vec::new();
-    let candidates: Vec<PathBuf> = if p.is_absolute() {
-        vec![p.to_path_buf()]
-    } else {
-        cwd.iter().chain(resources.iter()).map(|d| d.join(p)).collect()
-    };
-    for c in &candidates {
-        match std::fs::read_to_string(c) {
-            Ok(text) => return Ok(Some((text, c.display().to_string()))),
-            Err(e) => looked.push(format!("{}: {e}", c.display())),
-        }
-    }
-    if looked.is_empty() {
-        looked.push("no working directory and no resources directory to resolve a relative path".into());
-    }
-    Err(FmuError::new(format!(
-        "parameter 'identified_model': cannot read \"{v}\" (a relative path is looked up in the working \
-         directory, then in the FMU's resources directory): {}",
-        looked.join("; ")
-    )))
+    read_text("tasks", value, &in_resources(resources))
 }
 
 /// Parses an identified model (the JSON `pathsnap identify` writes; its `report` is ignored)
@@ -516,11 +396,7 @@ fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams
              file of controller parameters such as presets/snap_in.json)"
         )));
     }
-    let (text, source) = if v.starts_with('{') {
-        (v.to_string(), "inline JSON".to_string())
-    } else {
-        read_file("preset", v, resources)?
-    };
+    let (text, source) = read_text("preset", v, &in_resources(resources))?;
     let p: ControllerParams = serde_json::from_str(&text)
         .map_err(|e| FmuError::new(format!("parameter 'preset': {source}: not controller parameters: {e}")))?;
     if p.sample_time != TICK {
@@ -553,7 +429,11 @@ impl Sim {
         let (tasks_json, tasks_source) = load_tasks(params.string("tasks")?, resources)?;
         let base = load_preset(params.string("preset")?, resources)?;
         let cwd = std::env::current_dir().ok();
-        let identified = load_identified_model(params.string("identified_model")?, cwd.as_deref(), resources)?;
+        let dirs = [("the working directory", cwd.as_deref()), in_resources(resources)[0]];
+        let identified = match params.string("identified_model")?.trim() {
+            "" => None,
+            v => Some(read_text("identified_model", v, &dirs)?),
+        };
         Sim::from_parts(params, mode_of(params)?, tasks_json, tasks_source, identified, base)
     }
 
@@ -598,120 +478,68 @@ impl Sim {
     }
 }
 
-/// Every output of the controller FMU at one instant, computed from the controller's
-/// signals of the last step and the mode that step ran in (`None`: no step yet).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControllerOutputs {
-    /// Joint torque command \[Nm\].
-    pub tau: [f64; N],
-    /// 1-based, 0 = none.
-    pub active_path: i32,
-    /// Orientation Snap: the grid orientation with weight above 0.5, 1-based, 0 = none.
-    pub active_orientation: i32,
-    /// Each path's Snap-In weight `mu_i` (4.11).
-    pub mu: [f64; MAX_PATHS],
-    /// Each path's Path Switch belief (4.35).
-    pub belief: [f64; MAX_PATHS],
-    /// A transition is running.
-    pub in_transition: bool,
-    /// Its progress in [0, 1].
-    pub transition_progress: f64,
-    /// The estimated external TCP wrench `[force; torque]` [N, Nm] (4.27).
-    pub f_est: [f64; 6],
-    /// The force estimate passed the belief system's threshold.
-    pub f_est_valid: bool,
-    /// Translational damping weight `nu_t` (4.10).
-    pub nu_t: f64,
-    /// Rotational damping weight `nu_r` (4.10).
-    pub nu_r: f64,
-    /// TCP position \[m\] (the controller's model, base frame).
-    pub tcp_pos: [f64; 3],
-    /// TCP orientation (w, x, y, z), w >= 0.
-    pub tcp_quat: [f64; 4],
-    /// Transversal distance from the active path \[m\] (0 when none).
-    pub transversal_error: f64,
-    /// Rotation error `||eps||` from the active path (0 when none).
-    pub rotation_error: f64,
-    /// Manipulability `sqrt(det(J J^T))` of the TCP Jacobian.
-    pub manipulability: f64,
+/// The controller after its last tick and the mode that tick ran in (`None` before the first
+/// tick): what the outputs read, in the FMU and in a native run.
+pub type Last<'a> = Option<(&'a Controller<N>, Mode)>;
+
+/// A signal of the last tick (`before`: its value before the first tick).
+fn signal<T>(l: Last<'_>, before: T, f: impl FnOnce(&Signals) -> T) -> T {
+    l.map_or(before, |(c, _)| f(c.signals()))
 }
 
-impl ControllerOutputs {
-    /// The outputs before the first step.
-    pub fn initial() -> Self {
-        Self {
-            tau: [0.0; N],
-            active_path: 0,
-            active_orientation: 0,
-            mu: [0.0; MAX_PATHS],
-            belief: [0.0; MAX_PATHS],
-            in_transition: false,
-            transition_progress: 0.0,
-            f_est: [0.0; 6],
-            f_est_valid: false,
-            nu_t: 0.0,
-            nu_r: 0.0,
-            tcp_pos: [0.0; 3],
-            tcp_quat: [1.0, 0.0, 0.0, 0.0],
-            transversal_error: 0.0,
-            rotation_error: 0.0,
-            manipulability: 0.0,
-        }
-    }
+/// The active path (0-based) in the modes that follow paths (Snap-In, Path Switch, path
+/// following).
+fn active(c: &Controller<N>, mode: Mode) -> Option<usize> {
+    let path_mode = !matches!(mode, Mode::GravityCompensation | Mode::OrientationSnap);
+    c.signals()
+        .active
+        .filter(|&a| path_mode && a < c.paths().len().min(MAX_PATHS))
+}
 
-    /// The outputs of `ctrl` after a step in mode `stepped` (as the FMU reports them).
-    pub fn of(ctrl: &Controller<N>, stepped: Option<Mode>) -> Self {
-        let Some(mode) = stepped else {
-            return Self::initial();
-        };
-        let s = ctrl.signals();
-        let n = ctrl.paths().len().min(MAX_PATHS);
-        let switch = mode == Mode::PathSwitch;
-        let path_mode = !matches!(mode, Mode::GravityCompensation | Mode::OrientationSnap);
-        let active = if path_mode { s.active.filter(|&a| a < n) } else { None };
-        let mut mu = [0.0; MAX_PATHS];
-        let mut belief = [0.0; MAX_PATHS];
-        for i in 0..n {
-            mu[i] = match mode {
-                Mode::SnapIn | Mode::PathSwitch => s.paths[i].mu,
-                Mode::PathFollowing { path } => f64::from(u8::from(i == path)),
-                Mode::GravityCompensation | Mode::OrientationSnap => 0.0,
-            };
-            if switch {
-                belief[i] = s.beliefs[i];
-            }
-        }
-        let one_based = |i: Option<usize>| i.and_then(|a| i32::try_from(a + 1).ok()).unwrap_or(0);
-        let (transversal_error, rotation_error) = match active {
-            Some(a) => {
-                let p = &s.paths[a];
-                (p.xi[1].hypot(p.xi[2]), p.d_r)
-            }
-            None => (0.0, 0.0),
-        };
-        Self {
-            tau: std::array::from_fn(|i| ctrl.tau()[i]),
-            active_path: one_based(active),
-            active_orientation: if mode == Mode::OrientationSnap {
-                one_based(s.active)
-            } else {
-                0
-            },
-            mu,
-            belief,
-            in_transition: switch && s.in_transition,
-            transition_progress: if switch { s.transition_progress } else { 0.0 },
-            f_est: s.f_est,
-            f_est_valid: s.f_est_valid,
-            nu_t: s.nu_t,
-            nu_r: s.nu_r,
-            tcp_pos: s.tcp_pos,
-            tcp_quat: s.tcp_quat,
-            transversal_error,
-            rotation_error,
-            manipulability: s.manipulability,
-        }
+/// A signal of the active path (0 when none).
+fn on_active(l: Last<'_>, f: fn(&PathSignals) -> f64) -> f64 {
+    l.and_then(|(c, mode)| active(c, mode).map(|a| f(&c.signals().paths[a])))
+        .unwrap_or(0.0)
+}
+
+fn one_based(i: Option<usize>) -> i32 {
+    i.and_then(|a| i32::try_from(a + 1).ok()).unwrap_or(0)
+}
+
+/// Output `tau[i + 1]`: the commanded torque of joint `i` \[Nm\].
+pub fn tau(l: Last<'_>, i: usize) -> f64 {
+    l.map_or(0.0, |(c, _)| c.tau()[i])
+}
+
+/// Output `active_path`: 1-based, 0 = none.
+pub fn active_path(l: Last<'_>) -> i32 {
+    one_based(l.and_then(|(c, mode)| active(c, mode)))
+}
+
+/// Output `mu[i + 1]`: path `i`'s Snap-In weight `mu_i` (4.11); in path following 1 on the
+/// followed path; 0 for an unused slot.
+pub fn mu(l: Last<'_>, i: usize) -> f64 {
+    match l {
+        Some((c, mode)) if i < c.paths().len().min(MAX_PATHS) => match mode {
+            Mode::SnapIn | Mode::PathSwitch => c.signals().paths[i].mu,
+            Mode::PathFollowing { path } => f64::from(u8::from(i == path)),
+            Mode::GravityCompensation | Mode::OrientationSnap => 0.0,
+        },
+        _ => 0.0,
     }
+}
+
+/// Output `belief[i + 1]`: path `i`'s Path Switch belief (4.35), 0 in other modes.
+pub fn belief(l: Last<'_>, i: usize) -> f64 {
+    match l {
+        Some((c, Mode::PathSwitch)) if i < c.paths().len().min(MAX_PATHS) => c.signals().beliefs[i],
+        _ => 0.0,
+    }
+}
+
+/// Output `in_transition`: a Path Switch transition runs.
+pub fn in_transition(l: Last<'_>) -> bool {
+    matches!(l, Some((c, Mode::PathSwitch)) if c.signals().in_transition)
 }
 
 /// The controller exactly as the FMU builds it with its default parameters except `preset`
@@ -748,9 +576,8 @@ struct SimPayload {
 #[derive(Debug)]
 pub struct ControllerFmu {
     params: ParamStore,
-    q: [f64; N],
-    dq: [f64; N],
-    tau_ext: [f64; N],
+    /// The inputs `q`, `dq`, `tau_ext`.
+    input: ControllerInput<N>,
     start_time: f64,
     resources: Option<PathBuf>,
     life: Built<Sim>,
@@ -795,9 +622,9 @@ impl ControllerFmu {
         self.life.get()
     }
 
-    fn outputs(&self) -> Result<ControllerOutputs, FmuError> {
+    fn last(&self) -> Result<Last<'_>, FmuError> {
         let sim = self.sim()?;
-        Ok(ControllerOutputs::of(&sim.ctrl, sim.stepped))
+        Ok(sim.stepped.map(|mode| (&sim.ctrl, mode)))
     }
 
     /// A tunable parameter or an input that configures the controller, `name` (value
@@ -884,54 +711,10 @@ impl ControllerFmu {
         }
         sim.events_logged = s.event_count;
         let Some(event) = s.last_event else { return };
-        let names = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
+        let name = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
         // Nothing is formatted (and allocated) for a logger that would drop the message.
-        log_event(&self.logger, || match event {
-            SwitchEvent::Started { t0, t1, from, to } => format!(
-                "t = {t} s: Path Switch transition {} -> {} ({} -> {}) from {t0} s to {t1} s",
-                from + 1,
-                to + 1,
-                names(from),
-                names(to)
-            ),
-            SwitchEvent::Completed { path, .. } => {
-                format!("t = {t} s: Path Switch on path {} ({})", path + 1, names(path))
-            }
-            SwitchEvent::Entering { t0, t1, to } => format!(
-                "t = {t} s: transition onto path {} ({}) after a mode change, from {t0} s to {t1} s",
-                to + 1,
-                names(to)
-            ),
-            SwitchEvent::Entered { path, .. } => format!("t = {t} s: on path {} ({})", path + 1, names(path)),
-            SwitchEvent::Refused { to, .. } => format!(
-                "t = {t} s: Path Switch to path {} ({}) refused: target pose unreachable",
-                to + 1,
-                names(to)
-            ),
-        });
+        log_event(&self.logger, || format!("t = {t} s: {}", event.describe(name)));
     }
-}
-
-fn extra_units() -> [UnitDefinition; 2] {
-    [
-        UnitDefinition::new(
-            "1/(N.s)",
-            BaseUnit {
-                kg: -1,
-                m: -1,
-                s: 1,
-                ..BaseUnit::ONE
-            },
-        ),
-        UnitDefinition::new(
-            "1/(m.s)",
-            BaseUnit {
-                m: -1,
-                s: -1,
-                ..BaseUnit::ONE
-            },
-        ),
-    ]
 }
 
 impl FmuModel for ControllerFmu {
@@ -940,26 +723,24 @@ impl FmuModel for ControllerFmu {
     pathsnap_fmu::table_accessors!(rows());
 
     fn model_info() -> ModelInfo {
-        let mut info = ModelInfo::new("pathsnap iiwa 14 controller", TICK, rows().table().clone())
+        ModelInfo::new("pathsnap iiwa 14 controller", TICK, rows().table().clone())
             .with_description(
                 "Path-following impedance control with gravity compensation, Path Snap-In, Orientation Snap and \
                  Path Switch for the KUKA LBR iiwa 14 (pathsnap-control): measured joint state in, joint torques \
                  and the controller's internal signals out; 1 ms internal tick",
             )
             .with_fmu_state(true, true)
-            .with_default_experiment(DefaultExperiment::span(0.0, 10.0, TICK));
-        for u in extra_units() {
-            info = info.with_unit(u);
-        }
-        info
+            .with_default_experiment(DefaultExperiment::span(0.0, 10.0, TICK))
     }
 
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
         Ok(ControllerFmu {
             params: rows().defaults(),
-            q: [0.0; N],
-            dq: [0.0; N],
-            tau_ext: [0.0; N],
+            input: ControllerInput {
+                q: SVector::zeros(),
+                qd: SVector::zeros(),
+                tau_ext: SVector::zeros(),
+            },
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
             life: Built::new(),
@@ -1018,14 +799,9 @@ impl FmuModel for ControllerFmu {
         self.life.running(Self::MODEL_IDENTIFIER)?;
         self.apply_staged()?;
         let sim = self.life.running(Self::MODEL_IDENTIFIER)?;
-        let input = ControllerInput {
-            q: SVector::from(self.q),
-            qd: SVector::from(self.dq),
-            tau_ext: SVector::from(self.tau_ext),
-        };
         let mode = sim.ctrl.mode();
         // A rejected step leaves the controller as it was (the step is transactional).
-        sim.ctrl.step(&input).map_err(|e| {
+        sim.ctrl.step(&self.input).map_err(|e| {
             FmuError::new(format!(
                 "controller step at t = {} s ({}) failed: {e}",
                 tick.time,
@@ -1041,31 +817,26 @@ impl FmuModel for ControllerFmu {
         let mut w = StateWriter::new(out);
         w.u32(STATE_VERSION);
         self.params.write(&mut w);
-        w.f64s(&self.q)
-            .f64s(&self.dq)
-            .f64s(&self.tau_ext)
-            .u8(self.life.phase().code())
-            .f64(self.start_time);
-        match self.life.as_ref() {
-            None => {
-                w.bool(false);
-            }
-            Some(sim) => {
-                let payload = SimPayload {
-                    tasks_json: sim.tasks_json.clone(),
-                    tasks_source: sim.tasks_source.clone(),
-                    identified: sim.identified.clone(),
-                    base: sim.base,
-                    stepped: sim.stepped,
-                    events_logged: sim.events_logged,
-                    controller: sim.ctrl.snapshot(),
-                };
-                let mut blob = Vec::new();
-                ciborium::ser::into_writer(&payload, &mut blob)
-                    .map_err(|e| FmuError::new(format!("FMU state: encoding the controller: {e}")))?;
-                w.bool(true).u64(blob.len() as u64).bytes_raw(&blob);
-            }
-        }
+        let i = &self.input;
+        w.f64s(i.q.as_slice()).f64s(i.qd.as_slice()).f64s(i.tau_ext.as_slice());
+        w.u8(self.life.phase().code()).f64(self.start_time);
+        let Some(sim) = self.life.as_ref() else {
+            w.bool(false);
+            return Ok(());
+        };
+        let payload = SimPayload {
+            tasks_json: sim.tasks_json.clone(),
+            tasks_source: sim.tasks_source.clone(),
+            identified: sim.identified.clone(),
+            base: sim.base,
+            stepped: sim.stepped,
+            events_logged: sim.events_logged,
+            controller: sim.ctrl.snapshot(),
+        };
+        let mut blob = Vec::new();
+        ciborium::ser::into_writer(&payload, &mut blob)
+            .map_err(|e| FmuError::new(format!("FMU state: encoding the controller: {e}")))?;
+        w.bool(true).u64(blob.len() as u64).bytes_raw(&blob);
         Ok(())
     }
 
@@ -1076,9 +847,11 @@ impl FmuModel for ControllerFmu {
             1 | 2 => read_params_v2(&mut r, version)?,
             _ => rows().defaults().read(&mut r)?,
         };
-        let q = r.f64_array::<N>("q")?;
-        let dq = r.f64_array::<N>("dq")?;
-        let tau_ext = r.f64_array::<N>("tau_ext")?;
+        let input = ControllerInput {
+            q: SVector::from(r.f64_array::<N>("q")?),
+            qd: SVector::from(r.f64_array::<N>("dq")?),
+            tau_ext: SVector::from(r.f64_array::<N>("tau_ext")?),
+        };
         let phase = Phase::from_code(r.u8()?)?;
         let start_time = r.f64()?;
         let sim = if r.bool()? {
@@ -1103,7 +876,7 @@ impl FmuModel for ControllerFmu {
         self.life = Built::restored(phase, sim, || {
             Sim::build(&params, resources).err().map(|e| e.message().to_string())
         });
-        (self.q, self.dq, self.tau_ext, self.start_time) = (q, dq, tau_ext, start_time);
+        (self.input, self.start_time) = (input, start_time);
         (self.applied, self.params, self.pending) = (params.clone(), params, false);
         Ok(())
     }

@@ -11,11 +11,11 @@
 //! each row's time on).
 
 use nalgebra::{SVector, Vector6};
-use pathsnap_control::{Controller, ControllerInput, Mode};
+use pathsnap_control::{Controller, ControllerInput, Mode, Preset};
 use pathsnap_models::{iiwa14, spatial::quat_wxyz, InertiaSet, ToolKind};
 use pathsnap_plant::{Plant, PlantConfig, PlantInput, PlantState};
 
-use crate::controller::{default_controller, mode_from_code, thesis_preset, ControllerOutputs, TICK};
+use crate::controller::{default_controller, mode_from_code, Last, TICK};
 
 /// Tolerance of the schedule's time look-up: a row applies from `t_row - SCHEDULE_TOL` on.
 pub const SCHEDULE_TOL: f64 = 1e-9;
@@ -242,15 +242,25 @@ impl NativeCosim {
         Ok(())
     }
 
-    /// The controller FMU's outputs now.
-    pub fn outputs(&self) -> ControllerOutputs {
-        ControllerOutputs::of(&self.controller, self.stepped)
+    /// What the controller FMU's outputs read now ([`crate::controller::tau`], ...).
+    pub fn last(&self) -> Last<'_> {
+        self.stepped.map(|mode| (&self.controller, mode))
     }
 
     /// The plant's TCP pose: position and quaternion (w, x, y, z), as the plant FMU reports it.
     pub fn tcp(&self) -> ([f64; 3], [f64; 4]) {
         let o = self.plant.output();
         (o.tcp_pos.into(), quat_wxyz(&o.tcp_rot))
+    }
+}
+
+/// The preset the thesis used for a mode (Table A.3 for Orientation Snap, A.5 for Path
+/// Switch, A.4 otherwise): what the examples pick for "auto".
+pub fn thesis_preset(code: i32) -> Preset {
+    match code {
+        2 => Preset::TeachIn,
+        3 => Preset::PathSwitch,
+        _ => Preset::SnapIn,
     }
 }
 

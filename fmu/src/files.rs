@@ -1,0 +1,128 @@
+//! Files named by String parameters (a tasks file, a preset, a scenario, ...): one lookup for
+//! every FMU. A value starting with `{` is inline JSON; an absolute path is that file; a
+//! relative one is looked up in a list of directories in order (e.g. the master's working
+//! directory, then the FMU's resources directory), and an error names every place looked at.
+
+use std::path::{Path, PathBuf};
+
+use crate::FmuError;
+
+/// A directory a relative file name is looked up in, with its name for messages ("the FMU's
+/// resources directory"); `None` if the FMU has no such directory.
+pub type Dir<'a> = (&'a str, Option<&'a Path>);
+
+/// A file [`locate`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found<'a> {
+    /// Its path.
+    pub path: PathBuf,
+    /// The name of the directory it was found in (`None`: an absolute path).
+    pub dir: Option<&'a str>,
+    /// The directories looked at before, that do not hold it ("the working directory /x").
+    pub missed: Vec<String>,
+}
+
+/// Where the file `value` is: an absolute path as it is, a relative one in the first of `dirs`
+/// that holds it. Otherwise every directory looked at ("the working directory /x"; empty if
+/// none of `dirs` is known).
+pub fn locate<'a>(value: &str, dirs: &[Dir<'a>]) -> Result<Found<'a>, Vec<String>> {
+    let p = Path::new(value);
+    let mut missed = Vec::new();
+    if p.is_absolute() {
+        let path = p.to_path_buf();
+        return Ok(Found {
+            path,
+            dir: None,
+            missed,
+        });
+    }
+    for &(label, dir) in dirs {
+        if let Some(dir) = dir {
+            let path = dir.join(p);
+            if path.is_file() {
+                return Ok(Found {
+                    path,
+                    dir: Some(label),
+                    missed,
+                });
+            }
+            missed.push(format!("{label} {}", dir.display()));
+        }
+    }
+    Err(missed)
+}
+
+/// The text the String parameter `name` = `value` gives and where it came from: inline JSON
+/// if it starts with `{`, else the file [`locate`] finds in `dirs`. The error names the
+/// parameter, the value and every place looked at.
+pub fn read_text(name: &str, value: &str, dirs: &[Dir<'_>]) -> Result<(String, String), FmuError> {
+    let v = value.trim();
+    if v.starts_with('{') {
+        return Ok((v.to_string(), "inline JSON".to_string()));
+    }
+    let found = locate(v, dirs).map_err(|looked| {
+        let labels: Vec<&str> = dirs.iter().map(|d| d.0).collect();
+        let why = match looked.is_empty() {
+            true => format!("{} unknown, so give an absolute path", labels.join(" and ")),
+            false => format!("no such file in {}", looked.join(", ")),
+        };
+        FmuError::new(format!(
+            "parameter '{name}': cannot read \"{v}\" (a relative path is looked up in {}): {why}",
+            labels.join(", then in ")
+        ))
+    })?;
+    let path = found.path;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| FmuError::new(format!("parameter '{name}': cannot read {}: {e}", path.display())))?;
+    Ok((text, path.display().to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_relative_name_is_found_in_the_first_directory_that_holds_it() {
+        let root = std::env::temp_dir().join(format!("pathsnap-files-{}", std::process::id()));
+        let (a, b) = (root.join("a"), root.join("b"));
+        std::fs::create_dir_all(&a).expect("dir a");
+        std::fs::create_dir_all(&b).expect("dir b");
+        std::fs::write(b.join("x.json"), "{}").expect("b/x.json");
+        let dirs = [("a", Some(a.as_path())), ("b", Some(b.as_path()))];
+        let found = locate("x.json", &dirs).expect("in b");
+        assert_eq!((found.path, found.dir), (b.join("x.json"), Some("b")));
+        assert_eq!(found.missed, vec![format!("a {}", a.display())]);
+        std::fs::write(a.join("x.json"), "[1]").expect("a/x.json");
+        assert_eq!(read_text("p", "x.json", &dirs).map(|t| t.0), Ok("[1]".to_string()));
+        let missing = read_text("p", "y.json", &dirs).expect_err("y.json is nowhere");
+        for part in [
+            "parameter 'p'",
+            "\"y.json\"",
+            "looked up in a, then in b",
+            "a /",
+            "b /",
+            "no such file",
+        ] {
+            assert!(missing.message().contains(part), "{part:?} in {}", missing.message());
+        }
+        assert_eq!(
+            locate("x.json", &[("a", None), ("b", None)]),
+            Err(Vec::new()),
+            "no directory"
+        );
+        let nowhere = read_text("p", "x.json", &[("a", None)]).expect_err("no directory");
+        assert!(
+            nowhere.message().ends_with("a unknown, so give an absolute path"),
+            "{}",
+            nowhere.message()
+        );
+        assert_eq!(
+            read_text("p", " {\"k\": 1}", &[]).map(|t| t.1),
+            Ok("inline JSON".to_string())
+        );
+        let abs = b.join("x.json");
+        let found = locate(abs.to_str().expect("utf-8"), &dirs).expect("absolute");
+        assert_eq!((found.path, found.dir, found.missed.len()), (abs, None, 0));
+        std::fs::remove_dir_all(&root).expect("clean up");
+    }
+}
