@@ -138,3 +138,72 @@ fn new_gains_are_taken_whatever_the_path_being_entered() {
     c.set_params(p).expect("new gains");
     assert_eq!(*c.params(), p);
 }
+
+#[test]
+fn the_path_modes_report_the_followed_path_and_the_transition() {
+    // Outside a transition the followed path has weight 1 and the others 0 (all paths are
+    // reported in the Path Switch, the followed one in path following); during one every
+    // weight is 0, no path is active and the progress runs; after it the progress is 0.
+    let (p, q) = tcp_at(&q_start());
+    let side = q * Vector3::x();
+    let axis = q * Vector3::z();
+    let paths = vec![
+        line_through("here", p, axis, 0.1, 0.1, q),
+        line_through("beside", p + 0.05 * side, axis, 0.1, 0.1, q),
+    ];
+    let model = pathsnap_models::iiwa14(
+        pathsnap_models::InertiaSet::LbrstackCad,
+        pathsnap_models::ToolKind::Drill,
+    )
+    .expect("model");
+    let mut c = Controller::new(model, params(Preset::PathSwitch, false), paths, Mode::PathSwitch).expect("controller");
+    let followed = |c: &Controller<7>, i: usize, mus: &[f64]| {
+        let s = c.signals();
+        assert_eq!(
+            (s.in_transition, s.active, s.transition_progress),
+            (false, Some(i), 0.0)
+        );
+        assert_eq!((s.mu_t, s.mu_r, s.mu, s.nu_t, s.nu_r), (1.0, 1.0, 1.0, 0.0, 0.0));
+        for (k, &mu) in mus.iter().enumerate() {
+            let x = &s.paths[k];
+            assert_eq!((x.mu, x.mu_t, x.mu_r), (mu, mu, mu), "path {k}");
+        }
+    };
+    let run_transition = |c: &mut Controller<7>, reported: &[usize]| {
+        c.step(&at_rest()).expect("step");
+        let Some(SwitchEvent::Entering { t0, t1, .. }) = c.signals().last_event else {
+            panic!("entering: {:?}", c.signals().last_event)
+        };
+        let (mut steps, mut progress) = (0, 0.0f64);
+        while c.signals().in_transition {
+            let s = c.signals();
+            assert_eq!((s.active, s.switch_active), (None, None));
+            assert_eq!((s.mu_t, s.mu_r, s.mu, s.nu_t, s.nu_r), (0.0, 0.0, 0.0, 0.0, 0.0));
+            assert!((0.0..1.0).contains(&s.transition_progress), "{}", s.transition_progress);
+            progress = progress.max(s.transition_progress);
+            for &k in reported {
+                assert_eq!(s.paths[k].mu, 0.0, "path {k} during the transition");
+            }
+            c.step(&at_rest()).expect("step");
+            steps += 1;
+            assert!(steps < 20_000, "the transition ends");
+        }
+        // It ends at the t1 it announced (within two control periods: the hand-over step,
+        // reported with the time after it), with the progress having run up to it.
+        let t = c.signals().t;
+        assert!(t >= t1 && t - t1 <= 2.5e-3, "announced {t0} .. {t1}, ended at {t}");
+        assert!(progress > 0.99, "{progress}");
+        steps
+    };
+    c.step(&at_rest()).expect("step");
+    followed(&c, 0, &[1.0, 0.0]);
+    c.set_mode(Mode::PathFollowing { path: 1 }).expect("the path beside");
+    assert!(run_transition(&mut c, &[1]) > 10);
+    followed(&c, 1, &[]);
+    assert_eq!(c.signals().paths[1].mu, 1.0);
+    // Back to the Path Switch: it takes the nearest path (the TCP, held at rest, is on the
+    // first), with both paths at 0 on the way.
+    c.set_mode(Mode::PathSwitch).expect("the Path Switch");
+    assert!(run_transition(&mut c, &[0, 1]) > 10);
+    followed(&c, 0, &[1.0, 0.0]);
+}
