@@ -452,4 +452,35 @@ mod tests {
         let rate = p.switch.eps_f * (60.0 - 20.0) / 2.0;
         assert!((st.beliefs.rates[1] - rate).abs() < 1e-9, "{:?}", st.beliefs.rates);
     }
+
+    #[test]
+    fn a_push_outside_every_cone_finds_no_candidate_and_the_update_is_by_distance() {
+        // The cone of (4.30) has the half-angle phi = 45 deg about the push direction (+x, 60 N),
+        // whatever the force's size. The vertical line at (0.1, 0.2) is 63.4 deg off it at its
+        // closest and more elsewhere: no candidate, so the update is the distance-based
+        // (4.34), b-hat_i = -eps_d d_i with the distances given, and no switching force.
+        let q = UnitQuaternion::identity();
+        let line = |name: &str, x: f64, y: f64| {
+            Path::line(name, Vector3::new(x, y, -0.3), Vector3::new(x, y, 0.3), q).expect("line")
+        };
+        let paths = [line("active", 0.0, 0.0), line("aside", 0.1, 0.2)];
+        let p = crate::Preset::PathSwitch.params();
+        assert_eq!(p.switch.phi_deg, 45.0);
+        let distances = [0.0, 0.1f64.hypot(0.2)];
+        let mut st = SwitchState::new(2);
+        let f = Vector3::new(60.0, 0.0, 0.0);
+        update_beliefs(&mut st, &paths, &Vector3::zeros(), &f, true, |i| distances[i], &p, 1e-3);
+        assert!(st.candidates.iter().all(Option::is_none), "{:?}", st.candidates);
+        for (i, d) in distances.iter().enumerate() {
+            assert_eq!(st.switching_force[i], Vector3::zeros());
+            assert_eq!(st.mismatch[i], 0.0);
+            assert!((st.bhat[i] + p.switch.eps_d * d).abs() < 1e-15, "{:?}", st.bhat);
+        }
+        // Turned to 26.6 deg off the push (the line at (0.2, 0.1)) it is a candidate at the
+        // closest point of the cone's axis, (0.2, 0.1, 0).
+        let paths = [line("active", 0.0, 0.0), line("ahead", 0.2, 0.1)];
+        update_beliefs(&mut st, &paths, &Vector3::zeros(), &f, true, |i| distances[i], &p, 1e-3);
+        let c = st.candidates[1].expect("a candidate inside the cone");
+        assert!((c.point - Vector3::new(0.2, 0.1, 0.0)).norm() < 1e-9, "{:?}", c.point);
+    }
 }

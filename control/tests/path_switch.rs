@@ -282,6 +282,7 @@ fn switch_run_with(
             }
             _ => Vector3::zeros(),
         };
+        let twist_before = l.ctrl.data().tcp_twist;
         l.step(force(f * side + hold));
         taus.push(*l.ctrl.tau());
 
@@ -295,7 +296,7 @@ fn switch_run_with(
             assert_eq!(sig.kappa_pos, <[f64; 3]>::from(k0.pos), "kappa_pos at t0");
             let tcp = Vector3::from(sig.tcp_pos);
             assert!((k0.pos - tcp).norm() < 0.05, "kappa(t0) {:?} vs TCP {tcp:?}", k0.pos);
-            capture = Some(TransitionStart::capture(&l, traj));
+            capture = Some(TransitionStart::capture(&l, traj, &twist_before));
         }
         if let Some((k0, _)) = started {
             let (traj, _) = l
@@ -325,10 +326,15 @@ struct TransitionStart {
     v_pfc: Vector6<f64>,
     /// theta-bar* of the target path's candidate at planning (4.30).
     theta_target: f64,
+    /// The TCP's acceleration at planning: the measured twist of this and the last period
+    /// differenced (the controller's TCP data of the two steps).
+    xdd: Vector6<f64>,
+    /// The event that announced the transition.
+    event: Option<SwitchEvent>,
 }
 
 impl TransitionStart {
-    fn capture(l: &Loop, traj: pathsnap_control::transition::Transition) -> Self {
+    fn capture(l: &Loop, traj: pathsnap_control::transition::Transition, prev_twist: &Vector6<f64>) -> Self {
         let d = l.ctrl.data();
         let state = *l.ctrl.path_state(0).expect("state");
         let params = *l.ctrl.params();
@@ -358,6 +364,8 @@ impl TransitionStart {
             pinv,
             v_pfc: Vector6::new(vt.x, vt.y, vt.z, vw.x, vw.y, vw.z),
             theta_target: l.ctrl.signals().candidate_theta[1],
+            xdd: (d.tcp_twist - prev_twist) / DT,
+            event: l.ctrl.signals().last_event,
         }
     }
 }
@@ -402,6 +410,59 @@ fn the_transition_meets_its_boundary_conditions_and_stays_in_so3() {
     let dv = (v_ttc - c.v_pfc).norm();
     println!("t0: |v_ttc - v_pfc| = {dv:.1e}");
     assert!(dv < 1e-9);
+    // Jerk matching: along the TCP's motion with its measured acceleration (the twists of this
+    // and the last period differenced), the two virtual inputs also change alike at t0: the
+    // path controller's input (3.38) and the trajectory controller's (4.44), each evaluated on
+    // the TCP state moved on by 1e-5 s and 2e-5 s.
+    let shifted = |h: f64| {
+        let (ydd, wd) = (
+            c.xdd.fixed_rows::<3>(0).into_owned(),
+            c.xdd.fixed_rows::<3>(3).into_owned(),
+        );
+        let y = c.y + h * c.y_dot + 0.5 * h * h * ydd;
+        let y_dot = c.y_dot + h * ydd;
+        let omega = c.omega + h * wd;
+        let q_t = nalgebra::UnitQuaternion::from_scaled_axis(h * c.omega + 0.5 * h * h * wd) * c.q_t;
+        let path = &l.ctrl.paths()[0];
+        let st = pathsnap_control::path_coordinates::path_state(path, &y, &y_dot, &q_t, Some(c.state.projection.theta));
+        let (vt, vw) = pathsnap_control::controller::virtual_input(
+            &st,
+            p,
+            &omega,
+            &zero,
+            &zero,
+            path.is_closed(),
+            path.length(),
+            None,
+        );
+        let (v_ttc, _) =
+            pathsnap_control::boundary::tracking_input(&traj, traj.t0 + h, p, &y, &y_dot, &q_t, &omega, &zero, &zero);
+        (Vector6::new(vt.x, vt.y, vt.z, vw.x, vw.y, vw.z), v_ttc)
+    };
+    // Forward differences (second order): the trajectory is not defined before t0.
+    let h = 1e-5;
+    let ((pfc0, ttc0), (pfc1, ttc1), (pfc2, ttc2)) = (shifted(0.0), shifted(h), shifted(2.0 * h));
+    let forward = |v0: Vector6<f64>, v1: Vector6<f64>, v2: Vector6<f64>| (4.0 * v1 - 3.0 * v0 - v2) / (2.0 * h);
+    let (dv_pfc, dv_ttc) = (forward(pfc0, pfc1, pfc2), forward(ttc0, ttc1, ttc2));
+    let rate_err = (dv_ttc - dv_pfc).norm();
+    println!(
+        "t0: measured acceleration {:.3} m/s^2; d/dt v_pfc {:.3e}, |d/dt v_ttc - d/dt v_pfc| = {rate_err:.1e}",
+        c.xdd.fixed_rows::<3>(0).norm(),
+        dv_pfc.norm()
+    );
+    assert!(rate_err < 2e-7 * dv_pfc.norm(), "{rate_err:e}");
+    // The event announced the transition's span.
+    match c.event {
+        Some(SwitchEvent::Started { t0, t1, from: 0, to: 1 }) => {
+            assert_eq!(t0, traj.t0);
+            assert!(
+                (t1 - traj.t1()).abs() < 1e-12,
+                "announced t1 {t1} s, the transition ends at {} s",
+                traj.t1()
+            );
+        }
+        e => panic!("the transition's event: {e:?}"),
+    }
     // (4.57)-(4.62) at t1: at the planned point theta-bar* of the new path, at rest, with its
     // orientation.
     let target = &l.ctrl.paths()[1];

@@ -215,19 +215,13 @@ fn the_centre_of_mass_spread_is_the_covariance_propagated_through_c_equals_h_ove
     assert_eq!(f.mass_std, f.fit.std[0]);
 }
 
-#[test]
-fn each_pose_selected_adds_the_most_information_to_those_before_it() {
-    // Greedy D-optimal design: with the information `1e-6 I + sum R^T R` of the fixed and
-    // chosen poses (R: the pose's rows of the base-parameter and tool regressor), each pick
-    // maximises log det, by a brute-force search over the remaining candidates with
-    // nalgebra's determinant.
-    let model = drill();
-    let base = BaseParameters::of_model(&model);
-    let mut rng = UniformStream::new(21);
-    let candidates: Vec<V7> = (0..40).map(|_| rng.pose(&model)).collect();
-    let fixed = [rng.pose(&model)];
+/// Checks each of `select_poses`'s `count` picks from `candidates` after `fixed` against a
+/// brute-force search: the information `1e-6 I + sum R^T R` of the fixed and chosen poses (R:
+/// the pose's rows of the base-parameter and tool regressor, assembled here), each pick
+/// maximising log det with nalgebra's determinant.
+fn check_greedy_choice(model: &Iiwa14, base: &BaseParameters<7>, fixed: &[V7], candidates: &[V7], count: usize) {
     let rows = |q: &V7| {
-        let w = stacked_regressor(&model, std::slice::from_ref(q));
+        let w = stacked_regressor(model, std::slice::from_ref(q));
         let nb = base.len();
         DMatrix::from_fn(7, nb + 4, |j, c| {
             if c < nb {
@@ -237,11 +231,11 @@ fn each_pose_selected_adds_the_most_information_to_those_before_it() {
             }
         })
     };
-    let chosen = select_poses(&model, &base, &fixed, &candidates, 12);
-    assert_eq!(chosen.len(), 12);
+    let chosen = select_poses(model, base, fixed, candidates, count);
+    assert_eq!(chosen.len(), count);
     let n = base.len() + 4;
     let mut info = DMatrix::<f64>::identity(n, n) * 1e-6;
-    for q in &fixed {
+    for q in fixed {
         info += rows(q).transpose() * rows(q);
     }
     for (step, &pick) in chosen.iter().enumerate() {
@@ -259,6 +253,24 @@ fn each_pose_selected_adds_the_most_information_to_those_before_it() {
             best.0
         );
         info += rows(&candidates[pick]).transpose() * rows(&candidates[pick]);
+    }
+}
+
+#[test]
+fn each_pose_selected_adds_the_most_information_to_those_before_it() {
+    // Greedy D-optimal design (brute force in `check_greedy_choice`): 12 of 40 after one fixed
+    // pose, and, where the ridge still dominates and every column of the regressor counts
+    // (the tool's included), the first 4 of 8 with nothing fixed, for 12 other draws.
+    let model = drill();
+    let base = BaseParameters::of_model(&model);
+    let mut rng = UniformStream::new(21);
+    let candidates: Vec<V7> = (0..40).map(|_| rng.pose(&model)).collect();
+    let fixed = [rng.pose(&model)];
+    check_greedy_choice(&model, &base, &fixed, &candidates, 12);
+    for seed in 100..112 {
+        let mut rng = UniformStream::new(seed);
+        let few: Vec<V7> = (0..8).map(|_| rng.pose(&model)).collect();
+        check_greedy_choice(&model, &base, &[], &few, 4);
     }
     // Asking for more than there are gives each candidate once.
     let all = select_poses(&model, &base, &fixed, &candidates[..4], 10);
