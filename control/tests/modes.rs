@@ -45,6 +45,7 @@ fn the_torque_rate_limit_bounds_every_per_step_change() {
         p2.torque_rate_limit = None;
         p2
     };
+    // The largest per-step torque change over 1.5 s of following, and the distance then.
     let largest_change = |p: ControllerParams| {
         let mut l = Loop::new(q_start(), p, vec![path.clone()], Mode::PathFollowing { path: 0 });
         let mut last: Option<V7> = None;
@@ -62,22 +63,11 @@ fn the_torque_rate_limit_bounds_every_per_step_change() {
     let (free, _) = largest_change(unlimited);
     println!("largest per-step torque change without a limit: {free:.3} Nm");
     assert!(free > 0.5, "the limit would not be active");
-    let mut l = Loop::new(q_start(), params, vec![path], Mode::PathFollowing { path: 0 });
-    let mut last: Option<V7> = None;
-    let mut worst = 0.0f64;
-    for _ in 0..1500 {
-        l.step(Vector6::zeros());
-        let tau = *l.ctrl.tau();
-        if let Some(prev) = last {
-            worst = worst.max((tau - prev).abs().max());
-        }
-        last = Some(tau);
-    }
+    let (worst, d) = largest_change(params);
     // The path starts 5 mm away: the unlimited controller's first steps change the torque by
     // more than the limit, so the limit is active.
     println!("largest per-step torque change with a 0.5 Nm limit: {worst:.4} Nm");
     assert!(worst <= 0.5 + 1e-12);
-    let d = l.ctrl.signals().paths[0].d_t;
     println!("distance to the path after 1.5 s: {d:.2e} m");
     assert!(d < 1e-3, "the TCP should still reach the path");
 }

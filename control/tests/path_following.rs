@@ -14,6 +14,16 @@ fn drilling_line() -> (Path, Vector3<f64>) {
     (line_through("line", p, dir, 0.2, 0.2, q), p)
 }
 
+/// Path following on `path` from the start pose with the Snap-In preset's impedance.
+fn following(path: Path, feedback: bool) -> Loop {
+    Loop::new(
+        q_start(),
+        params(Preset::SnapIn, feedback),
+        vec![path],
+        Mode::PathFollowing { path: 0 },
+    )
+}
+
 /// Step response of `m x'' + d x' + k x = k x_d` from rest (overdamped or underdamped).
 fn second_order_step(m: f64, d: f64, k: f64, x_d: f64, t: f64) -> f64 {
     let disc = d * d - 4.0 * m * k;
@@ -58,12 +68,7 @@ fn exact_linearization_gives_the_designed_second_order_response() {
 #[test]
 fn a_transversal_push_deflects_by_f_over_k_with_feedback() {
     let (path, _) = drilling_line();
-    let mut l = Loop::new(
-        q_start(),
-        params(Preset::SnapIn, true),
-        vec![path],
-        Mode::PathFollowing { path: 0 },
-    );
+    let mut l = following(path, true);
     let e_perp = l.ctrl.paths()[0].sample(0.2).e_perp;
     let f = 10.0;
     for _ in 0..3000 {
@@ -82,12 +87,7 @@ fn a_transversal_push_deflects_by_f_over_k_with_feedback() {
 #[test]
 fn without_feedback_the_deflection_follows_the_apparent_inertia() {
     let (path, _) = drilling_line();
-    let mut l = Loop::new(
-        q_start(),
-        params(Preset::SnapIn, false),
-        vec![path],
-        Mode::PathFollowing { path: 0 },
-    );
+    let mut l = following(path, false);
     let st = l.ctrl.paths()[0].sample(0.2);
     let w = force(10.0 * st.e_perp + 5.0 * st.e_bin);
     for _ in 0..4000 {
@@ -127,12 +127,7 @@ fn without_feedback_the_deflection_follows_the_apparent_inertia() {
 #[test]
 fn a_tangential_push_slides_along_a_line_without_transversal_error() {
     let (path, _) = drilling_line();
-    let mut l = Loop::new(
-        q_start(),
-        params(Preset::SnapIn, true),
-        vec![path],
-        Mode::PathFollowing { path: 0 },
-    );
+    let mut l = following(path, true);
     let e_par = l.ctrl.paths()[0].sample(0.2).e_par;
     let (mut worst, start) = (0.0f64, 0.2);
     let mut slid = 0.0;
@@ -155,12 +150,7 @@ fn a_tangential_push_slides_along_a_line_without_transversal_error() {
 fn push_around(path: Path, f: f64, secs: f64) -> (f64, f64, usize, f64) {
     let closed = path.is_closed();
     let (lo, hi) = path.domain();
-    let mut l = Loop::new(
-        q_start(),
-        params(Preset::SnapIn, true),
-        vec![path],
-        Mode::PathFollowing { path: 0 },
-    );
+    let mut l = following(path, true);
     let (mut worst, mut jump, mut wraps, mut travelled) = (0.0f64, 0.0f64, 0usize, 0.0);
     let mut prev: Option<f64> = None;
     let mut tangent = Vector3::zeros();

@@ -92,16 +92,7 @@ fn a_hand_drags_the_tcp_into_the_tube_it_locks_and_a_pull_releases_it_where_4_5_
 
 #[test]
 fn decoupled_snapping_locks_the_orientation_while_the_translation_stays_free() {
-    let (p, q) = tcp_at(&q_start());
-    // The path is 0.2 m away, its orientation 3.4 degrees off the TCP's.
-    let tilt = UnitQuaternion::from_scaled_axis(Vector3::new(0.04, -0.04, 0.0));
-    let path = line_through("far", p + Vector3::new(0.0, 0.2, 0.0), Vector3::z(), 0.1, 0.1, tilt * q);
-    let mut params = params(Preset::SnapIn, false);
-    params.snap.coupling = Coupling::Decoupled;
-    let mut l = Loop::new(q_start(), params, vec![path], Mode::SnapIn);
-    for _ in 0..2000 {
-        l.step(Vector6::zeros());
-    }
+    let mut l = snapped_decoupled(false);
     let s = l.ctrl.signals().paths[0];
     println!(
         "decoupled: mu_t {:.2e} mu_r {:.4} rotation error {:.2e}",
@@ -116,6 +107,21 @@ fn decoupled_snapping_locks_the_orientation_while_the_translation_stays_free() {
     );
     println!("feedback off: a 10 N push moved the TCP {moved:.3} m in 1 s; mu_r {mu_r:.3}, rotation error {d_r:.3}");
     assert!(moved > 0.05, "moved {moved}");
+}
+
+/// Decoupled Snap-In for 2 s at rest next to a path 0.2 m away whose orientation is 3.4
+/// degrees off the TCP's: the orientation snaps, the translation does not.
+fn snapped_decoupled(feedback: bool) -> Loop {
+    let (p, q) = tcp_at(&q_start());
+    let tilt = UnitQuaternion::from_scaled_axis(Vector3::new(0.04, -0.04, 0.0));
+    let path = line_through("far", p + Vector3::new(0.0, 0.2, 0.0), Vector3::z(), 0.1, 0.1, tilt * q);
+    let mut params = params(Preset::SnapIn, feedback);
+    params.snap.coupling = Coupling::Decoupled;
+    let mut l = Loop::new(q_start(), params, vec![path], Mode::SnapIn);
+    for _ in 0..2000 {
+        l.step(Vector6::zeros());
+    }
+    l
 }
 
 /// Pushes the TCP with `f` for 1 s; returns how far it moved and `(mu_r, d_r)` at the end.
@@ -139,15 +145,7 @@ fn with_feedback_a_push_at_the_tip_does_not_unlock_a_snapped_orientation() {
     // Without feedback a force at the drill tip also turns the wrist (the apparent inertia
     // couples translation and rotation), so a 10 N push releases the orientation (see the test
     // above). With ideal torque sensing the rotational impedance sees no torque at the TCP.
-    let (p, q) = tcp_at(&q_start());
-    let tilt = UnitQuaternion::from_scaled_axis(Vector3::new(0.04, -0.04, 0.0));
-    let path = line_through("far", p + Vector3::new(0.0, 0.2, 0.0), Vector3::z(), 0.1, 0.1, tilt * q);
-    let mut params = params(Preset::SnapIn, true);
-    params.snap.coupling = Coupling::Decoupled;
-    let mut l = Loop::new(q_start(), params, vec![path], Mode::SnapIn);
-    for _ in 0..2000 {
-        l.step(Vector6::zeros());
-    }
+    let mut l = snapped_decoupled(true);
     // 6 N: with feedback the free TCP has the free mass of the parameters (5 kg, 10 1/s), so
     // 10 N would drive it at 0.2 m/s and joint 4 to 90 % of its velocity limit, where the
     // joint guard's speed brake starts acting in joint space.
