@@ -171,17 +171,7 @@ fn path_switch(c: &mut Criterion) {
         qd: pushed.qd,
         tau_ext: pushed.tau_ext,
     };
-    c.bench_function("path_switch_accumulating", |b| {
-        b.iter_batched(
-            || ctrl.clone(),
-            |mut k| {
-                // Return the controller so that its drop is not timed.
-                let r = k.step(black_box(&input)).map(|t| t[0]).unwrap_or(0.0);
-                (k, r)
-            },
-            criterion::BatchSize::SmallInput,
-        )
-    });
+    bench_step_of(c, "path_switch_accumulating", &ctrl, &input);
     // Push at 60 N until the transition starts.
     while !ctrl.signals().in_transition {
         step(&mut ctrl, &mut plant, 60.0);
@@ -192,17 +182,7 @@ fn path_switch(c: &mut Criterion) {
         qd: o.qd,
         tau_ext: o.tau_ext,
     };
-    c.bench_function("path_switch_transition", |b| {
-        b.iter_batched(
-            || ctrl.clone(),
-            |mut k| {
-                // Return the controller so that its drop is not timed.
-                let r = k.step(black_box(&input)).map(|t| t[0]).unwrap_or(0.0);
-                (k, r)
-            },
-            criterion::BatchSize::SmallInput,
-        )
-    });
+    bench_step_of(c, "path_switch_transition", &ctrl, &input);
     // The one-off planning: both boundaries (with the jerk matching), the reachability check
     // and the polynomial.
     let st = *following.path_state(0).expect("state");
@@ -245,3 +225,18 @@ criterion_group! {
     targets = bench, path_switch
 }
 criterion_main!(controller);
+
+/// Times one step of a clone of `ctrl` at `input` (the state the step changes is set up
+/// again for each; the clone and its drop are not timed).
+fn bench_step_of(c: &mut Criterion, name: &str, ctrl: &Controller<7>, input: &ControllerInput<7>) {
+    c.bench_function(name, |b| {
+        b.iter_batched(
+            || ctrl.clone(),
+            |mut k| {
+                let r = k.step(black_box(input)).map(|t| t[0]).unwrap_or(0.0);
+                (k, r)
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+}
