@@ -33,23 +33,28 @@ pub fn stream(bytes: &[u8]) -> (Vec<Read>, Option<McapError>) {
     };
     for message in stream {
         match message {
-            Ok(m) => {
-                let schema = m.channel.schema.as_ref();
-                out.push(Read {
-                    topic: m.channel.topic.clone(),
-                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-                    message_encoding: m.channel.message_encoding.clone(),
-                    sequence: m.sequence,
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    data: m.data.into_owned(),
-                });
-            }
+            Ok(m) => out.push(Read::of(m)),
             Err(error) => return (out, Some(error)),
         }
     }
     (out, None)
+}
+
+impl Read {
+    /// What a read message carries.
+    fn of(m: mcap::Message<'_>) -> Read {
+        let schema = m.channel.schema.as_ref();
+        Read {
+            topic: m.channel.topic.clone(),
+            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+            message_encoding: m.channel.message_encoding.clone(),
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+            data: m.data.into_owned(),
+        }
+    }
 }
 
 /// Reads messages from any `Read` with the incremental `mcap::io::MessageReader`.
@@ -57,19 +62,7 @@ pub fn stream_reader(source: impl std::io::Read) -> (Vec<Read>, Option<McapError
     let mut out = Vec::new();
     for message in mcap::io::MessageReader::new(source) {
         match message {
-            Ok(m) => {
-                let schema = m.channel.schema.as_ref();
-                out.push(Read {
-                    topic: m.channel.topic.clone(),
-                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-                    message_encoding: m.channel.message_encoding.clone(),
-                    sequence: m.sequence,
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    data: m.data.into_owned(),
-                });
-            }
+            Ok(m) => out.push(Read::of(m)),
             Err(error) => return (out, Some(error)),
         }
     }
