@@ -76,6 +76,31 @@ def native_cell():
     return run
 
 
+@pytest.fixture
+def init_errors(tmp_path):
+    """Runs an FMU with start values that must fail `fmi2ExitInitializationMode`; returns the
+    messages it logged with status fmi2Error (3), to assert that they name the problem."""
+
+    def run(fmu: str, start_values: dict) -> list:
+        from fmpy import extract, simulate_fmu
+        from fmpy.fmi1 import FMICallException
+
+        # Unpacked here: fmpy leaves its own temporary copy behind when a call fails.
+        unpacked = tmp_path / Path(fmu).stem
+        if not unpacked.exists():
+            extract(fmu, unzipdir=str(unpacked))
+        messages = []
+
+        def logger(env, instance, status, category, message):
+            messages.append((status, message.decode()))
+
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
+            simulate_fmu(str(unpacked), stop_time=0.01, start_values=start_values, logger=logger)
+        return [m for s, m in messages if s == 3]
+
+    return run
+
+
 def _load_example(name: str):
     path = Path(__file__).resolve().parents[2] / "examples" / f"{name}.py"
     spec = importlib.util.spec_from_file_location(name, path)

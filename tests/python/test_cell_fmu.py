@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 REPO = Path(__file__).resolve().parents[2]
@@ -118,20 +118,8 @@ def test_a_shorter_scenario_ends_with_a_discard_fmpy_stops_at(cell_fmu, native_c
     assert result["expectations_failed"][-1] == 0
 
 
-def test_bad_parameters_fail_initialization_with_a_reason(cell_fmu, tmp_path):
-    # Unpacked here: fmpy leaves its own temporary copy behind when a call fails.
-    unpacked = extract(cell_fmu, unzipdir=str(tmp_path / "fmu"))
-    from fmpy.fmi1 import FMICallException
-
-    messages = []
-
-    def logger(env, instance, status, category, message):
-        messages.append((status, message.decode()))
-
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(unpacked, stop_time=0.01, start_values={"set": "snap.c_t=4;snap.d0_t=0.2"}, logger=logger)
-    assert any(s == 3 and "snap.d0_t" in m and "4.20" in m for s, m in messages), messages
-    messages.clear()
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(unpacked, stop_time=0.01, start_values={"scenario": "scenarios/missing.rhai"}, logger=logger)
-    assert any(s == 3 and "scenarios/missing.rhai" in m for s, m in messages), messages
+def test_bad_parameters_fail_initialization_with_a_reason(cell_fmu, init_errors):
+    errors = init_errors(cell_fmu, {"set": "snap.c_t=4;snap.d0_t=0.2"})
+    assert any("snap.d0_t" in m and "4.20" in m for m in errors), errors
+    errors = init_errors(cell_fmu, {"scenario": "scenarios/missing.rhai"})
+    assert any("scenarios/missing.rhai" in m for m in errors), errors

@@ -10,7 +10,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 N_SLOTS = 8
@@ -173,21 +173,8 @@ def test_coupled_fmu_state_restores_bit_for_bit(fmu_dir, fmpy_cosim, push_csv):
     sim.close()
 
 
-def test_bad_parameters_fail_initialization_with_a_reason(controller_fmu, tmp_path):
-    # Unpacked here: fmpy leaves its own temporary copy behind when a call fails.
-    unpacked = extract(controller_fmu, unzipdir=str(tmp_path / "fmu"))
-    from fmpy import simulate_fmu
-    from fmpy.fmi1 import FMICallException
-
-    messages = []
-
-    def logger(env, instance, status, category, message):
-        messages.append((status, message.decode()))
-
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(unpacked, stop_time=0.01, start_values={"preset": "turbo"}, logger=logger)
-    assert any(s == 3 and "preset" in m and "turbo" in m for s, m in messages), messages
-    messages.clear()
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(unpacked, stop_time=0.01, start_values={"tasks": "missing.json"}, logger=logger)
-    assert any(s == 3 and "missing.json" in m and "cannot read" in m for s, m in messages), messages
+def test_bad_parameters_fail_initialization_with_a_reason(controller_fmu, init_errors):
+    errors = init_errors(controller_fmu, {"preset": "turbo"})
+    assert any("preset" in m and "turbo" in m for m in errors), errors
+    errors = init_errors(controller_fmu, {"tasks": "missing.json"})
+    assert any("missing.json" in m and "cannot read" in m for m in errors), errors

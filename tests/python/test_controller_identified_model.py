@@ -140,18 +140,8 @@ def test_identified_model_changes_the_gravity_torque_by_what_the_json_says(unpac
         c.close()
 
 
-def test_a_wrong_identified_model_fails_initialization_with_a_reason(controller_fmu, tmp_path):
-    unzipdir = extract(controller_fmu, unzipdir=str(tmp_path / "fmu"))
-    from fmpy import simulate_fmu
-    from fmpy.fmi1 import FMICallException
-
-    messages = []
-
-    def logger(env, instance, status, category, message):
-        messages.append((status, message.decode()))
-
+def test_a_wrong_identified_model_fails_initialization_with_a_reason(controller_fmu, init_errors):
     bad = json.dumps({"format": "pathsnap-identified-model/1", "tool_mass": 2.0, "tool_cog": [0, 0, 0.1],
                       "base_names": ["tool.m"], "base_params": [2.0]})
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(unzipdir, stop_time=0.01, start_values={"identified_model": bad}, logger=logger)
-    assert any(s == 3 and "identified_model" in m and "base_names" in m for s, m in messages), messages
+    errors = init_errors(controller_fmu, {"identified_model": bad})
+    assert any("identified_model" in m and "base_names" in m for m in errors), errors
