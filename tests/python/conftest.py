@@ -37,25 +37,25 @@ def fmu_dir() -> Path:
     return _required_path("PATHSNAP_FMU_DIR")
 
 
-@pytest.fixture(scope="session")
-def plant_fmu(fmu_dir: Path) -> str:
-    path = fmu_dir / "pathsnap_plant.fmu"
+def _fmu(fmu_dir: Path, model: str) -> str:
+    path = fmu_dir / f"{model}.fmu"
     assert path.is_file(), f"{path} missing (did `pathsnap fmu` run?)"
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def plant_fmu(fmu_dir: Path) -> str:
+    return _fmu(fmu_dir, "pathsnap_plant")
 
 
 @pytest.fixture(scope="session")
 def controller_fmu(fmu_dir: Path) -> str:
-    path = fmu_dir / "pathsnap_controller.fmu"
-    assert path.is_file(), f"{path} missing (did `pathsnap fmu` run?)"
-    return str(path)
+    return _fmu(fmu_dir, "pathsnap_controller")
 
 
 @pytest.fixture(scope="session")
 def cell_fmu(fmu_dir: Path) -> str:
-    path = fmu_dir / "pathsnap_cell.fmu"
-    assert path.is_file(), f"{path} missing (did `pathsnap fmu` run?)"
-    return str(path)
+    return _fmu(fmu_dir, "pathsnap_cell")
 
 
 @pytest.fixture(scope="session")

@@ -4,9 +4,7 @@ exact FMU state save/restore."""
 import shutil
 
 import numpy as np
-import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
@@ -67,21 +65,13 @@ def test_simulate_fmu_reproduces_the_native_plant(plant_fmu, native_run):
     assert np.abs(native[-1, 1:8] - native[0, 1:8]).max() > 0.1
 
 
-def test_parameters_are_applied_and_bad_ones_rejected(plant_fmu, tmp_path):
-    # Unpacked here: fmpy leaves its own temporary copy behind when a call fails.
-    unpacked = extract(plant_fmu, unzipdir=str(tmp_path / "fmu"))
-    flange = simulate_fmu(unpacked, stop_time=0.01, output_interval=DT, start_values={"tool": "none"},
+def test_parameters_are_applied_and_bad_ones_rejected(plant_fmu, init_errors):
+    flange = simulate_fmu(plant_fmu, stop_time=0.01, output_interval=DT, start_values={"tool": "none"},
                           output=["tcp_pos[3]"])
-    drill = simulate_fmu(unpacked, stop_time=0.01, output_interval=DT, output=["tcp_pos[3]"])
+    drill = simulate_fmu(plant_fmu, stop_time=0.01, output_interval=DT, output=["tcp_pos[3]"])
     assert flange["tcp_pos[3]"][0] != drill["tcp_pos[3]"][0]
-    messages = []
-
-    def logger(env, instance, status, category, message):
-        messages.append((status, message.decode()))
-
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed"):
-        simulate_fmu(unpacked, stop_time=0.01, output_interval=DT, start_values={"tool": "hammer"}, logger=logger)
-    assert any(status == 3 and "'tool'" in m and "hammer" in m for status, m in messages), messages
+    errors = init_errors(plant_fmu, {"tool": "hammer"})
+    assert any("'tool'" in m and "hammer" in m for m in errors), errors
 
 
 class Slave:
