@@ -5,7 +5,6 @@ binary frames (opcode 0x01, u32 subscription id, u64 log time [ns], payload)."""
 
 import asyncio
 import json
-import os
 import re
 import signal
 import struct
@@ -39,21 +38,13 @@ FIELDS = {
 SCHEMA_NAMES = {"/tf": "foxglove.FrameTransforms", "/scene/static": "foxglove.SceneUpdate"}
 
 
-def pathsnap_bin() -> Path:
-    if os.environ.get("PATHSNAP_BIN"):
-        return Path(os.environ["PATHSNAP_BIN"])
-    native = os.environ.get("PATHSNAP_NATIVE_RUN")
-    assert native, "run with scripts/python_tests.sh (or set PATHSNAP_BIN)"
-    return Path(native).parent.parent / "pathsnap"
-
-
-def start_live(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
+def start_live(pathsnap_bin: Path, tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     """Starts `pathsnap run --live --port 0 --wait-for-client` and returns it with its URL once
     the run waits for a subscription (all channels advertised)."""
     script = tmp_path / "short.rhai"
     script.write_text(SCRIPT)
     proc = subprocess.Popen(
-        [str(pathsnap_bin()), "run", str(script), "--out", str(tmp_path / "out"), "--no-plots",
+        [str(pathsnap_bin), "run", str(script), "--out", str(tmp_path / "out"), "--no-plots",
          "--live", "--port", "0", "--wait-for-client", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     url = None
@@ -107,8 +98,8 @@ async def receive(url: str, topics, stop_after=None, then=None):
     return got
 
 
-def test_live_view_streams_the_recordings_channels_and_schemas(tmp_path):
-    proc, url = start_live(tmp_path, "--speed", "0")
+def test_live_view_streams_the_recordings_channels_and_schemas(pathsnap_bin, tmp_path):
+    proc, url = start_live(pathsnap_bin, tmp_path, "--speed", "0")
     try:
         got = asyncio.run(asyncio.wait_for(receive(url, set(FIELDS)), 120))
         out, err = proc.communicate(timeout=120)
@@ -152,14 +143,14 @@ def test_live_view_streams_the_recordings_channels_and_schemas(tmp_path):
     assert any(i.startswith("robot/") for i in ids), ids
 
     # Streaming changes nothing in the recording: the same bytes as a run without --live.
-    plain = subprocess.run([str(pathsnap_bin()), "run", str(tmp_path / "short.rhai"), "--out", str(tmp_path / "plain"),
+    plain = subprocess.run([str(pathsnap_bin), "run", str(tmp_path / "short.rhai"), "--out", str(tmp_path / "plain"),
                             "--no-plots"], capture_output=True, text=True, check=False)
     assert plain.returncode == 0, plain.stderr
     assert (tmp_path / "plain" / "run.mcap").read_bytes() == (tmp_path / "out" / "run.mcap").read_bytes()
 
 
-def test_a_client_that_disconnects_does_not_stop_the_run(tmp_path):
-    proc, url = start_live(tmp_path, "--speed", "0")
+def test_a_client_that_disconnects_does_not_stop_the_run(pathsnap_bin, tmp_path):
+    proc, url = start_live(pathsnap_bin, tmp_path, "--speed", "0")
     try:
         got = asyncio.run(asyncio.wait_for(receive(url, {"/robot/joints"}, stop_after=50), 60))
         out, err = proc.communicate(timeout=120)
@@ -172,9 +163,9 @@ def test_a_client_that_disconnects_does_not_stop_the_run(tmp_path):
     assert summary["outcome"] == "ok" and summary["steps"] == 1500, summary
 
 
-def test_ctrl_c_during_a_live_run_still_writes_the_summary(tmp_path):
+def test_ctrl_c_during_a_live_run_still_writes_the_summary(pathsnap_bin, tmp_path):
     # Real time: the 1.5 s run takes 1.5 s of wall time; interrupt it after 0.3 s of data.
-    proc, url = start_live(tmp_path, "--speed", "1")
+    proc, url = start_live(pathsnap_bin, tmp_path, "--speed", "1")
     try:
         got = asyncio.run(asyncio.wait_for(
             receive(url, {"/robot/joints"}, stop_after=300, then=lambda: proc.send_signal(signal.SIGINT)), 60))

@@ -2,7 +2,6 @@
 last step before the error (and `pathsnap run` exits 2 naming file:line:column)."""
 
 import json
-import os
 import subprocess
 from pathlib import Path
 
@@ -11,19 +10,10 @@ from mcap.reader import make_reader
 REPO = Path(__file__).resolve().parents[2]
 
 
-def pathsnap_bin() -> Path:
-    if os.environ.get("PATHSNAP_BIN"):
-        return Path(os.environ["PATHSNAP_BIN"])
-    # scripts/python_tests.sh builds `pathsnap` next to the native_plant_run example.
-    native = os.environ.get("PATHSNAP_NATIVE_RUN")
-    assert native, "run with scripts/python_tests.sh (or set PATHSNAP_BIN)"
-    return Path(native).parent.parent / "pathsnap"
-
-
-def test_a_scenario_failing_halfway_leaves_a_readable_mcap(tmp_path):
+def test_a_scenario_failing_halfway_leaves_a_readable_mcap(pathsnap_bin, tmp_path):
     script = REPO / "scripting" / "tests" / "data" / "fails_halfway.rhai"
     run = subprocess.run(
-        [str(pathsnap_bin()), "run", str(script), "--out", str(tmp_path)],
+        [str(pathsnap_bin), "run", str(script), "--out", str(tmp_path)],
         capture_output=True,
         text=True,
         check=False,
