@@ -16,6 +16,12 @@
 #
 #   scripts/mutants.sh control/src/observer.rs -- --in-place --timeout 60 -- --lib --test equations
 #
+# A fast first pass misses mutants that a slower test would catch. Judge what it missed again
+# by every test of the packages, and count a mutant as caught if either pass catches it:
+#
+#   scripts/mutants.sh control/src/boundary.rs -- --in-place --output fast -- --lib --test equations
+#   scripts/mutants.sh --recheck fast/mutants.out/missed.txt -- --in-place --output full
+#
 # Results land in mutants.out/ (caught.txt, missed.txt, unviable.txt, timeout.txt); the last
 # line of the output is the score. Requires `cargo install cargo-mutants --locked`.
 set -euo pipefail
@@ -28,9 +34,21 @@ fi
 
 files=()
 extra=()
+recheck=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --) shift; extra=("$@"); break ;;
+        --recheck)
+            list="${2:-}"
+            if [ ! -s "$list" ]; then
+                echo "error: --recheck ${list:-(missing)}: give a non-empty missed.txt of an earlier run" >&2
+                exit 2
+            fi
+            # Exactly these mutants: each line `file:line:col: description` as an anchored regex.
+            re="$(python3 -c 'import re, sys; print("|".join("^" + re.escape(l.strip()) + "$" for l in open(sys.argv[1]) if l.strip()))' "$list")"
+            recheck=(--re "$re")
+            for f in $(cut -d: -f1 "$list" | sort -u); do files+=(--file "$f"); done
+            shift 2 ;;
         *)
             if [ ! -f "$1" ]; then
                 echo "error: $1: no such file (give source files under control/src or models/src)" >&2
@@ -60,4 +78,4 @@ args=()
 for p in $(printf '%s\n' "${packages[@]}" | sort -u); do
     args+=(--package "$p" --test-package "$p")
 done
-exec cargo mutants "${args[@]}" "${files[@]}" "${extra[@]}"
+exec cargo mutants "${args[@]}" "${files[@]}" "${recheck[@]}" "${extra[@]}"
