@@ -313,3 +313,42 @@ fn a_cloned_controller_and_a_restored_snapshot_continue_exactly_as_the_original(
         );
     }
 }
+
+#[test]
+fn each_impedance_entry_is_checked_by_the_part_it_belongs_to() {
+    // The Orientation Snap uses the rotational impedance only (entries 3..6): the teach-in
+    // preset's zero translational masses pass, a zero rotational mass does not, down to the
+    // first rotational entry.
+    let teach = Preset::TeachIn.params();
+    assert!(teach.impedance.mass[..3].iter().all(|m| *m == 0.0));
+    assert!(Controller::new(model(), teach, vec![], Mode::OrientationSnap).is_ok());
+    let mut p = teach;
+    p.impedance.mass[3] = 0.0;
+    let e = Controller::new(model(), p, vec![], Mode::OrientationSnap).expect_err("zero rotational mass");
+    assert_eq!(invalid_field(e), "impedance.mass[3]");
+    // A vector with no finite entry at all is refused as non-finite.
+    let mut p = Preset::SnapIn.params();
+    p.impedance.damping = [f64::NAN; 6];
+    let e = err(Controller::new(model(), p, vec![a_line()], Mode::SnapIn));
+    assert!(e.contains("impedance.damping"), "{e}");
+}
+
+#[test]
+fn nullspace_gains_may_be_zero_and_the_barrier_fraction_lies_strictly_between_0_and_one_half() {
+    let with = |f: &dyn Fn(&mut ControllerParams)| {
+        let mut p = Preset::SnapIn.params();
+        f(&mut p);
+        Controller::new(model(), p, vec![a_line()], Mode::SnapIn)
+    };
+    // Zero gains switch a term off.
+    assert!(with(&|p| p.nullspace.k_pd = 0.0).is_ok());
+    assert!(with(&|p| p.nullspace.k_barrier = 0.0).is_ok());
+    assert!(with(&|p| p.nullspace.damping = 0.0).is_ok());
+    let e = with(&|p| p.nullspace.k_pd = -1.0).expect_err("negative gain");
+    assert_eq!(invalid_field(e), "nullspace.k_pd");
+    for fraction in [0.0, 0.5, 0.6, -0.1] {
+        let e = with(&|p| p.nullspace.barrier_fraction = fraction).expect_err("fraction outside (0, 0.5)");
+        assert_eq!(invalid_field(e), "nullspace.barrier_fraction", "{fraction}");
+    }
+    assert!(with(&|p| p.nullspace.barrier_fraction = 0.49).is_ok());
+}
