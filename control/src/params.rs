@@ -460,12 +460,13 @@ impl ControllerParams {
         if o.gain <= 0.0 {
             return Err(ControlError::invalid("observer.gain", o.gain, "> 0 1/s"));
         }
-        if o.force_threshold < 0.0 || o.deadband < 0.0 {
-            return Err(ControlError::invalid(
-                "observer.force_threshold",
-                o.force_threshold,
-                ">= 0 N (and deadband >= 0 N)",
-            ));
+        for (name, v) in [
+            ("observer.force_threshold", o.force_threshold),
+            ("observer.deadband", o.deadband),
+        ] {
+            if v < 0.0 {
+                return Err(ControlError::invalid(name, v, ">= 0 N"));
+            }
         }
         if let Some(hz) = o.lowpass_hz {
             check_finite("observer.lowpass_hz", &[hz])?;

@@ -333,13 +333,16 @@ fn each_impedance_entry_is_checked_by_the_part_it_belongs_to() {
     assert!(e.contains("impedance.damping"), "{e}");
 }
 
+/// A Snap-In controller on one line with the Snap-In preset changed by `f`.
+fn snap_in_with(f: &dyn Fn(&mut ControllerParams)) -> Result<Controller<7>, ControlError> {
+    let mut p = Preset::SnapIn.params();
+    f(&mut p);
+    Controller::new(model(), p, vec![a_line()], Mode::SnapIn)
+}
+
 #[test]
 fn nullspace_gains_may_be_zero_and_the_barrier_fraction_lies_strictly_between_0_and_one_half() {
-    let with = |f: &dyn Fn(&mut ControllerParams)| {
-        let mut p = Preset::SnapIn.params();
-        f(&mut p);
-        Controller::new(model(), p, vec![a_line()], Mode::SnapIn)
-    };
+    let with = snap_in_with;
     // Zero gains switch a term off.
     assert!(with(&|p| p.nullspace.k_pd = 0.0).is_ok());
     assert!(with(&|p| p.nullspace.k_barrier = 0.0).is_ok());
@@ -351,4 +354,35 @@ fn nullspace_gains_may_be_zero_and_the_barrier_fraction_lies_strictly_between_0_
         assert_eq!(invalid_field(e), "nullspace.barrier_fraction", "{fraction}");
     }
     assert!(with(&|p| p.nullspace.barrier_fraction = 0.49).is_ok());
+}
+
+#[test]
+fn every_mode_s_parameters_are_refused_outside_their_range_naming_the_field() {
+    let refused = |f: &dyn Fn(&mut ControllerParams), field: &str| {
+        let e = snap_in_with(f).expect_err(field);
+        assert_eq!(invalid_field(e), field);
+    };
+    // The damped pseudoinverse's threshold and damping: > 0.
+    refused(&|p| p.pseudoinverse.lambda_max = 0.0, "pseudoinverse.lambda_max");
+    refused(
+        &|p| p.pseudoinverse.manipulability_threshold = -1e-3,
+        "pseudoinverse.manipulability_threshold",
+    );
+    // Gravity compensation's dampings: >= 0.
+    assert!(snap_in_with(&|p| p.gravity_comp.damping_joint = 0.0).is_ok());
+    refused(&|p| p.gravity_comp.damping_t = -1.0, "gravity_comp.d_t");
+    // The sample time: 0 < dt <= 0.1 s.
+    assert!(snap_in_with(&|p| p.sample_time = 0.1).is_ok());
+    refused(&|p| p.sample_time = 0.0, "sample_time");
+    refused(&|p| p.sample_time = 0.2, "sample_time");
+    // The observer's threshold and deadband: >= 0 N, each named; a low-pass corner > 0 Hz.
+    assert!(snap_in_with(&|p| {
+        p.observer.force_threshold = 0.0;
+        p.observer.deadband = 0.0;
+    })
+    .is_ok());
+    refused(&|p| p.observer.force_threshold = -1.0, "observer.force_threshold");
+    refused(&|p| p.observer.deadband = -1.0, "observer.deadband");
+    assert!(snap_in_with(&|p| p.observer.lowpass_hz = Some(10.0)).is_ok());
+    refused(&|p| p.observer.lowpass_hz = Some(0.0), "observer.lowpass_hz");
 }
