@@ -92,6 +92,28 @@ mod tests {
     }
 
     #[test]
+    fn below_its_threshold_the_right_jacobian_is_the_taylor_series() {
+        // For a = (t, 0, 0): J_r = I - c1 [a]x + c2 [a]x^2, so J[(2, 1)] = -c1 t and
+        // J[(1, 1)] = 1 - c2 t^2, with c1 = 1/2 - t^2/24 + t^4/720 - ..., c2 = 1/6 - t^2/120 + ....
+        // Just below t^2 = 1e-10 the branch's two terms are exact to rounding: c1 to 1e-15
+        // relative (its t^4 term is 1e-23), the diagonal to one ulp of 1.
+        for t2 in [0.5e-10, 0.99e-10] {
+            let t: f64 = f64::sqrt(t2);
+            let j = right_jacobian(&Vector3::new(t, 0.0, 0.0));
+            let c1 = -j[(2, 1)] / t;
+            let want = 0.5 - t2 / 24.0 + t2 * t2 / 720.0;
+            assert!((c1 - want).abs() < 1e-15 * want, "t^2 {t2:e}: c1 {c1:e} vs {want:e}");
+            let diag = 1.0 - (1.0 / 6.0 - t2 / 120.0) * t2;
+            assert!(
+                (j[(1, 1)] - diag).abs() <= f64::EPSILON,
+                "t^2 {t2:e}: {:e} vs {diag:e}",
+                j[(1, 1)]
+            );
+            assert_eq!(j[(0, 0)], 1.0);
+        }
+    }
+
+    #[test]
     fn log_inverts_exp() {
         let a = Vector3::new(0.4, -1.7, 0.9);
         assert!((log_so3(&exp_so3(&a)) - a).norm() < 1e-12);
