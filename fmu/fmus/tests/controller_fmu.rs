@@ -657,3 +657,91 @@ fn a_controller_snapshot_restores_a_fresh_controller_bit_for_bit() {
     assert!(err.to_string().contains("snapshot.warm"), "{err}");
     assert_eq!(encode(&other), before);
 }
+
+/// The FMU state fixture: a version-3 state saved by a controller FMU in a Path Switch
+/// transition (a `k_t` override set), and the inputs and outputs of the ticks that followed
+/// it in that run (one line per tick: q, dq, tau_ext, then tau, mu, belief, f_est, each
+/// `f64` as the 16 hex digits of its bits).
+const STATE_FIXTURE: &str = "tests/fixtures/controller_state_v3.bin";
+const STATE_FIXTURE_RUN: &str = "tests/fixtures/controller_state_v3_run.txt";
+/// Ticks of the fixture run before the save and after it.
+const FIXTURE_TICKS: (usize, usize) = (900, 60);
+
+fn fixture_controller<'a>(lib: &'a Library, cv: &Vrs) -> Instance<'a> {
+    let setup = CosimSetup::default();
+    let f = Instance::new(lib, &cv.guid(), false);
+    assert_eq!(f.set_string(cv.vr("preset"), &setup.preset_name()), OK);
+    assert_eq!(f.set_integer(cv.vr("mode"), setup.mode), OK);
+    assert_eq!(f.set_reals(&[cv.vr("k_t")], &[900.0]), OK);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.enter_init(), OK);
+    assert_eq!(f.exit_init(), OK, "{}", f.log.dump());
+    f
+}
+
+fn fixture_path(rel: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// Writes the fixture: `cargo test -p pathsnap-fmus --test controller_fmu -- --ignored
+/// write_the_state_fixture` (only when the state format changes on purpose; the test below
+/// then checks the new version, and the old fixture stays as the test of reading it).
+#[test]
+#[ignore = "writes tests/fixtures/controller_state_v3*"]
+fn write_the_state_fixture() {
+    let (before, after) = FIXTURE_TICKS;
+    let inputs = inputs_of(&CosimSetup::default(), before + after);
+    let lib = Library::load();
+    let cv = controller_vrs();
+    let f = fixture_controller(&lib, &cv);
+    for (k, u) in inputs[..before].iter().enumerate() {
+        controller_step(&f, &cv, k, u);
+    }
+    assert!(f.get_bool(cv.vr("in_transition")), "the state holds a transition");
+    let state = f.save();
+    let mut run = String::new();
+    for (k, u) in inputs.iter().enumerate().skip(before) {
+        let out = controller_step(&f, &cv, k, u);
+        let line: Vec<String> = u
+            .concat()
+            .iter()
+            .chain(&out)
+            .map(|x| format!("{:016x}", x.to_bits()))
+            .collect();
+        run.push_str(&line.join(" "));
+        run.push('\n');
+    }
+    std::fs::create_dir_all(fixture_path("tests/fixtures")).expect("fixtures dir");
+    std::fs::write(fixture_path(STATE_FIXTURE), state).expect("write the state");
+    std::fs::write(fixture_path(STATE_FIXTURE_RUN), run).expect("write the run");
+}
+
+#[test]
+fn a_saved_version_3_state_continues_bit_for_bit_like_the_run_that_saved_it() {
+    let state = std::fs::read(fixture_path(STATE_FIXTURE)).expect("the state fixture");
+    let run = std::fs::read_to_string(fixture_path(STATE_FIXTURE_RUN)).expect("the run fixture");
+    let lib = Library::load();
+    let cv = controller_vrs();
+    let f = Instance::new(&lib, &cv.guid(), false);
+    assert_eq!(f.restore(&state), OK, "{}", f.log.dump());
+    assert_eq!(
+        f.get_reals(&[cv.vr("k_t")]),
+        vec![900.0],
+        "the override travels with the state"
+    );
+    assert!(f.get_bool(cv.vr("in_transition")));
+    let (before, after) = FIXTURE_TICKS;
+    let lines: Vec<&str> = run.lines().collect();
+    assert_eq!(lines.len(), after);
+    for (j, line) in lines.iter().enumerate() {
+        let bits: Vec<f64> = line
+            .split(' ')
+            .map(|h| f64::from_bits(u64::from_str_radix(h, 16).expect("hex")))
+            .collect();
+        let (u, want) = bits.split_at(21);
+        let u = [u[..7].to_vec(), u[7..14].to_vec(), u[14..].to_vec()];
+        let got = controller_step(&f, &cv, before + j, &u);
+        let same = got.len() == want.len() && got.iter().zip(want).all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "tick {}: restored {got:?}, saved run {want:?}", before + j);
+    }
+}
