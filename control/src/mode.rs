@@ -64,6 +64,36 @@ impl Mode {
         matches!(self, Mode::PathFollowing { .. } | Mode::PathSwitch)
     }
 
+    /// The largest [`Mode::code`].
+    pub const MAX_CODE: i32 = 4;
+
+    /// The codes in words, for messages: what [`Mode::code`] numbers.
+    pub const CODES: &'static str =
+        "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following";
+
+    /// The mode's number, as the FMUs spell it ([`Mode::CODES`]; the path of path following
+    /// apart).
+    pub fn code(self) -> i32 {
+        match self {
+            Mode::GravityCompensation => 0,
+            Mode::SnapIn => 1,
+            Mode::OrientationSnap => 2,
+            Mode::PathSwitch => 3,
+            Mode::PathFollowing { .. } => 4,
+        }
+    }
+
+    /// The mode of a [`Mode::code`], path following on `path` (0-based; ignored by the other
+    /// codes); `None` for a number that is no code.
+    pub fn from_code(code: i32, path: usize) -> Option<Mode> {
+        use Mode::*;
+        match code {
+            0..=3 => Some([GravityCompensation, SnapIn, OrientationSnap, PathSwitch][code as usize]),
+            4 => Some(PathFollowing { path }),
+            _ => None,
+        }
+    }
+
     /// The mode of a name and, for `path_following`, a 0-based path index.
     pub fn from_name(name: &str, path: Option<usize>) -> Result<Self, ControlError> {
         Ok(match (name, path) {
@@ -145,6 +175,29 @@ mod tests {
         assert!("path_following".parse::<Mode>().is_err());
         assert!("path_following(x)".parse::<Mode>().is_err());
         assert!(Mode::from_name("snap_in", Some(1)).is_err());
+    }
+
+    #[test]
+    fn codes_round_trip_in_the_order_of_their_words() {
+        let modes = [
+            Mode::GravityCompensation,
+            Mode::SnapIn,
+            Mode::OrientationSnap,
+            Mode::PathSwitch,
+            Mode::PathFollowing { path: 2 },
+        ];
+        for (k, m) in modes.into_iter().enumerate() {
+            assert_eq!(m.code(), k as i32);
+            assert_eq!(Mode::from_code(m.code(), 2), Some(m));
+            // The words list the codes in order: "k <the mode's label>".
+            let words = Mode::CODES.split(", ").nth(k).expect("a word per code");
+            let label = m.label().to_lowercase();
+            assert!(label.starts_with(&words[2..].to_lowercase()), "{words} vs {label}");
+        }
+        assert_eq!(Mode::MAX_CODE, 4);
+        for bad in [-1, 5, i32::MAX] {
+            assert_eq!(Mode::from_code(bad, 0), None);
+        }
     }
 
     #[test]

@@ -219,6 +219,65 @@ impl Signals {
     }
 }
 
+/// What a step reports per path and per mode: the conventions of the controller's outputs
+/// (the FMUs' `active_path`, `mu[..]`, `belief[..]`, `in_transition`, ..., and native runs).
+/// Each reads the step's [`Signals::mode`]; a path index beyond the paths reports nothing.
+impl Signals {
+    /// The active path (0-based) in the modes that follow paths: Snap-In the path whose weight
+    /// exceeds 0.5, Path Switch the path followed (none during a transition), path following
+    /// its path; none in gravity compensation and Orientation Snap.
+    pub fn active_path(&self) -> Option<usize> {
+        let path_mode = !matches!(
+            self.mode,
+            None | Some(Mode::GravityCompensation | Mode::OrientationSnap)
+        );
+        self.active.filter(|&a| path_mode && a < self.paths.len())
+    }
+
+    /// Orientation Snap: the grid orientation (0-based) whose weight exceeds 0.5; none in the
+    /// other modes.
+    pub fn active_orientation(&self) -> Option<usize> {
+        self.active.filter(|_| self.mode == Some(Mode::OrientationSnap))
+    }
+
+    /// Path `i`'s weight: its Snap-In weight `mu_i` (4.11) in Snap-In and Path Switch, 1 on the
+    /// followed path in path following, 0 otherwise.
+    pub fn path_weight(&self, i: usize) -> f64 {
+        match (self.mode, self.paths.get(i)) {
+            (Some(Mode::SnapIn | Mode::PathSwitch), Some(p)) => p.mu,
+            (Some(Mode::PathFollowing { path }), Some(_)) => f64::from(u8::from(i == path)),
+            _ => 0.0,
+        }
+    }
+
+    /// Path `i`'s Path Switch belief (4.35); 0 in the other modes.
+    pub fn path_belief(&self, i: usize) -> f64 {
+        match self.mode {
+            Some(Mode::PathSwitch) => self.beliefs.get(i).copied().unwrap_or(0.0),
+            _ => 0.0,
+        }
+    }
+
+    /// Path Switch: a transition between paths runs (an entry transition of path following
+    /// is not reported).
+    pub fn switching(&self) -> bool {
+        self.mode == Some(Mode::PathSwitch) && self.in_transition
+    }
+
+    /// Path Switch: the running transition's progress in [0, 1]; 0 in the other modes.
+    pub fn switch_progress(&self) -> f64 {
+        match self.mode {
+            Some(Mode::PathSwitch) => self.transition_progress,
+            _ => 0.0,
+        }
+    }
+
+    /// `f` of the active path's signals ([`Signals::active_path`]); 0 when there is none.
+    pub fn on_active_path(&self, f: impl FnOnce(&PathSignals) -> f64) -> f64 {
+        self.active_path().map_or(0.0, |a| f(&self.paths[a]))
+    }
+}
+
 crate::clone_reusing!(Signals {
     mode,
     paths,
@@ -259,7 +318,71 @@ crate::clone_reusing!(Signals {
 
 #[cfg(test)]
 mod tests {
-    use super::SwitchEvent;
+    use super::{Mode, PathSignals, Signals, SwitchEvent};
+
+    /// Three paths with weights 0.1, 0.7, 0.2 and beliefs 0.3, 0.6, 0.1, a running transition
+    /// at 40 %, path 1 (0-based) active, in `mode`.
+    fn three_paths(mode: Mode) -> Signals {
+        let mut s = Signals::new(3, 2, 7);
+        for (p, mu) in s.paths.iter_mut().zip([0.1, 0.7, 0.2]) {
+            *p = PathSignals {
+                mu,
+                d_t: 10.0 * mu,
+                ..PathSignals::default()
+            };
+        }
+        s.beliefs = vec![0.3, 0.6, 0.1];
+        (s.mode, s.active, s.in_transition, s.transition_progress) = (Some(mode), Some(1), true, 0.4);
+        s
+    }
+
+    #[test]
+    fn each_mode_reports_what_it_does_per_path() {
+        let report = |s: &Signals| {
+            let per_path = |f: &dyn Fn(usize) -> f64| (0..4).map(f).collect::<Vec<_>>();
+            (
+                s.active_path(),
+                s.active_orientation(),
+                per_path(&|i| s.path_weight(i)),
+                per_path(&|i| s.path_belief(i)),
+                (s.switching(), s.switch_progress(), s.on_active_path(|p| p.d_t)),
+            )
+        };
+        let none = vec![0.0; 4];
+        let mu = vec![0.1, 0.7, 0.2, 0.0];
+        let cases = [
+            (
+                Mode::GravityCompensation,
+                (None, None, none.clone(), none.clone(), (false, 0.0, 0.0)),
+            ),
+            (
+                Mode::OrientationSnap,
+                (None, Some(1), none.clone(), none.clone(), (false, 0.0, 0.0)),
+            ),
+            (
+                Mode::SnapIn,
+                (Some(1), None, mu.clone(), none.clone(), (false, 0.0, 7.0)),
+            ),
+            (
+                Mode::PathSwitch,
+                (Some(1), None, mu, vec![0.3, 0.6, 0.1, 0.0], (true, 0.4, 7.0)),
+            ),
+            (
+                Mode::PathFollowing { path: 2 },
+                (Some(1), None, vec![0.0, 0.0, 1.0, 0.0], none, (false, 0.0, 7.0)),
+            ),
+        ];
+        for (mode, want) in cases {
+            assert_eq!(report(&three_paths(mode)), want, "{mode:?}");
+        }
+        // An active index beyond the paths, or no mode yet, reports no active path.
+        let mut s = three_paths(Mode::SnapIn);
+        s.active = Some(3);
+        assert_eq!((s.active_path(), s.on_active_path(|p| p.d_t)), (None, 0.0));
+        s.mode = None;
+        s.active = Some(1);
+        assert_eq!((s.active_path(), s.path_weight(1)), (None, 0.0));
+    }
 
     #[test]
     fn an_event_names_its_paths_one_based_with_their_names() {

@@ -15,5 +15,5 @@ mod model;
 mod poses;
 mod run;
 
-pub use model::{IdentifiedModel, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
+pub use model::{IdentifiedModel, IdentifiedModelError, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
 pub use poses::{identification_poses, retreat_pose, Route};

@@ -23,7 +23,7 @@ pub mod tasks;
 
 pub use cell::{Cell, CellConfig, Event, EventLevel, SNAP_IN, SNAP_OUT};
 pub use error::SimError;
-pub use identify::{IdentifiedModel, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
+pub use identify::{IdentifiedModel, IdentifiedModelError, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
 pub use operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};
 pub use reference::euler_zyz_of;
 pub use summary::Summary;

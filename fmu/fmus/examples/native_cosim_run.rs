@@ -22,7 +22,7 @@
 use std::fmt::Write as _;
 use std::io::Write as _;
 
-use pathsnap_fmus::controller::{self, TICK};
+use pathsnap_fmus::controller::TICK;
 use pathsnap_fmus::cosim::{CosimSetup, NativeCosim, WrenchSchedule};
 
 fn parse_args() -> Result<(CosimSetup, f64, WrenchSchedule), String> {
@@ -85,11 +85,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cols.extend_from_slice(&p);
         cols.extend_from_slice(&quat);
         cols.extend_from_slice(sim.plant.output().q.as_slice());
-        cols.extend((0..7).map(|i| controller::tau(o, i)));
-        cols.push(f64::from(controller::active_path(o)));
-        cols.push(f64::from(u8::from(controller::in_transition(o))));
-        cols.extend((0..n).map(|i| controller::mu(o, i)));
-        cols.extend((0..n).map(|i| controller::belief(o, i)));
+        let s = o.map(|c| c.signals());
+        cols.extend((0..7).map(|i| o.map_or(0.0, |c| c.tau()[i])));
+        cols.push(s.and_then(|s| s.active_path()).map_or(0.0, |a| a as f64 + 1.0));
+        cols.push(f64::from(u8::from(s.is_some_and(|s| s.switching()))));
+        cols.extend((0..n).map(|i| s.map_or(0.0, |s| s.path_weight(i))));
+        cols.extend((0..n).map(|i| s.map_or(0.0, |s| s.path_belief(i))));
         let line: Vec<String> = cols.iter().map(|x| format!("{x:?}")).collect();
         let _ = writeln!(out, "{}", line.join(","));
     };

@@ -47,7 +47,7 @@ use pathsnap_plant::{Plant, PlantState};
 use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Scenario, StepHook};
 use pathsnap_sim::{Cell, EventLevel};
 
-use crate::controller::{self, mode_code, MAX_PATHS, TICK};
+use crate::controller::{MAX_PATHS, TICK};
 use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
@@ -286,7 +286,7 @@ impl CellOutputs {
             tcp_pos: o.tcp_pos.into(),
             tcp_quat: quat_wxyz(&o.tcp_rot),
             q: std::array::from_fn(|i| o.q[i]),
-            mode: mode_code(cell.controller().mode()),
+            mode: cell.controller().mode().code(),
             n_paths: count(cell.paths().len()),
             ..Self::initial()
         })
@@ -295,8 +295,6 @@ impl CellOutputs {
     /// The outputs after a step (`expectations_failed` is kept by [`CellObserver`]).
     pub fn of(cell: &Cell) -> Self {
         let ctrl = cell.controller();
-        let mode = ctrl.mode();
-        let c = Some((ctrl, mode));
         let o = cell.plant().output();
         let s = ctrl.signals();
         let n = s.paths.len().min(MAX_PATHS);
@@ -313,14 +311,14 @@ impl CellOutputs {
             tcp_pos: o.tcp_pos.into(),
             tcp_quat: quat_wxyz(&o.tcp_rot),
             q: std::array::from_fn(|i| o.q[i]),
-            mode: mode_code(mode),
-            active_path: controller::active_path(c),
+            mode: ctrl.mode().code(),
+            active_path: crate::slots::active_slot(s),
             n_paths: count(cell.paths().len()),
-            mu: std::array::from_fn(|i| controller::mu(c, i)),
-            belief: std::array::from_fn(|i| controller::belief(c, i)),
+            mu: std::array::from_fn(|i| s.path_weight(i)),
+            belief: std::array::from_fn(|i| s.path_belief(i)),
             distance,
             attraction,
-            in_transition: controller::in_transition(c),
+            in_transition: s.switching(),
             f_operator: std::array::from_fn(|i| w_op[i]),
             f_drill: std::array::from_fn(|i| w_drill[i]),
             f_est: s.f_est,

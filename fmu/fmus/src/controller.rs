@@ -22,15 +22,16 @@
 //!
 //! FMU state ([`STATE_VERSION`], versions from [`OLDEST_STATE_VERSION`] read): the parameters
 //! ([`ParamStore::write`]; versions 1 and 2 had a fixed layout), the joint inputs, the phase,
-//! the start time, and a CBOR `SimPayload` with the resolved tasks and identified model, the
-//! preset's parameters and the [`ControllerSnapshot`], so a restore continues bit for bit.
+//! the start time, and a CBOR payload with what the controller was built from (the resolved
+//! tasks and identified model, the preset's parameters) and its [`ControllerSnapshot`], so a
+//! restore continues bit for bit.
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
 use pathsnap_control::{
-    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, PathSignals, Preset, Signals, TaskFile,
+    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, Signals, TaskFile,
 };
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::files::{read_text, Dir};
@@ -40,9 +41,10 @@ use pathsnap_fmu::{
     StepError, Tick, Value, ValueRef, Variability, Variable,
 };
 use pathsnap_models::{iiwa14, InertiaSet, ToolKind, IIWA_DOF};
+use pathsnap_sim::IdentifiedModel;
 use serde::{Deserialize, Serialize};
 
-use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
+use crate::slots::{active_slot, one_based, path_weights, six, WRENCH, WXYZ, XYZ};
 use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
 
 const N: usize = IIWA_DOF;
@@ -63,33 +65,18 @@ pub const MAX_PATHS: usize = 8;
 /// The preset when `preset` is not set.
 pub const DEFAULT_PRESET: Preset = Preset::SnapIn;
 
-/// Largest `mode` code.
-pub const MAX_MODE: i32 = 4;
-
 /// The controller mode of a `mode` input code (`follow_path` 1-based, used by code 4).
 pub fn mode_from_code(code: i32, follow_path: i32) -> Result<Mode, FmuError> {
-    use Mode::*;
-    match (code, usize::try_from(follow_path - 1)) {
-        (0..=3, _) => Ok([GravityCompensation, SnapIn, OrientationSnap, PathSwitch][code as usize]),
-        (4, Ok(path)) => Ok(PathFollowing { path }),
-        (4, Err(_)) => Err(FmuError::new(format!(
+    let path = usize::try_from(i64::from(follow_path) - 1);
+    match (Mode::from_code(code, path.unwrap_or(0)), path) {
+        (Some(Mode::PathFollowing { .. }), Err(_)) => Err(FmuError::new(format!(
             "input 'follow_path' = {follow_path} (allowed: 1 ..= {MAX_PATHS})"
         ))),
-        _ => Err(FmuError::new(format!(
-            "input 'mode' = {code} (allowed: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
-             Switch, 4 path following)"
+        (Some(mode), _) => Ok(mode),
+        (None, _) => Err(FmuError::new(format!(
+            "input 'mode' = {code} (allowed: {})",
+            Mode::CODES
         ))),
-    }
-}
-
-/// The `mode` input code of a controller mode.
-pub fn mode_code(mode: Mode) -> i32 {
-    match mode {
-        Mode::GravityCompensation => 0,
-        Mode::SnapIn => 1,
-        Mode::OrientationSnap => 2,
-        Mode::PathSwitch => 3,
-        Mode::PathFollowing { .. } => 4,
     }
 }
 
@@ -140,7 +127,7 @@ fn table() -> Rows<ControllerFmu> {
             .calculated_parameter()
             .initial_depends_on(["tasks"])
             .description("Number of task paths (the used entries of mu[..] and belief[..])"),
-        A::integer(|m, _| Ok(i32::try_from(m.sim()?.ctrl.paths().len()).unwrap_or(i32::MAX))),
+        A::integer(|m, _| Ok(i32::try_from(m.life.get()?.controller.paths().len()).unwrap_or(i32::MAX))),
     );
 
     // Tunable parameters.
@@ -172,10 +159,16 @@ fn table() -> Rows<ControllerFmu> {
         tau_ext,
         "Measured external torque of joint {} (used with tau_ext_feedback)",
     );
-    b.param(Variable::integer("mode").input(0).min(0).max(MAX_MODE).description(
-        "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
+    b.param(
+        Variable::integer("mode")
+            .input(0)
+            .min(0)
+            .max(Mode::MAX_CODE)
+            .description(
+                "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
          path follow_path (validated when set, acts from the next tick)",
-    ));
+            ),
+    );
     b.param(
         Variable::integer("follow_path")
             .input(1)
@@ -191,7 +184,7 @@ fn table() -> Rows<ControllerFmu> {
     b.numbered(
         real("tau", "N.m"),
         N,
-        A::real(|m, i| Ok(tau(m.last()?, i))),
+        A::real(|m, i| Ok(m.last()?.map_or(0.0, |c| c.tau()[i]))),
         "Commanded torque of joint {}",
     );
     b.add(
@@ -199,39 +192,31 @@ fn table() -> Rows<ControllerFmu> {
             "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
              followed (0 during a transition), path following its path",
         ),
-        A::integer(|m, _| Ok(active_path(m.last()?))),
+        A::integer(|m, _| signal(m, 0, active_slot)),
     );
     b.add(
         out(Variable::integer("active_orientation"))
             .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
-        A::integer(|m, _| {
-            Ok(match m.last()? {
-                Some((c, Mode::OrientationSnap)) => one_based(c.signals().active),
-                _ => 0,
-            })
-        }),
+        A::integer(|m, _| signal(m, 0, |s| one_based(s.active_orientation()))),
     );
-    let (mu, belief): (Get<ControllerFmu, f64>, Get<ControllerFmu, f64>) =
-        (|m, i| Ok(mu(m.last()?, i)), |m, i| Ok(belief(m.last()?, i)));
+    let (mu, belief): (Get<ControllerFmu, f64>, Get<ControllerFmu, f64>) = (
+        |m, i| signal(m, 0.0, |s| s.path_weight(i)),
+        |m, i| signal(m, 0.0, |s| s.path_belief(i)),
+    );
     path_weights(&mut b, |name| out(Variable::real(name)), mu, belief);
     b.add(
         flag("in_transition").description("Path Switch: a transition between paths runs"),
-        A::boolean(|m, _| Ok(in_transition(m.last()?))),
+        A::boolean(|m, _| signal(m, false, Signals::switching)),
     );
     b.add(
         real("transition_progress", "1")
             .description("Path Switch: progress of the running transition in [0, 1] (0 when none)"),
-        A::real(|m, _| {
-            Ok(match m.last()? {
-                Some((c, Mode::PathSwitch)) => c.signals().transition_progress,
-                _ => 0.0,
-            })
-        }),
+        A::real(|m, _| signal(m, 0.0, Signals::switch_progress)),
     );
     b.array(
         out(Variable::real("f_est")),
         6,
-        A::real(|m, i| Ok(signal(m.last()?, 0.0, |s| s.f_est[i]))),
+        A::real(|m, i| signal(m, 0.0, |s| s.f_est[i])),
         |i, v| {
             let (unit, what) = six(i, WRENCH);
             v.unit(unit).description(format!(
@@ -241,20 +226,20 @@ fn table() -> Rows<ControllerFmu> {
     );
     b.add(
         flag("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
-        A::boolean(|m, _| Ok(signal(m.last()?, false, |s| s.f_est_valid))),
+        A::boolean(|m, _| signal(m, false, |s| s.f_est_valid)),
     );
     b.add(
         real("nu_t", "1").description("Translational damping weight nu_t (4.10)"),
-        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.nu_t))),
+        A::real(|m, _| signal(m, 0.0, |s| s.nu_t)),
     );
     b.add(
         real("nu_r", "1").description("Rotational damping weight nu_r (4.10)"),
-        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.nu_r))),
+        A::real(|m, _| signal(m, 0.0, |s| s.nu_r)),
     );
     b.array(
         real("tcp_pos", "m"),
         3,
-        A::real(|m, i| Ok(signal(m.last()?, 0.0, |s| s.tcp_pos[i]))),
+        A::real(|m, i| signal(m, 0.0, |s| s.tcp_pos[i])),
         |i, v| {
             v.description(format!(
                 "TCP position {} in the base frame (controller's model at the input q)",
@@ -262,7 +247,7 @@ fn table() -> Rows<ControllerFmu> {
             ))
         },
     );
-    let quat: Get<ControllerFmu, f64> = |m, i| Ok(signal(m.last()?, [1.0, 0.0, 0.0, 0.0][i], |s| s.tcp_quat[i]));
+    let quat: Get<ControllerFmu, f64> = |m, i| signal(m, [1.0, 0.0, 0.0, 0.0][i], |s| s.tcp_quat[i]);
     b.array(real("tcp_quat", "1"), 4, A::real(quat), |i, v| {
         v.description(format!(
             "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
@@ -272,16 +257,16 @@ fn table() -> Rows<ControllerFmu> {
     b.add(
         real("transversal_error", "m")
             .description("Transversal distance of the TCP from the active path (0 when none)"),
-        A::real(|m, _| Ok(on_active(m.last()?, |p| p.xi[1].hypot(p.xi[2])))),
+        A::real(|m, _| signal(m, 0.0, |s| s.on_active_path(|p| p.xi[1].hypot(p.xi[2])))),
     );
     b.add(
         real("rotation_error", "1")
             .description("Rotation error ||eps|| to the active path's orientation (0 when none)"),
-        A::real(|m, _| Ok(on_active(m.last()?, |p| p.d_r))),
+        A::real(|m, _| signal(m, 0.0, |s| s.on_active_path(|p| p.d_r))),
     );
     b.add(
         real("manipulability", "1").description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
-        A::real(|m, _| Ok(signal(m.last()?, 0.0, |s| s.manipulability))),
+        A::real(|m, _| signal(m, 0.0, |s| s.manipulability)),
     );
     b
 }
@@ -325,14 +310,16 @@ fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, F
     for name in ["tasks", "preset", "inertia_set", "tool"] {
         p.set(name, Value::String(r.string()?))?;
     }
-    p.set("tau_ext_feedback", Value::Boolean(r.bool()?))?;
-    p.set("torque_saturation", Value::Boolean(r.bool()?))?;
+    for name in ["tau_ext_feedback", "torque_saturation"] {
+        p.set(name, Value::Boolean(r.bool()?))?;
+    }
     let gains: [f64; GAINS.len()] = r.f64_array("gains")?;
     for (g, v) in GAINS.iter().zip(gains) {
         p.set(g.name, Value::Real(v))?;
     }
-    p.set("mode", Value::Integer(r.i32()?))?;
-    p.set("follow_path", Value::Integer(r.i32()?))?;
+    for name in ["mode", "follow_path"] {
+        p.set(name, Value::Integer(r.i32()?))?;
+    }
     if version >= 2 {
         p.set("identified_model", Value::String(r.string()?))?;
     }
@@ -350,38 +337,6 @@ fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String),
         return Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")));
     }
     read_text("tasks", value, &in_resources(resources))
-}
-
-/// Parses an identified model (the JSON `pathsnap identify` writes; its `report` is ignored)
-/// and installs it in `ctrl`: the tool's load data and the base gravity parameters.
-pub fn install_identified_model(ctrl: &mut Controller<N>, json: &str, source: &str) -> Result<(), FmuError> {
-    let bad = |what: String| FmuError::new(format!("parameter 'identified_model' ({source}): {what}"));
-    let mut v: serde_json::Value = serde_json::from_str(json).map_err(|e| bad(format!("not JSON: {e}")))?;
-    let Some(obj) = v.as_object_mut() else {
-        return Err(bad(
-            "not a JSON object (expected the output of `pathsnap identify`)".into()
-        ));
-    };
-    obj.remove("report");
-    let model: pathsnap_sim::IdentifiedModel = serde_json::from_value(v).map_err(|e| {
-        bad(format!(
-            "not an identified model (fields format, tool_mass, tool_cog, base_names, base_params): {e}"
-        ))
-    })?;
-    if !(model.tool_mass.is_finite() && model.tool_mass > 0.0) || model.tool_cog.iter().any(|c| !c.is_finite()) {
-        return Err(bad(format!(
-            "tool_mass {} kg, tool_cog {:?} m (allowed: a finite mass > 0 and a finite centre of mass)",
-            model.tool_mass, model.tool_cog
-        )));
-    }
-    if ctrl.model().tool().inertia.is_none() {
-        return Err(bad(
-            "the controller's model has no tool (parameter 'tool' = none), so no load data to install; \
-             identified models are for tool = drill"
-                .into(),
-        ));
-    }
-    model.install(ctrl, true, true).map_err(|e| bad(e.to_string()))
 }
 
 /// The preset's parameters (a built-in name or a JSON file).
@@ -408,20 +363,30 @@ fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams
     Ok(p)
 }
 
-/// The built controller and what it was built from.
-#[derive(Debug, Clone)]
-struct Sim {
-    ctrl: Controller<N>,
-    /// The preset's parameters before the tunable overrides.
-    base: ControllerParams,
+/// What the controller was built from and what it did, the part of the FMU state payload
+/// besides the controller's snapshot (CBOR; the field names are the format).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Setup {
     tasks_json: String,
     tasks_source: String,
-    /// The installed identified model's JSON and where it came from.
+    /// The installed identified model's JSON and where it came from (absent in version 1).
+    #[serde(default)]
     identified: Option<(String, String)>,
+    /// The preset's parameters before the tunable overrides.
+    base: ControllerParams,
     /// The mode of the last tick (None before the first).
     stepped: Option<Mode>,
     /// Path Switch events already logged.
     events_logged: u64,
+}
+
+/// The built controller and its [`Setup`]; `Sim<ControllerSnapshot<N>>` is the FMU state
+/// payload.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Sim<C = Controller<N>> {
+    #[serde(flatten)]
+    from: Setup,
+    controller: C,
 }
 
 impl Sim {
@@ -434,112 +399,58 @@ impl Sim {
             "" => None,
             v => Some(read_text("identified_model", v, &dirs)?),
         };
-        Sim::from_parts(params, mode_of(params)?, tasks_json, tasks_source, identified, base)
+        let (stepped, events_logged) = (None, 0);
+        let from = Setup {
+            tasks_json,
+            tasks_source,
+            identified,
+            base,
+            stepped,
+            events_logged,
+        };
+        Sim::of(params, mode_of(params)?, from)
     }
 
-    fn from_parts(
-        params: &ParamStore,
-        mode: Mode,
-        tasks_json: String,
-        tasks_source: String,
-        identified: Option<(String, String)>,
-        base: ControllerParams,
-    ) -> Result<Sim, FmuError> {
-        let paths = TaskFile::parse(&tasks_json)
-            .map_err(|e| FmuError::new(format!("parameter 'tasks' ({tasks_source}): {e}")))?;
+    /// The controller `from` describes, in `mode`, before its first tick.
+    fn of(params: &ParamStore, mode: Mode, from: Setup) -> Result<Sim, FmuError> {
+        let source = &from.tasks_source;
+        let paths = TaskFile::parse(&from.tasks_json)
+            .map_err(|e| FmuError::new(format!("parameter 'tasks' ({source}): {e}")))?;
         if paths.len() > MAX_PATHS {
             return Err(FmuError::new(format!(
-                "parameter 'tasks' ({tasks_source}): {} paths (allowed: at most {MAX_PATHS})",
+                "parameter 'tasks' ({source}): {} paths (allowed: at most {MAX_PATHS})",
                 paths.len()
             )));
         }
         let model = iiwa14(params.parse("inertia_set")?, params.parse("tool")?)
             .map_err(|e| FmuError::new(format!("robot model: {e}")))?;
-        let mut ctrl = Controller::new(model, effective(params, &base)?, paths, mode).map_err(|e| {
-            FmuError::new(format!(
-                "controller ({}, mode {} = {}): {e}",
-                describe(params),
-                mode_code(mode),
-                mode.label()
-            ))
+        let mut ctrl = Controller::new(model, effective(params, &from.base)?, paths, mode).map_err(|e| {
+            let (code, label) = (mode.code(), mode.label());
+            FmuError::new(format!("controller ({}, mode {code} = {label}): {e}", describe(params)))
         })?;
-        if let Some((json, source)) = &identified {
-            install_identified_model(&mut ctrl, json, source)?;
+        if let Some((json, source)) = &from.identified {
+            let bad =
+                |e: &dyn std::fmt::Display| FmuError::new(format!("parameter 'identified_model' ({source}): {e}"));
+            let model = IdentifiedModel::from_json(json).map_err(|e| bad(&e))?;
+            if ctrl.model().tool().inertia.is_none() {
+                return Err(bad(
+                    &"the controller's model has no tool (parameter 'tool' = none), so no load data \
+                     to install; identified models are for tool = drill",
+                ));
+            }
+            model.install(&mut ctrl, true, true).map_err(|e| bad(&e))?;
         }
-        Ok(Sim {
-            ctrl,
-            base,
-            tasks_json,
-            tasks_source,
-            identified,
-            stepped: None,
-            events_logged: 0,
-        })
+        Ok(Sim { from, controller: ctrl })
     }
 }
 
-/// The controller after its last tick and the mode that tick ran in (`None` before the first
-/// tick): what the outputs read, in the FMU and in a native run.
-pub type Last<'a> = Option<(&'a Controller<N>, Mode)>;
+/// The controller after its last tick (`None` before the first tick): what the outputs read,
+/// in the FMU and in a native run.
+pub type Last<'a> = Option<&'a Controller<N>>;
 
 /// A signal of the last tick (`before`: its value before the first tick).
-fn signal<T>(l: Last<'_>, before: T, f: impl FnOnce(&Signals) -> T) -> T {
-    l.map_or(before, |(c, _)| f(c.signals()))
-}
-
-/// The active path (0-based) in the modes that follow paths (Snap-In, Path Switch, path
-/// following).
-fn active(c: &Controller<N>, mode: Mode) -> Option<usize> {
-    let path_mode = !matches!(mode, Mode::GravityCompensation | Mode::OrientationSnap);
-    c.signals()
-        .active
-        .filter(|&a| path_mode && a < c.paths().len().min(MAX_PATHS))
-}
-
-/// A signal of the active path (0 when none).
-fn on_active(l: Last<'_>, f: fn(&PathSignals) -> f64) -> f64 {
-    l.and_then(|(c, mode)| active(c, mode).map(|a| f(&c.signals().paths[a])))
-        .unwrap_or(0.0)
-}
-
-fn one_based(i: Option<usize>) -> i32 {
-    i.and_then(|a| i32::try_from(a + 1).ok()).unwrap_or(0)
-}
-
-/// Output `tau[i + 1]`: the commanded torque of joint `i` \[Nm\].
-pub fn tau(l: Last<'_>, i: usize) -> f64 {
-    l.map_or(0.0, |(c, _)| c.tau()[i])
-}
-
-/// Output `active_path`: 1-based, 0 = none.
-pub fn active_path(l: Last<'_>) -> i32 {
-    one_based(l.and_then(|(c, mode)| active(c, mode)))
-}
-
-/// Output `mu[i + 1]`: path `i`'s Snap-In weight `mu_i` (4.11); in path following 1 on the
-/// followed path; 0 for an unused slot.
-pub fn mu(l: Last<'_>, i: usize) -> f64 {
-    match l {
-        Some((c, mode)) if i < c.paths().len().min(MAX_PATHS) => match mode {
-            Mode::SnapIn | Mode::PathSwitch => c.signals().paths[i].mu,
-            Mode::PathFollowing { path } => f64::from(u8::from(i == path)),
-            Mode::GravityCompensation | Mode::OrientationSnap => 0.0,
-        },
-        _ => 0.0,
-    }
-}
-
-/// Output `belief[i + 1]`: path `i`'s Path Switch belief (4.35), 0 in other modes.
-pub fn belief(l: Last<'_>, i: usize) -> f64 {
-    match l {
-        Some((c, Mode::PathSwitch)) if i < c.paths().len().min(MAX_PATHS) => c.signals().beliefs[i],
-        _ => 0.0,
-    }
-}
-
-/// Output `in_transition`: a Path Switch transition runs.
-pub fn in_transition(l: Last<'_>) -> bool {
-    matches!(l, Some((c, Mode::PathSwitch)) if c.signals().in_transition)
+fn signal<T>(m: &ControllerFmu, before: T, f: impl FnOnce(&Signals) -> T) -> Result<T, FmuError> {
+    Ok(m.last()?.map_or(before, |c| f(c.signals())))
 }
 
 /// The controller exactly as the FMU builds it with its default parameters except `preset`
@@ -548,28 +459,14 @@ pub fn in_transition(l: Last<'_>) -> bool {
 pub fn default_controller(preset: &str, mode: Mode) -> Result<Controller<N>, FmuError> {
     let mut params = rows().defaults();
     params.set("preset", Value::from(preset))?;
-    params.set("mode", Value::Integer(mode_code(mode)))?;
+    params.set("mode", Value::Integer(mode.code()))?;
     if let Mode::PathFollowing { path } = mode {
         params.set(
             "follow_path",
             Value::Integer(i32::try_from(path + 1).unwrap_or(i32::MAX)),
         )?;
     }
-    Ok(Sim::build(&params, None)?.ctrl)
-}
-
-/// The controller part of the FMU state payload (CBOR).
-#[derive(Serialize, Deserialize)]
-struct SimPayload {
-    tasks_json: String,
-    tasks_source: String,
-    /// The identified model's JSON and source (absent in version 1).
-    #[serde(default)]
-    identified: Option<(String, String)>,
-    base: ControllerParams,
-    stepped: Option<Mode>,
-    events_logged: u64,
-    controller: ControllerSnapshot<N>,
+    Ok(Sim::build(&params, None)?.controller)
 }
 
 /// The controller FMU.
@@ -618,13 +515,9 @@ impl ControllerFmu {
             .parameter_changed(|| Sim::build(&self.params, self.resources.as_deref()));
     }
 
-    fn sim(&self) -> Result<&Sim, FmuError> {
-        self.life.get()
-    }
-
     fn last(&self) -> Result<Last<'_>, FmuError> {
-        let sim = self.sim()?;
-        Ok(sim.stepped.map(|mode| (&sim.ctrl, mode)))
+        let sim = self.life.get()?;
+        Ok(sim.from.stepped.map(|_| &sim.controller))
     }
 
     /// A tunable parameter or an input that configures the controller, `name` (value
@@ -675,20 +568,20 @@ impl ControllerFmu {
             let base = if preset != self.applied.string("preset")? {
                 load_preset(preset, self.resources.as_deref())?
             } else {
-                sim.base
+                sim.from.base
             };
             let mode = mode_of(&self.params)?;
-            sim.ctrl
+            sim.controller
                 .configure(mode, effective(&self.params, &base)?)
                 .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), describe(&self.params))))?;
-            sim.base = base;
+            sim.from.base = base;
             Ok(mode)
         })();
         match result {
             Ok(mode) => {
                 self.applied = self.params.clone();
                 log_event(&self.logger, || {
-                    let (code, label, from) = (mode_code(mode), mode.label(), describe(&self.params));
+                    let (code, label, from) = (mode.code(), mode.label(), describe(&self.params));
                     format!("configured: mode {code} ({label}), {from}")
                 });
                 Ok(())
@@ -705,13 +598,13 @@ impl ControllerFmu {
 
     fn log_switch_events(&mut self, t: f64) {
         let Some(sim) = self.life.as_mut() else { return };
-        let s = sim.ctrl.signals();
-        if s.event_count == sim.events_logged {
+        let s = sim.controller.signals();
+        if s.event_count == sim.from.events_logged {
             return;
         }
-        sim.events_logged = s.event_count;
+        sim.from.events_logged = s.event_count;
         let Some(event) = s.last_event else { return };
-        let name = |i: usize| sim.ctrl.paths().get(i).map_or("?", |p| p.name()).to_string();
+        let name = |i: usize| sim.controller.paths().get(i).map_or("?", |p| p.name()).to_string();
         // Nothing is formatted (and allocated) for a logger that would drop the message.
         log_event(&self.logger, || format!("t = {t} s: {}", event.describe(name)));
     }
@@ -766,32 +659,33 @@ impl FmuModel for ControllerFmu {
         self.life.exit_initialization(sim)?;
         self.applied = self.params.clone();
         self.pending = false;
-        if let Some(sim) = self.life.as_ref() {
-            let names: Vec<&str> = sim.ctrl.paths().iter().map(|p| p.name()).collect();
-            let p = sim.ctrl.params();
-            let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
-            self.logger.info(
-                pathsnap_fmu::logger::LOG_EVENTS,
-                &format!(
-                    "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {}/{}{}, \
-                     tau_ext_feedback {}, torque_saturation {}, {}",
-                    names.len(),
-                    sim.tasks_source,
-                    describe(&self.params),
-                    self.params.integer("mode")?,
-                    sim.ctrl.mode().label(),
-                    self.params.string("inertia_set")?,
-                    self.params.string("tool")?,
-                    match &sim.identified {
-                        Some((_, source)) => format!(" with the identified model from {source}"),
-                        None => String::new(),
-                    },
-                    p.tau_ext_feedback,
-                    p.torque_saturation,
-                    gains.join(", ")
-                ),
-            );
-        }
+        let Some(sim) = self.life.as_ref() else { return Ok(()) };
+        let (c, s, store) = (&sim.controller, &sim.from, &self.params);
+        let names: Vec<&str> = c.paths().iter().map(|p| p.name()).collect();
+        let with = s
+            .identified
+            .as_ref()
+            .map(|(_, from)| format!(" with the identified model from {from}"));
+        let p = c.params();
+        let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
+        let (mode, tool) = (
+            c.mode(),
+            [store.string("inertia_set")?, store.string("tool")?].join("/"),
+        );
+        let message = format!(
+            "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {tool}{}, tau_ext_feedback \
+             {}, torque_saturation {}, {}",
+            names.len(),
+            s.tasks_source,
+            describe(store),
+            mode.code(),
+            mode.label(),
+            with.unwrap_or_default(),
+            p.tau_ext_feedback,
+            p.torque_saturation,
+            gains.join(", ")
+        );
+        self.logger.info(pathsnap_fmu::logger::LOG_EVENTS, &message);
         Ok(())
     }
 
@@ -799,16 +693,16 @@ impl FmuModel for ControllerFmu {
         self.life.running(Self::MODEL_IDENTIFIER)?;
         self.apply_staged()?;
         let sim = self.life.running(Self::MODEL_IDENTIFIER)?;
-        let mode = sim.ctrl.mode();
+        let mode = sim.controller.mode();
         // A rejected step leaves the controller as it was (the step is transactional).
-        sim.ctrl.step(&self.input).map_err(|e| {
+        sim.controller.step(&self.input).map_err(|e| {
             FmuError::new(format!(
                 "controller step at t = {} s ({}) failed: {e}",
                 tick.time,
                 mode.label()
             ))
         })?;
-        sim.stepped = Some(mode);
+        sim.from.stepped = Some(mode);
         self.log_switch_events(tick.end_time());
         Ok(())
     }
@@ -824,14 +718,9 @@ impl FmuModel for ControllerFmu {
             w.bool(false);
             return Ok(());
         };
-        let payload = SimPayload {
-            tasks_json: sim.tasks_json.clone(),
-            tasks_source: sim.tasks_source.clone(),
-            identified: sim.identified.clone(),
-            base: sim.base,
-            stepped: sim.stepped,
-            events_logged: sim.events_logged,
-            controller: sim.ctrl.snapshot(),
+        let payload = Sim {
+            from: sim.from.clone(),
+            controller: sim.controller.snapshot(),
         };
         let mut blob = Vec::new();
         ciborium::ser::into_writer(&payload, &mut blob)
@@ -858,15 +747,11 @@ impl FmuModel for ControllerFmu {
             let len = usize::try_from(r.u64()?).map_err(|_| FmuError::new("FMU state: bad controller length"))?;
             let blob = r.bytes_raw(len)?;
             r.finish()?;
-            let p: SimPayload = ciborium::de::from_reader(blob)
+            let p: Sim<ControllerSnapshot<N>> = ciborium::de::from_reader(blob)
                 .map_err(|e| FmuError::new(format!("FMU state: decoding the controller: {e}")))?;
             let in_state = |e: &dyn std::fmt::Display| FmuError::new(format!("FMU state: {e}"));
-            let (mode, tasks, source) = (p.controller.mode, p.tasks_json, p.tasks_source);
-            let sim = Sim::from_parts(&params, mode, tasks, source, p.identified, p.base);
-            let mut sim = sim.map_err(|e| in_state(&e))?;
-            sim.ctrl.restore(&p.controller).map_err(|e| in_state(&e))?;
-            sim.stepped = p.stepped;
-            sim.events_logged = p.events_logged;
+            let mut sim = Sim::of(&params, p.controller.mode, p.from).map_err(|e| in_state(&e))?;
+            sim.controller.restore(&p.controller).map_err(|e| in_state(&e))?;
             Some(sim)
         } else {
             r.finish()?;

@@ -242,9 +242,10 @@ impl NativeCosim {
         Ok(())
     }
 
-    /// What the controller FMU's outputs read now ([`crate::controller::tau`], ...).
+    /// What the controller FMU's outputs read now: the controller after its last step, `None`
+    /// before the first.
     pub fn last(&self) -> Last<'_> {
-        self.stepped.map(|mode| (&self.controller, mode))
+        self.stepped.map(|_| &self.controller)
     }
 
     /// The plant's TCP pose: position and quaternion (w, x, y, z), as the plant FMU reports it.

@@ -44,7 +44,7 @@ use pathsnap_sim::Cell;
 use serde::{Deserialize, Serialize};
 
 use crate::cell::run_hooked;
-use crate::controller::{mode_code, MAX_PATHS, TICK};
+use crate::controller::{MAX_PATHS, TICK};
 
 /// How to configure the two FMUs like the recorded cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -112,7 +112,7 @@ pub fn mode_inputs(mode: Mode, last_follow: i32) -> (i32, i32) {
         Mode::PathFollowing { path } => i32::try_from(path + 1).unwrap_or(i32::MAX),
         _ => last_follow,
     };
-    (mode_code(mode), follow)
+    (mode.code(), follow)
 }
 
 /// Why a scenario could not be recorded for the replay, or the recording not written.

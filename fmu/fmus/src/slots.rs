@@ -1,6 +1,7 @@
 //! What the adapters' variable tables share: the names of vector and quaternion components
-//! in descriptions and the per-path rows.
+//! in descriptions, the per-path rows and the 1-based numbering of a path slot.
 
+use pathsnap_control::Signals;
 use pathsnap_fmu::adapter::{Access, Get, Rows};
 use pathsnap_fmu::Variable;
 
@@ -30,4 +31,15 @@ pub(crate) fn path_weights<M>(b: &mut Rows<M>, out: impl Fn(&str) -> Variable, m
     b.numbered(out("mu").unit("1"), MAX_PATHS, Access::real(mu), mu_about);
     let belief_about = "Path Switch belief of path {} (0 in other modes and if unused)";
     b.numbered(out("belief").unit("1"), MAX_PATHS, Access::real(belief), belief_about);
+}
+
+/// A 0-based index as an FMU output numbers it: 1-based, 0 = none.
+pub(crate) fn one_based(i: Option<usize>) -> i32 {
+    i.and_then(|a| i32::try_from(a + 1).ok()).unwrap_or(0)
+}
+
+/// The `active_path` output of the controller and the cell FMU: the active path
+/// ([`Signals::active_path`]) 1-based, 0 if none or beyond the [`MAX_PATHS`] slots.
+pub(crate) fn active_slot(s: &Signals) -> i32 {
+    one_based(s.active_path().filter(|&a| a < MAX_PATHS))
 }

@@ -8,7 +8,7 @@ mod support;
 use nalgebra::Vector3;
 use pathsnap_control::TaskFile;
 use pathsnap_fmu::ModelSpec;
-use pathsnap_fmus::controller::{self, MAX_PATHS, TICK};
+use pathsnap_fmus::controller::{MAX_PATHS, TICK};
 use pathsnap_fmus::cosim::{CosimSetup, NativeCosim, WrenchSchedule};
 use pathsnap_fmus::{ControllerFmu, PlantFmu};
 use support::{Instance, Library, ERROR, OK};
@@ -88,10 +88,12 @@ fn native_row(n: &NativeCosim) -> Row {
     Row {
         tcp: p.iter().chain(&quat).copied().collect(),
         q: n.plant.output().q.as_slice().to_vec(),
-        tau: (0..7).map(|i| controller::tau(o, i)).collect(),
-        active_path: controller::active_path(o),
-        in_transition: controller::in_transition(o),
-        belief: (0..MAX_PATHS).map(|i| controller::belief(o, i)).collect(),
+        tau: (0..7).map(|i| o.map_or(0.0, |c| c.tau()[i])).collect(),
+        active_path: o.and_then(|c| c.signals().active_path()).map_or(0, |a| a as i32 + 1),
+        in_transition: o.is_some_and(|c| c.signals().switching()),
+        belief: (0..MAX_PATHS)
+            .map(|i| o.map_or(0.0, |c| c.signals().path_belief(i)))
+            .collect(),
     }
 }
 

@@ -131,7 +131,48 @@ pub struct IdentifiedModel {
 /// The `format` of an [`IdentifiedModel`].
 pub const IDENTIFIED_MODEL_FORMAT: &str = "pathsnap-identified-model/1";
 
+/// Why a text is not an identified model ([`IdentifiedModel::from_json`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IdentifiedModelError {
+    /// Not JSON at all.
+    #[error("not JSON: {0}")]
+    NotJson(String),
+    /// JSON, but not an object.
+    #[error("not a JSON object (expected the output of `pathsnap identify`)")]
+    NotAnObject,
+    /// An object without the fields of an identified model, or with others.
+    #[error("not an identified model (fields format, tool_mass, tool_cog, base_names, base_params): {0}")]
+    Fields(String),
+    /// A tool mass that is not finite and positive, or a non-finite centre of mass.
+    #[error("tool_mass {mass} kg, tool_cog {cog:?} m (allowed: a finite mass > 0 and a finite centre of mass)")]
+    Load {
+        /// The mass given \[kg\].
+        mass: f64,
+        /// The centre of mass given \[m\].
+        cog: [f64; 3],
+    },
+}
+
 impl IdentifiedModel {
+    /// The identified model of a JSON text: what `pathsnap identify --out` writes (its
+    /// `report` is ignored) or the model alone. Checks the fields and the load data (a finite
+    /// mass > 0, a finite centre of mass); the format and the base set are checked by
+    /// [`IdentifiedModel::install`], against the controller they go into.
+    pub fn from_json(text: &str) -> Result<Self, IdentifiedModelError> {
+        let mut v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| IdentifiedModelError::NotJson(e.to_string()))?;
+        v.as_object_mut()
+            .ok_or(IdentifiedModelError::NotAnObject)?
+            .remove("report");
+        let model: IdentifiedModel =
+            serde_json::from_value(v).map_err(|e| IdentifiedModelError::Fields(e.to_string()))?;
+        let (mass, cog) = (model.tool_mass, model.tool_cog);
+        if !(mass.is_finite() && mass > 0.0) || cog.iter().any(|c| !c.is_finite()) {
+            return Err(IdentifiedModelError::Load { mass, cog });
+        }
+        Ok(model)
+    }
+
     /// Installs the load data (the controller's tool with this mass and centre of mass, its
     /// rotational inertia scaled with the mass) and, if `gravity`, the base gravity parameters
     /// in `ctrl`. Checks the format, the numbers and that the names are the base set of the
