@@ -28,6 +28,18 @@ pub struct ControllerInput<const N: usize> {
     pub tau_ext: SVector<f64, N>,
 }
 
+impl<const N: usize> Default for ControllerInput<N> {
+    /// At rest at the zero position, no external torque.
+    fn default() -> Self {
+        let zero = SVector::zeros();
+        Self {
+            q: zero,
+            qd: zero,
+            tau_ext: zero,
+        }
+    }
+}
+
 /// The step's measured external wrench, what the laws feed back, and the force estimate.
 struct Forces<const N: usize> {
     /// `[force; torque]` the impedance laws see (zero without feedback).

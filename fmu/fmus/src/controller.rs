@@ -9,7 +9,8 @@
 //! the gains are [`pathsnap_control::gains::GAINS`] (a negative value keeps the preset's).
 //!
 //! One tick (1 ms) is one `Controller::step` with the inputs held; the outputs are read from
-//! the last tick's signals ([`Last`]), computed from the inputs at its start (no direct
+//! the last tick's signals ([`Last`]; what each mode reports per path slot is
+//! [`Signals::active_path`] and its siblings), computed from the inputs at its start (no direct
 //! feed-through), so a Gauss-Seidel coupling with the plant, controller first, is the native
 //! sampled loop ([`crate::cosim`]). Before the first tick every output is 0 (`tcp_quat` =
 //! (1, 0, 0, 0)).
@@ -93,7 +94,8 @@ fn table() -> Rows<ControllerFmu> {
     b.time("Simulation time");
 
     // Fixed parameters.
-    b.param(Variable::string("tasks").fixed_parameter("").description(format!(
+    let fixed = |name: &str, start: &str| Variable::string(name).fixed_parameter(start);
+    b.param(fixed("tasks", "").description(format!(
         "Tasks JSON file of the paths (absolute, or relative to the FMU's resources directory); inline JSON \
          if it starts with '{{'; empty = the bundled {BUNDLED_TASKS_FILE} (the reference drilling cell: \
          hole1..hole3); at most {MAX_PATHS} paths"
@@ -106,17 +108,11 @@ fn table() -> Rows<ControllerFmu> {
             .tunable_parameter(DEFAULT_PRESET.name())
             .description(preset),
     );
-    b.param(
-        Variable::string("inertia_set")
-            .fixed_parameter(InertiaSet::default().name())
-            .description("Link inertias of the controller's own model: lbrstack_cad or drake_menagerie"),
-    );
-    b.param(
-        Variable::string("tool")
-            .fixed_parameter(ToolKind::default().name())
-            .description("Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)"),
-    );
-    b.param(Variable::string("identified_model").fixed_parameter("").description(
+    let inertia = "Link inertias of the controller's own model: lbrstack_cad or drake_menagerie";
+    b.param(fixed("inertia_set", InertiaSet::default().name()).description(inertia));
+    let tool = "Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)";
+    b.param(fixed("tool", ToolKind::default().name()).description(tool));
+    b.param(fixed("identified_model", "").description(
         "Identified model installed at initialisation (the JSON `pathsnap identify` writes: tool load data \
          and base gravity parameters): inline JSON if it starts with '{', else a file, absolute or relative \
          (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
@@ -131,16 +127,11 @@ fn table() -> Rows<ControllerFmu> {
     );
 
     // Tunable parameters.
-    b.param(
-        Variable::boolean("tau_ext_feedback")
-            .tunable_parameter(false)
-            .description("Feed the measured external torque back ((3.32), (3.38)); the thesis ran without"),
-    );
-    b.param(
-        Variable::boolean("torque_saturation")
-            .tunable_parameter(true)
-            .description("Saturate the commanded torques at the iiwa's torque limits"),
-    );
+    let switch = |name: &str, start: bool| Variable::boolean(name).tunable_parameter(start);
+    let feedback = "Feed the measured external torque back ((3.32), (3.38)); the thesis ran without";
+    b.param(switch("tau_ext_feedback", false).description(feedback));
+    let saturation = "Saturate the commanded torques at the iiwa's torque limits";
+    b.param(switch("torque_saturation", true).description(saturation));
     for g in GAINS {
         let gain = Variable::real(g.name).tunable_parameter(-1.0).unit(g.unit);
         b.param(gain.description(format!("{}; negative = the preset's value", g.meaning)));
@@ -159,15 +150,16 @@ fn table() -> Rows<ControllerFmu> {
         tau_ext,
         "Measured external torque of joint {} (used with tau_ext_feedback)",
     );
+    let mode = format!(
+        "{} on path follow_path (validated when set, acts from the next tick)",
+        Mode::CODES
+    );
     b.param(
         Variable::integer("mode")
             .input(0)
             .min(0)
             .max(Mode::MAX_CODE)
-            .description(
-                "0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path Switch, 4 path following on \
-         path follow_path (validated when set, acts from the next tick)",
-            ),
+            .description(mode),
     );
     b.param(
         Variable::integer("follow_path")
@@ -488,48 +480,23 @@ pub struct ControllerFmu {
 
 impl Parametrized for ControllerFmu {
     pathsnap_fmu::params_in!(params);
-    /// A fixed parameter rebuilds the controller (in initialization mode); a tunable one or a
-    /// mode input is staged. `follow_path` is a mode input only in mode 4; otherwise the next
-    /// mode 4 takes it.
+    /// A fixed parameter, and before running any parameter, rebuilds the controller (in
+    /// initialization mode; before it nothing is built). While running, a tunable parameter
+    /// or a mode input is checked on its own (an error refuses it: the store puts the old value
+    /// back) and staged: every change set between two communication points is applied as one
+    /// at the next tick (`apply_staged`), so only the resulting configuration
+    /// is validated (a mode and a preset set in either order, say). `follow_path` is a mode
+    /// input only in mode 4; otherwise the next mode 4 takes it.
     fn parameter_changed(&mut self, vr: ValueRef) -> Result<(), FmuError> {
         let Some(var) = rows().table().get(vr) else {
             return Ok(());
         };
-        if var.variability == Variability::Fixed || (var.name == "follow_path" && self.params.integer("mode")? != 4) {
-            self.rebuild();
-            return Ok(());
-        }
-        self.stage(&var.name, vr)
-    }
-}
-
-impl ControllerFmu {
-    fn build(&self) -> Result<Sim, FmuError> {
-        Sim::build(&self.params, self.resources.as_deref())
-    }
-
-    /// In initialization mode the controller follows the parameters (an invalid value is
-    /// reported by fmi2ExitInitializationMode); before it nothing is built.
-    fn rebuild(&mut self) {
-        self.life
-            .parameter_changed(|| Sim::build(&self.params, self.resources.as_deref()));
-    }
-
-    fn last(&self) -> Result<Last<'_>, FmuError> {
-        let sim = self.life.get()?;
-        Ok(sim.from.stepped.map(|_| &sim.controller))
-    }
-
-    /// A tunable parameter or an input that configures the controller, `name` (value
-    /// reference `vr`), changed to the value now in `self.params`. While running, the value
-    /// is checked on its own here (an error refuses it: the store puts the old value back) and
-    /// staged: every change set between two communication points is applied as one at the
-    /// next tick ([`ControllerFmu::apply_staged`]), so only the resulting configuration is
-    /// validated (a mode and a preset set in either order, say). Before running, the
-    /// controller follows the parameters.
-    fn stage(&mut self, name: &str, vr: ValueRef) -> Result<(), FmuError> {
-        if self.life.phase() != Phase::Running || self.life.as_ref().is_none() {
-            self.rebuild();
+        let name = var.name.as_str();
+        let fixed =
+            var.variability == Variability::Fixed || (name == "follow_path" && self.params.integer("mode")? != 4);
+        if fixed || self.life.phase() != Phase::Running || self.life.as_ref().is_none() {
+            let (params, resources) = (&self.params, self.resources.as_deref());
+            self.life.parameter_changed(|| Sim::build(params, resources));
             return Ok(());
         }
         let alone = mode_of(&self.params).and_then(|_| match name {
@@ -553,6 +520,17 @@ impl ControllerFmu {
             });
         }
         Ok(())
+    }
+}
+
+impl ControllerFmu {
+    fn build(&self) -> Result<Sim, FmuError> {
+        Sim::build(&self.params, self.resources.as_deref())
+    }
+
+    fn last(&self) -> Result<Last<'_>, FmuError> {
+        let sim = self.life.get()?;
+        Ok(sim.from.stepped.map(|_| &sim.controller))
     }
 
     /// Applies the staged changes as one (`Controller::configure`: bumpless, validated as a
@@ -629,11 +607,7 @@ impl FmuModel for ControllerFmu {
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
         Ok(ControllerFmu {
             params: rows().defaults(),
-            input: ControllerInput {
-                q: SVector::zeros(),
-                qd: SVector::zeros(),
-                tau_ext: SVector::zeros(),
-            },
+            input: ControllerInput::default(),
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
             life: Built::new(),
@@ -660,27 +634,21 @@ impl FmuModel for ControllerFmu {
         self.applied = self.params.clone();
         self.pending = false;
         let Some(sim) = self.life.as_ref() else { return Ok(()) };
-        let (c, s, store) = (&sim.controller, &sim.from, &self.params);
+        let (c, store) = (&sim.controller, &self.params);
         let names: Vec<&str> = c.paths().iter().map(|p| p.name()).collect();
-        let with = s
-            .identified
-            .as_ref()
-            .map(|(_, from)| format!(" with the identified model from {from}"));
+        let id = (sim.from.identified.as_ref()).map(|(_, from)| format!(" with the identified model from {from}"));
         let p = c.params();
         let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
-        let (mode, tool) = (
-            c.mode(),
-            [store.string("inertia_set")?, store.string("tool")?].join("/"),
-        );
+        let model = [store.string("inertia_set")?, store.string("tool")?].join("/");
         let message = format!(
-            "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {tool}{}, tau_ext_feedback \
-             {}, torque_saturation {}, {}",
+            "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {model}{}, \
+             tau_ext_feedback {}, torque_saturation {}, {}",
             names.len(),
-            s.tasks_source,
+            sim.from.tasks_source,
             describe(store),
-            mode.code(),
-            mode.label(),
-            with.unwrap_or_default(),
+            c.mode().code(),
+            c.mode().label(),
+            id.unwrap_or_default(),
             p.tau_ext_feedback,
             p.torque_saturation,
             gains.join(", ")
