@@ -78,6 +78,6 @@ pub use error::ControlError;
 pub use mode::Mode;
 pub use params::{ControllerParams, Coupling, WeightCombination};
 pub use path::{Path, PathSpec, TaskFile};
-pub use presets::Preset;
+pub use presets::{Preset, PresetChoice, PresetError};
 pub use signals::{PathSignals, Signals, SwitchEvent};
 pub use state::ControllerState;

@@ -141,3 +141,76 @@ impl std::str::FromStr for Preset {
         })
     }
 }
+
+/// What a preset value names ([`Preset::choose`]): a preset, or parameters of their own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PresetChoice {
+    /// One of the thesis's presets.
+    Named(Preset),
+    /// A file of [`ControllerParams`] (a `.json` name) or the JSON itself (text starting with
+    /// `{`), to be read and given to [`ControllerParams::from_json`].
+    OwnParams,
+}
+
+/// Why a preset value or a parameter file was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PresetError {
+    /// Neither a preset's name nor a parameter file or JSON text.
+    #[error(
+        "unknown preset \"{0}\" (allowed: teach_in, snap_in, path_switch, or a .json file of controller \
+         parameters such as presets/snap_in.json)"
+    )]
+    Unknown(String),
+    /// JSON that is not every field of [`ControllerParams`].
+    #[error("not controller parameters: {0}")]
+    NotParams(String),
+}
+
+impl Preset {
+    /// What `value` (trimmed) names: a preset's name, or a parameter file or JSON text.
+    pub fn choose(value: &str) -> Result<PresetChoice, PresetError> {
+        let v = value.trim();
+        match v.parse::<Preset>() {
+            Ok(p) => Ok(PresetChoice::Named(p)),
+            Err(_) if v.ends_with(".json") || v.starts_with('{') => Ok(PresetChoice::OwnParams),
+            Err(_) => Err(PresetError::Unknown(v.to_string())),
+        }
+    }
+}
+
+impl ControllerParams {
+    /// A parameter set of its own from JSON text: every field, as `presets/*.json` hold them
+    /// (the presets serialized).
+    pub fn from_json(text: &str) -> Result<Self, PresetError> {
+        serde_json::from_str(text).map_err(|e| PresetError::NotParams(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_value_names_a_preset_or_parameters_of_their_own() {
+        for p in Preset::ALL {
+            assert_eq!(Preset::choose(&format!(" {} ", p.name())), Ok(PresetChoice::Named(p)));
+            let json = serde_json::to_string(&p.params()).expect("json");
+            assert_eq!(ControllerParams::from_json(&json), Ok(p.params()), "{p:?} round trip");
+        }
+        for own in ["presets/snap_in.json", "{\"impedance\": 1}"] {
+            assert_eq!(Preset::choose(own), Ok(PresetChoice::OwnParams), "{own}");
+        }
+        let e = Preset::choose("turbo").expect_err("no preset");
+        assert_eq!(e, PresetError::Unknown("turbo".into()));
+        assert!(
+            e.to_string()
+                .starts_with("unknown preset \"turbo\" (allowed: teach_in, snap_in"),
+            "{e}"
+        );
+        let e = ControllerParams::from_json("{\"sample_time\": 0.001}").expect_err("fields missing");
+        assert!(
+            e.to_string().starts_with("not controller parameters: missing field"),
+            "{e}"
+        );
+    }
+}

@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
 use pathsnap_control::{
-    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, Signals, TaskFile,
+    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, PresetChoice, Signals, TaskFile,
 };
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::files::{read_text, Dir};
@@ -333,23 +333,16 @@ fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String),
 
 /// The preset's parameters (a built-in name or a JSON file).
 fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams, FmuError> {
-    let v = value.trim();
-    if let Ok(p) = v.parse::<Preset>() {
+    let bad = |e: &dyn std::fmt::Display| FmuError::new(format!("parameter 'preset': {e}"));
+    if let PresetChoice::Named(p) = Preset::choose(value).map_err(|e| bad(&e))? {
         return Ok(p.params());
     }
-    if !(v.ends_with(".json") || v.starts_with('{')) {
-        return Err(FmuError::new(format!(
-            "parameter 'preset': unknown preset \"{v}\" (allowed: teach_in, snap_in, path_switch, or a .json \
-             file of controller parameters such as presets/snap_in.json)"
-        )));
-    }
-    let (text, source) = read_text("preset", v, &in_resources(resources))?;
-    let p: ControllerParams = serde_json::from_str(&text)
-        .map_err(|e| FmuError::new(format!("parameter 'preset': {source}: not controller parameters: {e}")))?;
+    let (text, source) = read_text("preset", value, &in_resources(resources))?;
+    let p = ControllerParams::from_json(&text).map_err(|e| bad(&format!("{source}: {e}")))?;
     if p.sample_time != TICK {
-        return Err(FmuError::new(format!(
-            "parameter 'preset': {source}: sample_time {} s (allowed: {TICK} s, the FMU's tick)",
-            p.sample_time
+        let (got, source) = (p.sample_time, &source);
+        return Err(bad(&format!(
+            "{source}: sample_time {got} s (allowed: {TICK} s, the FMU's tick)"
         )));
     }
     Ok(p)
@@ -453,10 +446,7 @@ pub fn default_controller(preset: &str, mode: Mode) -> Result<Controller<N>, Fmu
     params.set("preset", Value::from(preset))?;
     params.set("mode", Value::Integer(mode.code()))?;
     if let Mode::PathFollowing { path } = mode {
-        params.set(
-            "follow_path",
-            Value::Integer(i32::try_from(path + 1).unwrap_or(i32::MAX)),
-        )?;
+        params.set("follow_path", Value::Integer(one_based(Some(path))))?;
     }
     Ok(Sim::build(&params, None)?.controller)
 }
