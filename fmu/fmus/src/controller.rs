@@ -770,6 +770,53 @@ mod tests {
         );
     }
 
+    /// The controller part of a version 1 payload as the binaries of that version wrote it
+    /// (their own struct: the fields of [`Setup`] but `identified`, and the snapshot).
+    #[derive(Serialize)]
+    struct V1Payload {
+        tasks_json: String,
+        tasks_source: String,
+        base: ControllerParams,
+        stepped: Option<Mode>,
+        events_logged: u64,
+        controller: ControllerSnapshot<N>,
+    }
+
+    #[test]
+    fn a_version_1_controller_payload_decodes_and_restores_the_controller() {
+        let mut params = rows().defaults();
+        params.set("mode", Value::Integer(3)).expect("mode");
+        let mut sim = Sim::build(&params, None).expect("the default controller");
+        let input = ControllerInput {
+            q: SVector::from(crate::tasks::q_before_hole(1)),
+            ..ControllerInput::default()
+        };
+        for _ in 0..5 {
+            sim.controller.step(&input).expect("step");
+        }
+        let old = V1Payload {
+            tasks_json: sim.from.tasks_json.clone(),
+            tasks_source: "bundled tasks_drilling.json".into(),
+            base: sim.from.base,
+            stepped: Some(Mode::PathSwitch),
+            events_logged: 2,
+            controller: sim.controller.snapshot(),
+        };
+        let mut blob = Vec::new();
+        ciborium::ser::into_writer(&old, &mut blob).expect("encode");
+        let p: Sim<ControllerSnapshot<N>> = ciborium::de::from_reader(blob.as_slice()).expect("a version 1 payload");
+        assert!(p.from.identified.is_none(), "version 1 had no identified model");
+        assert_eq!((p.from.stepped, p.from.events_logged), (Some(Mode::PathSwitch), 2));
+        assert_eq!(p.from.base, sim.from.base);
+        let mut restored = Sim::of(&params, p.controller.mode, p.from).expect("rebuilt");
+        restored.controller.restore(&p.controller).expect("restored");
+        let (a, b) = (
+            *sim.controller.step(&input).expect("step"),
+            *restored.controller.step(&input).expect("step"),
+        );
+        assert_eq!(a, b, "the restored controller steps on as the saved one");
+    }
+
     #[test]
     fn the_overrides_are_the_gains_set_non_negative() {
         let mut p = rows().defaults();
