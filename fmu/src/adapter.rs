@@ -169,6 +169,23 @@ impl<M> Rows<M> {
         &self.table
     }
 
+    /// Every output of `m` as `(name, value)` in table order, Integers and Booleans as numbers
+    /// (e.g. for CSV files or a comparison with a native run); String outputs and outputs
+    /// whose getter fails are left out.
+    pub fn output_values(&self, m: &M) -> Vec<(String, f64)> {
+        let rows = self.access.iter().zip(self.table.iter());
+        let outputs = rows.filter(|(_, v)| v.causality == crate::Causality::Output);
+        let value = |a: &Access<M>, i| match a {
+            Access::Real(get, _) => get(m, i).ok(),
+            Access::Integer(get, _) => get(m, i).ok().map(f64::from),
+            Access::Boolean(get, _) => get(m, i).ok().map(|b| f64::from(u8::from(b))),
+            Access::Independent | Access::String(..) => None,
+        };
+        outputs
+            .filter_map(|((a, i), v)| value(a, *i).map(|x| (v.name.clone(), x)))
+            .collect()
+    }
+
     fn row(&self, vr: ValueRef) -> Result<(&Access<M>, usize), FmuError> {
         usize::try_from(vr)
             .ok()
@@ -514,6 +531,29 @@ mod tests {
         assert_eq!(e.message(), "toy: n (value reference 4) is not a Real");
         assert!(r.get_real(&m, 0).is_err(), "the layer answers time");
         assert_eq!(r.get_real(&m, 5).expect_err("no row").message(), "toy: no variable 5");
+    }
+
+    #[test]
+    fn the_output_values_are_the_outputs_in_table_order_as_numbers() {
+        let mut r = rows();
+        r.add(
+            Variable::boolean("on").output(),
+            Access::boolean(|m: &Toy, _| Ok(m.n > 0)),
+        );
+        let failing = Access::real(|_: &Toy, _| Err(FmuError::new("unavailable")));
+        r.add(Variable::real("later").output(), failing);
+        r.add(
+            Variable::real("y").output(),
+            Access::real(|m: &Toy, _| Ok(m.x[2] * 2.0)),
+        );
+        let m = Toy {
+            x: [0.0, 0.0, 1.5],
+            n: -3,
+        };
+        let named = |v: &[(&str, f64)]| v.iter().map(|(n, x)| (n.to_string(), *x)).collect::<Vec<_>>();
+        assert_eq!(r.output_values(&m), named(&[("n", -3.0), ("on", 0.0), ("y", 3.0)]));
+        let m = Toy { n: 2, ..m };
+        assert_eq!(r.output_values(&m), named(&[("n", 2.0), ("on", 1.0), ("y", 3.0)]));
     }
 
     #[test]

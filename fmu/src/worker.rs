@@ -2,6 +2,10 @@
 //! thread sends its results through a bounded channel, so it runs at most that many messages
 //! ahead of the FMU; a panic on it is caught there and becomes its last message; stopping
 //! drops the receiver (the thread's next send fails, which should end it) and joins it.
+//!
+//! A [`Stream`] is such a thread that sends one value per step and then how it ended, read
+//! one message ahead: a step is known to be the last when it is taken (a model that reports
+//! "done" with its last outputs).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::mpsc::{self, Receiver, SyncSender};
@@ -25,7 +29,7 @@ impl<T: Send + 'static> Worker<T> {
         name: &str,
         capacity: usize,
         body: impl FnOnce(SyncSender<T>) -> T + Send + 'static,
-        panicked: fn(String) -> T,
+        panicked: impl FnOnce(String) -> T + Send + 'static,
     ) -> Result<Worker<T>, FmuError> {
         let (tx, rx) = mpsc::sync_channel::<T>(capacity);
         let handle = std::thread::Builder::new()
@@ -64,6 +68,83 @@ impl<T: Send + 'static> Worker<T> {
 impl<T: Send + 'static> Drop for Worker<T> {
     fn drop(&mut self) {
         self.stop();
+    }
+}
+
+/// What a [`Stream`]'s thread sends: a value per step, then how it ended.
+#[derive(Debug)]
+pub enum Streamed<S, E> {
+    /// One step's value.
+    Step(S),
+    /// The end (the thread's last message).
+    End(E),
+}
+
+/// The next message of a [`Stream`].
+#[derive(Debug, PartialEq)]
+pub enum Next<S, E> {
+    /// A step's value, and the end if the step is the last.
+    Step(S, Option<E>),
+    /// The end, after the last step (again at each later call).
+    End(E),
+}
+
+/// A worker thread streaming steps, read one message ahead (see the [module docs](self)).
+#[derive(Debug)]
+pub struct Stream<S: Send + 'static, E: Send + 'static> {
+    worker: Worker<Streamed<S, E>>,
+    ahead: Option<Streamed<S, E>>,
+    /// The end once the thread has ended without one (after [`Stream::stop`], or a bug).
+    lost: fn() -> E,
+}
+
+impl<S: Send + 'static, E: Clone + Send + 'static> Stream<S, E> {
+    /// Starts the thread `name` running `body`, which sends its steps through a channel
+    /// holding up to `capacity` unread messages and returns its end; a panic in `body` ends
+    /// the stream with `panicked(the panic's message)`, a thread gone without an end with
+    /// `lost()`.
+    pub fn spawn(
+        name: &str,
+        capacity: usize,
+        body: impl FnOnce(SyncSender<Streamed<S, E>>) -> E + Send + 'static,
+        panicked: fn(String) -> E,
+        lost: fn() -> E,
+    ) -> Result<Self, FmuError> {
+        let body = move |tx| Streamed::End(body(tx));
+        let worker = Worker::spawn(name, capacity, body, move |m| Streamed::End(panicked(m)))?;
+        Ok(Stream {
+            worker,
+            ahead: None,
+            lost,
+        })
+    }
+
+    fn recv(&self) -> Streamed<S, E> {
+        self.worker.recv().unwrap_or_else(|| Streamed::End((self.lost)()))
+    }
+
+    /// The next step, waiting for it and for the message after it; or the end.
+    pub fn take(&mut self) -> Next<S, E> {
+        match self.ahead.take().unwrap_or_else(|| self.recv()) {
+            Streamed::Step(s) => {
+                let after = self.recv();
+                let last = match &after {
+                    Streamed::End(e) => Some(e.clone()),
+                    Streamed::Step(_) => None,
+                };
+                self.ahead = Some(after);
+                Next::Step(s, last)
+            }
+            Streamed::End(e) => {
+                self.ahead = Some(Streamed::End(e.clone()));
+                Next::End(e)
+            }
+        }
+    }
+
+    /// Stops the thread and joins it ([`Worker::stop`]).
+    pub fn stop(&mut self) {
+        self.worker.stop();
     }
 }
 
@@ -118,5 +199,41 @@ mod tests {
             "at most the channel's capacity beyond what was read: {sent}"
         );
         assert_eq!(w.recv(), None, "stopped");
+    }
+
+    #[test]
+    fn a_stream_tells_the_last_step_when_it_is_taken() {
+        let body = |tx: SyncSender<Streamed<i32, String>>| {
+            for k in 0..3 {
+                tx.send(Streamed::Step(k)).expect("the receiver is there");
+            }
+            "done".to_string()
+        };
+        let mut s = Stream::spawn("streaming", 1, body, |m| m, || "lost".to_string()).expect("spawn");
+        assert_eq!(s.take(), Next::Step(0, None));
+        assert_eq!(s.take(), Next::Step(1, None));
+        assert_eq!(s.take(), Next::Step(2, Some("done".to_string())));
+        assert_eq!(s.take(), Next::End("done".to_string()));
+        assert_eq!(s.take(), Next::End("done".to_string()), "the end stays");
+        // A panic after a step ends the stream there; a stopped stream has lost its end.
+        let body = |tx: SyncSender<Streamed<i32, String>>| -> String {
+            let _ = tx.send(Streamed::Step(7));
+            panic!("boom")
+        };
+        let panicked = |m: String| format!("panicked: {m}");
+        let mut s = Stream::spawn("panicking", 4, body, panicked, || "lost".to_string()).expect("spawn");
+        assert_eq!(s.take(), Next::Step(7, Some("panicked: boom".to_string())));
+        let body = |tx: SyncSender<Streamed<i32, String>>| {
+            let mut k = 0;
+            while tx.send(Streamed::Step(k)).is_ok() {
+                k += 1;
+            }
+            "stopped".to_string()
+        };
+        let mut s = Stream::spawn("endless", 2, body, |m| m, || "lost".to_string()).expect("spawn");
+        assert_eq!(s.take(), Next::Step(0, None));
+        s.stop();
+        let lost = Some("lost".to_string());
+        assert_eq!(s.take(), Next::Step(1, lost), "the message read ahead, then nothing");
     }
 }

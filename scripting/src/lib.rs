@@ -20,12 +20,14 @@ pub mod convert;
 mod engine;
 mod error;
 mod lint;
+pub mod observe;
 mod scenario;
 pub mod settings;
 pub mod state;
 
 pub use engine::{api_function_names, Limits};
 pub use error::{ErrorKind, ScenarioError};
+pub use observe::{run_hooked, Observed, Observer};
 pub use scenario::{RunOptions, RunReport, Scenario};
 pub use settings::Override;
 pub use state::{Progress, ProgressFn, StepHook};

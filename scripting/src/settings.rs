@@ -48,6 +48,16 @@ pub const PARAM_KEYS: [&str; 12] = [
 /// setting, the value and what is allowed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SettingError {
+    /// An entry (1-based) of a `;`-separated list of overrides ([`Override::parse_list`]).
+    #[error("entry {entry} ({text:?}): {source}")]
+    Entry {
+        /// The entry, 1-based (blank entries count).
+        entry: usize,
+        /// Its text, trimmed.
+        text: String,
+        /// What is wrong with it.
+        source: Box<SettingError>,
+    },
     /// A `--set` argument without `=`.
     #[error("--set {arg:?}: expected NAME=VALUE")]
     NotAssignment {
@@ -230,6 +240,25 @@ impl Override {
             value,
             text,
         })
+    }
+
+    /// Parses `NAME=VALUE` entries separated by `;` (blank entries are skipped), each as
+    /// [`Override::parse`]: one string for many overrides (the cell FMU's `set` parameter).
+    pub fn parse_list(list: &str) -> Result<Vec<Self>, SettingError> {
+        let entries = list
+            .split(';')
+            .map(str::trim)
+            .enumerate()
+            .filter(|(_, e)| !e.is_empty());
+        entries
+            .map(|(i, e)| {
+                Self::parse(e).map_err(|source| SettingError::Entry {
+                    entry: i + 1,
+                    text: e.to_string(),
+                    source: Box::new(source),
+                })
+            })
+            .collect()
     }
 
     /// The path into the cell configuration, if NAME is a setting.
@@ -585,6 +614,16 @@ mod tests {
         assert_eq!(Override::parse("tool=none").unwrap().value, json!("none"));
         assert!(Override::parse("novalue").is_err());
         assert!(Override::parse("bad name=1").is_err());
+    }
+
+    #[test]
+    fn a_list_of_overrides_is_split_at_semicolons_and_names_its_bad_entry() {
+        let o = Override::parse_list(" snap.c_t=4; ;push_force = 60;").expect("valid");
+        let got: Vec<(&str, &Value)> = o.iter().map(|o| (o.name.as_str(), &o.value)).collect();
+        assert_eq!(got, [("snap.c_t", &json!(4)), ("push_force", &json!(60))]);
+        assert!(Override::parse_list(" ; ").expect("blank").is_empty());
+        let e = Override::parse_list("a=1; ;b").expect_err("entry 3").to_string();
+        assert_eq!(e, "entry 3 (\"b\"): --set \"b\": expected NAME=VALUE");
     }
 
     #[test]

@@ -21,7 +21,7 @@ use pathsnap_control::{Controller, ControllerInput, ControllerParams, Mode, Path
 use pathsnap_models::{iiwa14, InertiaSet, ToolKind};
 use pathsnap_plant::{
     reference_cell_panels, DrillConfig, DrillInput, DrillModel, DrillOutput, DrillParams, Panel, Plant, PlantConfig,
-    PlantInput, PlantState,
+    PlantInput, PlantOutput, PlantState,
 };
 use serde::{Deserialize, Serialize};
 
@@ -33,9 +33,12 @@ use crate::summary::{SnapSummary, SwitchSummary, TaughtPath};
 use crate::tasks::{DrillTask, PushTask};
 
 mod behaviours;
+mod readout;
 mod record;
 mod statistics;
 mod teach;
+
+pub use readout::Readout;
 
 /// Snap thresholds of the summary (see [`crate::summary`]).
 pub const SNAP_IN: f64 = 0.95;
@@ -139,6 +142,13 @@ pub struct Event {
     pub message: String,
 }
 
+impl std::fmt::Display for Event {
+    /// As hosts log it: `t = 1.234 s, source: message`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "t = {:.3} s, {}: {}", self.t, self.source, self.message)
+    }
+}
+
 /// The statistics of one path over the run.
 #[derive(Debug, Clone, Default)]
 struct PathStats {
@@ -163,6 +173,8 @@ pub struct Cell {
     config: CellConfig,
     paths: Vec<Path>,
     plant: Plant<7>,
+    /// The plant's output as built (at rest at `q0`, `t = 0`).
+    initial: PlantOutput<7>,
     ctrl: Controller<7>,
     operator: Operator,
     drill: DrillModel,
@@ -256,6 +268,7 @@ impl Cell {
         Ok(Self {
             config,
             paths,
+            initial: *plant.output(),
             plant,
             ctrl,
             operator,
@@ -505,5 +518,21 @@ impl Cell {
     /// The orientation of the TCP as `R_z(phi) R_y(theta) R_z(psi)` angles \[deg\].
     pub fn tcp_euler_zyz_deg(&self) -> [f64; 3] {
         euler_zyz_of(&self.tcp().rot)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_event_shows_its_time_to_the_millisecond_its_source_and_message() {
+        let e = Event {
+            t: 1.23456,
+            level: EventLevel::Warning,
+            source: "drill".into(),
+            message: "spindle on".into(),
+        };
+        assert_eq!(e.to_string(), "t = 1.235 s, drill: spindle on");
     }
 }

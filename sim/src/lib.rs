@@ -21,7 +21,7 @@ pub mod soak;
 pub mod summary;
 pub mod tasks;
 
-pub use cell::{Cell, CellConfig, Event, EventLevel, SNAP_IN, SNAP_OUT};
+pub use cell::{Cell, CellConfig, Event, EventLevel, Readout, SNAP_IN, SNAP_OUT};
 pub use error::SimError;
 pub use identify::{IdentifiedModel, IdentifyOptions, IdentifyReport, IDENTIFIED_MODEL_FORMAT};
 pub use operator::{Activity, GripMode, Operator, OperatorParams, OperatorWrench, ProfileFrame, TcpState};

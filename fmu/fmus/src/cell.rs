@@ -30,22 +30,24 @@
 //! scenarios ([`BUNDLED_FILES`], compiled in from `scenarios/`, a test checks none is left
 //! out) and [`SWEEP_SCENARIO`].
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::mpsc::SyncSender;
 
-use nalgebra::SVector;
 use pathsnap_fmu::adapter::{Access, Get, Rows};
 use pathsnap_fmu::ffi::fmi2Status;
 use pathsnap_fmu::files::{locate, Found};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
+use pathsnap_fmu::worker::{Next, Stream, Streamed};
 use pathsnap_fmu::{
-    Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef,
-    Variable,
+    DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
 };
-use pathsnap_models::{iiwa14, spatial::quat_wxyz};
-use pathsnap_plant::{Plant, PlantState};
-use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Scenario, StepHook};
-use pathsnap_sim::{Cell, EventLevel};
+use pathsnap_scripting::settings::SettingError;
+use pathsnap_scripting::{
+    ErrorKind, Limits, Observer, Override, RunOptions, RunReport, Scenario, ScenarioError, StepHook,
+};
+use pathsnap_sim::{Cell, Event, EventLevel, Readout};
 
 use crate::controller::{self, mode_code, MAX_PATHS, TICK};
 use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
@@ -129,16 +131,9 @@ pub fn bundled(rel: &str) -> Option<&'static str> {
 /// Why a native run of the cell, or the setup of the cell FMU's run, failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CellError {
-    /// An entry (1-based) of the `set` parameter is not `NAME=VALUE`.
-    #[error("parameter 'set', entry {entry} ({text:?}): {reason}")]
-    SetEntry {
-        /// The entry, 1-based.
-        entry: usize,
-        /// Its text.
-        text: String,
-        /// What is wrong with it.
-        reason: String,
-    },
+    /// An entry of the `set` parameter is not `NAME=VALUE`.
+    #[error("parameter 'set', {0}")]
+    Set(#[from] SettingError),
     /// The scenario's control period is not the FMU's tick.
     #[error(
         "the scenario's control period is dt = {dt} s, but the cell FMU steps the cell at its tick of {} s: \
@@ -149,17 +144,9 @@ pub enum CellError {
         /// The scenario's period \[s\].
         dt: f64,
     },
-    /// The plant of the cell's configuration could not be built (`what`: which part).
-    #[error("{what}: {reason}")]
-    Plant {
-        /// `plant model` or `initial plant`.
-        what: &'static str,
-        /// The error.
-        reason: String,
-    },
     /// The scenario could not be loaded, or its run could not start.
-    #[error("{0}")]
-    Scenario(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
     /// A relative scenario path is in none of the places looked at.
     #[error(
         "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
@@ -173,161 +160,50 @@ pub enum CellError {
 }
 
 /// Parses the `set` parameter: `NAME=VALUE` entries separated by `;` (blank entries are
-/// skipped), each exactly as `pathsnap run --set NAME=VALUE`.
+/// skipped), each exactly as `pathsnap run --set NAME=VALUE` ([`Override::parse_list`]).
 pub fn parse_set(value: &str) -> Result<Vec<Override>, CellError> {
-    value
-        .split(';')
-        .enumerate()
-        .filter(|(_, e)| !e.trim().is_empty())
-        .map(|(i, e)| {
-            Override::parse(e.trim()).map_err(|m| CellError::SetEntry {
-                entry: i + 1,
-                text: e.trim().to_string(),
-                reason: m.to_string(),
-            })
-        })
-        .collect()
-}
-
-/// A message for the FMU's log.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LogLine {
-    /// The FMI log category the message goes to.
-    pub level: EventLevel,
-    /// The message.
-    pub text: String,
-}
-
-impl LogLine {
-    /// A cell event as the FMU logs it: `t = 1.234 s, source: message`.
-    pub fn of(e: &pathsnap_sim::Event) -> LogLine {
-        LogLine {
-            level: e.level,
-            text: format!("t = {:.3} s, {}: {}", e.t, e.source, e.message),
-        }
-    }
+    Ok(Override::parse_list(value)?)
 }
 
 /// Every output of the cell FMU at one communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CellOutputs {
-    /// Cell time \[s\] (0 at the start of the scenario).
-    pub t: f64,
-    /// TCP position \[m\] (base frame).
-    pub tcp_pos: [f64; 3],
-    /// TCP orientation (w, x, y, z), w >= 0.
-    pub tcp_quat: [f64; 4],
-    /// Joint positions \[rad\] (the plant's measurement).
-    pub q: [f64; 7],
-    /// The controller's mode code (the `mode` codes of the controller FMU).
-    pub mode: i32,
-    /// The active path, 1-based, 0 = none.
+    /// The cell after the step (at `t = 0`: as built; before initialization: all 0).
+    pub cell: Readout<MAX_PATHS>,
+    /// The active path (1-based, 0 = none), as the controller FMU reports it.
     pub active_path: i32,
-    /// Number of paths of the scenario.
-    pub n_paths: i32,
-    /// Each path's Snap-In weight `mu_i` (4.11) (entries beyond `n_paths` are 0).
+    /// Each path's weight, as the controller FMU's `mu`.
     pub mu: [f64; MAX_PATHS],
-    /// Each path's Path Switch belief (4.35).
+    /// Each path's Path Switch belief (4.35), as the controller FMU's `belief`.
     pub belief: [f64; MAX_PATHS],
-    /// Each path's distance `d_t` from the TCP \[m\].
-    pub distance: [f64; MAX_PATHS],
-    /// Each path's weighted transversal spring force `mu_t |K_t e_t|` \[N\] (Snap-In; 0 otherwise).
-    pub attraction: [f64; MAX_PATHS],
     /// A Path Switch transition is running.
     pub in_transition: bool,
-    /// The operator's wrench on the TCP `[force; torque]` [N, Nm] (base frame).
-    pub f_operator: [f64; 6],
-    /// The drill's wrench on the TCP `[force; torque]` [N, Nm] (base frame).
-    pub f_drill: [f64; 6],
-    /// The controller's estimate of the external TCP wrench [N, Nm].
-    pub f_est: [f64; 6],
-    /// Holes drilled through so far.
-    pub holes_drilled: i32,
-    /// Completed Path Switches so far.
-    pub switch_count: i32,
-    /// Snap-Ins (a weight above 0.95) so far.
-    pub snap_count: i32,
     /// The scenario's expectations that failed so far.
     pub expectations_failed: i32,
     /// The scenario's script has ended.
     pub scenario_done: bool,
 }
 
-fn count(n: usize) -> i32 {
-    i32::try_from(n).unwrap_or(i32::MAX)
+fn count<T: TryInto<i32>>(n: T) -> i32 {
+    n.try_into().unwrap_or(i32::MAX)
 }
 
 impl CellOutputs {
     /// Before initialization: every output 0 (`tcp_quat` = (1, 0, 0, 0)).
     pub fn initial() -> Self {
-        Self {
-            tcp_quat: [1.0, 0.0, 0.0, 0.0],
-            ..Self::default()
-        }
+        Self::default()
     }
 
-    /// The cell's state at `t = 0`, reconstructed from its configuration (the hook first sees
-    /// the cell after its first step): the plant at rest at `q0` exactly as [`Cell::new`]
-    /// builds it, the mode of the first step (a script may change the configured one before
-    /// it), every signal and wrench 0.
-    pub fn at_start(cell: &Cell) -> Result<Self, CellError> {
-        let c = cell.config();
-        let plant_error = |what, e: &dyn std::fmt::Display| CellError::Plant {
-            what,
-            reason: e.to_string(),
-        };
-        let model = iiwa14(c.plant_inertia, c.tool).map_err(|e| plant_error("plant model", &e))?;
-        let mut plant_cfg = c.plant.clone();
-        plant_cfg.sensor_noise.seed = c.seed;
-        let plant = Plant::new(model, plant_cfg, PlantState::at_rest(SVector::from(c.q0)))
-            .map_err(|e| plant_error("initial plant", &e))?;
-        let o = plant.output();
-        Ok(Self {
-            tcp_pos: o.tcp_pos.into(),
-            tcp_quat: quat_wxyz(&o.tcp_rot),
-            q: std::array::from_fn(|i| o.q[i]),
-            mode: mode_code(cell.controller().mode()),
-            n_paths: count(cell.paths().len()),
-            ..Self::initial()
-        })
-    }
-
-    /// The outputs after a step (`expectations_failed` is kept by [`CellObserver`]).
-    pub fn of(cell: &Cell) -> Self {
-        let ctrl = cell.controller();
-        let mode = ctrl.mode();
-        let c = Some((ctrl, mode));
-        let o = cell.plant().output();
-        let s = ctrl.signals();
-        let n = s.paths.len().min(MAX_PATHS);
-        let mut distance = [0.0; MAX_PATHS];
-        let mut attraction = [0.0; MAX_PATHS];
-        for i in 0..n {
-            distance[i] = s.paths[i].d_t;
-            attraction[i] = s.paths[i].attraction_t;
-        }
-        let w_op = cell.operator_wrench().total;
-        let w_drill = cell.drill_output().wrench;
+    /// The outputs after a step, with the failed expectations so far.
+    fn of(cell: &Cell, expectations_failed: u64) -> Self {
+        let c = Some((cell.controller(), cell.controller().mode()));
         Self {
-            t: cell.t(),
-            tcp_pos: o.tcp_pos.into(),
-            tcp_quat: quat_wxyz(&o.tcp_rot),
-            q: std::array::from_fn(|i| o.q[i]),
-            mode: mode_code(mode),
+            cell: cell.readout(),
             active_path: controller::active_path(c),
-            n_paths: count(cell.paths().len()),
             mu: std::array::from_fn(|i| controller::mu(c, i)),
             belief: std::array::from_fn(|i| controller::belief(c, i)),
-            distance,
-            attraction,
             in_transition: controller::in_transition(c),
-            f_operator: std::array::from_fn(|i| w_op[i]),
-            f_drill: std::array::from_fn(|i| w_drill[i]),
-            f_est: s.f_est,
-            holes_drilled: i32::try_from(cell.holes_drilled()).unwrap_or(i32::MAX),
-            switch_count: count(cell.switches().iter().filter(|s| s.completed).count()),
-            snap_count: count(cell.snaps().iter().filter(|s| s.event == "in").count()),
-            expectations_failed: 0,
+            expectations_failed: count(expectations_failed),
             scenario_done: false,
         }
     }
@@ -336,104 +212,80 @@ impl CellOutputs {
     /// final count of failed expectations (including those after the last step).
     pub fn finish(&mut self, report: &RunReport) {
         self.scenario_done = true;
-        self.expectations_failed = i32::try_from(report.summary.expectations.failed).unwrap_or(i32::MAX);
+        self.expectations_failed = count(report.summary.expectations.failed);
     }
 
     /// Every output as `(name, value)` in the order of the FMU's variable table (Integers and
     /// Booleans as numbers), e.g. for CSV files.
     pub fn named_values(&self) -> Vec<(String, f64)> {
-        let fmu = CellFmu::showing(*self);
-        let r = rows();
-        let mut out = Vec::new();
-        for (vr, v) in (0..).zip(r.table().iter()) {
-            if v.causality != Causality::Output {
-                continue;
-            }
-            let value = r
-                .get_real(&fmu, vr)
-                .or_else(|_| r.get_integer(&fmu, vr).map(f64::from))
-                .or_else(|_| r.get_boolean(&fmu, vr).map(|b| f64::from(u8::from(b))));
-            if let Ok(x) = value {
-                out.push((v.name.clone(), x));
-            }
-        }
-        out
+        rows().output_values(&CellFmu::new(None, Logger::disabled(), *self))
     }
 }
 
-/// What the step hook sees of one step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Observation {
-    /// The outputs at `t = 0` (on the first step only).
-    pub start: Option<CellOutputs>,
-    /// The outputs after the step.
-    pub outputs: CellOutputs,
-    /// The cell's events since the previous step.
-    pub events: Vec<LogLine>,
-}
-
-/// Follows a run step by step (the cell FMU's step hook, and [`run_native`]): the outputs, the
-/// new events and the failed expectations so far.
-#[derive(Debug, Clone, Default)]
-pub struct CellObserver {
-    steps: u64,
+/// The end of a run: its report and the cell's events observed before its last step.
+#[derive(Debug, Clone)]
+struct Finished {
+    report: RunReport,
     events_seen: usize,
-    expectations_failed: i32,
 }
 
-impl CellObserver {
-    /// Observes the cell after a step. Fails if the cell does not step at the FMU's tick.
-    pub fn observe(&mut self, cell: &Cell) -> Result<Observation, CellError> {
-        let mut events = Vec::new();
-        let start = if self.steps == 0 {
-            if cell.dt() != TICK {
-                return Err(CellError::Period { dt: cell.dt() });
-            }
-            if cell.paths().len() > MAX_PATHS {
-                events.push(LogLine {
-                    level: EventLevel::Warning,
-                    text: format!(
-                        "the cell has {} paths; the per-path outputs show the first {MAX_PATHS}",
-                        cell.paths().len()
-                    ),
-                });
-            }
-            Some(CellOutputs::at_start(cell)?)
-        } else {
-            None
-        };
-        self.steps += 1;
-        for e in cell.events().get(self.events_seen..).unwrap_or_default() {
-            if e.source == "expect" && e.level == EventLevel::Error {
-                self.expectations_failed = self.expectations_failed.saturating_add(1);
-            }
-            events.push(LogLine::of(e));
+impl Finished {
+    fn summary(&self) -> String {
+        let (s, e) = (&self.report.summary, &self.report.summary.expectations);
+        let mut line = format!(
+            "scenario finished at t = {} s: {}; expectations: {} passed, {} failed",
+            s.sim_time_s, s.outcome, e.passed, e.failed
+        );
+        if !e.messages.is_empty() {
+            line.push_str(&format!(" ({})", e.messages.join("; ")));
         }
-        self.events_seen = cell.events().len();
-        let mut outputs = CellOutputs::of(cell);
-        outputs.expectations_failed = self.expectations_failed;
-        Ok(Observation { start, outputs, events })
+        line
     }
+}
 
-    /// Events logged so far.
-    pub fn events_seen(&self) -> usize {
-        self.events_seen
+/// Runs `sc` with `opts` and a step hook that gives `send` the outputs of every communication
+/// point, the one at `t = 0` first, and the cell's events since the one before; `send`
+/// returning false stops the run. Fails if the cell does not step at the FMU's tick.
+fn run_observed(
+    sc: &Scenario,
+    opts: RunOptions,
+    mut send: impl FnMut(CellOutputs, &[Event]) -> bool + 'static,
+) -> Result<Finished, CellError> {
+    let state = Rc::new(RefCell::new((0, None)));
+    let s = state.clone();
+    let mut observer = Observer::default();
+    let hook: StepHook = Box::new(move |cell: &Cell| {
+        let o = observer.observe(cell);
+        s.borrow_mut().0 = observer.events_seen();
+        if o.index == 0 {
+            if cell.dt() != TICK {
+                s.borrow_mut().1 = Some(CellError::Period { dt: cell.dt() });
+                return false;
+            }
+            let start = CellOutputs {
+                cell: cell.initial_readout(),
+                ..CellOutputs::default()
+            };
+            if !send(start, &[]) {
+                return false;
+            }
+        }
+        send(CellOutputs::of(cell, o.expectations_failed), o.events)
+    });
+    let report = sc.run(RunOptions {
+        step_hook: Some(hook),
+        ..opts
+    })?;
+    match state.take() {
+        (_, Some(e)) => Err(e),
+        (events_seen, None) => Ok(Finished { report, events_seen }),
     }
 }
 
 /// Runs `scenario` natively on this thread with the `set` overrides (as the `set` parameter),
 /// `seed` and a step hook, recording nothing.
 pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Result<RunReport, CellError> {
-    let overrides = parse_set(set)?;
-    let sc = Scenario::load(scenario).map_err(|e| CellError::Scenario(e.to_string()))?;
-    sc.run(RunOptions {
-        record: false,
-        seed: Some(seed),
-        overrides,
-        step_hook: Some(hook),
-        ..RunOptions::default()
-    })
-    .map_err(|e| CellError::Scenario(e.to_string()))
+    Ok(pathsnap_scripting::run_hooked(scenario, parse_set(set)?, seed, hook)?)
 }
 
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
@@ -451,36 +303,25 @@ pub struct NativeRun {
 /// (the hook then stops the run, as `fmi2Terminate` does), recording nothing: the reference
 /// the FMU-in-the-loop tests compare against.
 pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, CellError> {
-    use std::cell::RefCell;
-    use std::rc::Rc;
     let rows = Rc::new(RefCell::new(Vec::<CellOutputs>::new()));
-    let failure = Rc::new(RefCell::new(None::<CellError>));
-    let (r, f) = (rows.clone(), failure.clone());
-    let mut observer = CellObserver::default();
-    let mut steps = 0u64;
-    let hook: StepHook = Box::new(move |cell: &Cell| match observer.observe(cell) {
-        Ok(obs) => {
-            let mut rows = r.borrow_mut();
-            rows.extend(obs.start);
-            rows.push(obs.outputs);
-            steps += 1;
-            max_steps.is_none_or(|m| steps < m)
-        }
-        Err(e) => {
-            *f.borrow_mut() = Some(e);
-            false
-        }
-    });
-    let report = run_hooked(scenario, set, seed, hook)?;
-    if let Some(e) = failure.borrow_mut().take() {
-        return Err(e);
-    }
+    let r = rows.clone();
+    let opts = RunOptions {
+        record: false,
+        seed: Some(seed),
+        overrides: parse_set(set)?,
+        ..RunOptions::default()
+    };
+    let report = run_observed(&Scenario::load(scenario)?, opts, move |o, _| {
+        let mut rows = r.borrow_mut();
+        rows.push(o);
+        let steps = rows.len() as u64 - 1;
+        steps == 0 || max_steps.is_none_or(|m| steps < m)
+    })?
+    .report;
     let mut rows = rows.take();
     let stopped = matches!(&report.error, Some(e) if e.kind == ErrorKind::Interrupted);
-    if !stopped {
-        if let Some(last) = rows.last_mut() {
-            last.finish(&report);
-        }
+    if let (false, Some(last)) = (stopped, rows.last_mut()) {
+        last.finish(&report);
     }
     Ok(NativeRun { rows, report })
 }
@@ -537,13 +378,13 @@ fn table() -> Rows<CellFmu> {
     b.array(
         real("tcp_pos").unit("m"),
         3,
-        A::real(|m, i| Ok(m.outputs.tcp_pos[i])),
+        A::real(|m, i| Ok(m.outputs.cell.tcp_pos[i])),
         |i, v| v.description(format!("Plant TCP position {} in the base frame", XYZ[i])),
     );
     b.array(
         real("tcp_quat").unit("1"),
         4,
-        A::real(|m, i| Ok(m.outputs.tcp_quat[i])),
+        A::real(|m, i| Ok(m.outputs.cell.tcp_quat[i])),
         |i, v| {
             v.description(format!(
                 "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
@@ -554,7 +395,7 @@ fn table() -> Rows<CellFmu> {
     b.numbered(
         real("q").unit("rad"),
         7,
-        A::real(|m, i| Ok(m.outputs.q[i])),
+        A::real(|m, i| Ok(m.outputs.cell.q[i])),
         "Plant position of joint {}",
     );
     b.add(
@@ -562,7 +403,7 @@ fn table() -> Rows<CellFmu> {
             "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
              Switch, 4 path following (the controller FMU's encoding)",
         ),
-        A::integer(|m, _| Ok(m.outputs.mode)),
+        A::integer(|m, _| Ok(mode_code(m.outputs.cell.mode))),
     );
     b.add(
         int_out("active_path").description(
@@ -573,15 +414,15 @@ fn table() -> Rows<CellFmu> {
     );
     b.add(
         int_out("n_paths").description("Number of the cell's task paths (the used entries of the per-path outputs)"),
-        A::integer(|m, _| Ok(m.outputs.n_paths)),
+        A::integer(|m, _| Ok(count(m.outputs.cell.n_paths))),
     );
     let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
         (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
     path_weights(&mut b, real, mu, belief);
-    let distance = A::real(|m, i| Ok(m.outputs.distance[i]));
+    let distance = A::real(|m, i| Ok(m.outputs.cell.distance[i]));
     let about = "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)";
     b.numbered(real("distance").unit("m"), MAX_PATHS, distance, about);
-    let attraction = A::real(|m, i| Ok(m.outputs.attraction[i]));
+    let attraction = A::real(|m, i| Ok(m.outputs.cell.attraction[i]));
     let about = "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
         modes; 0 otherwise)";
     b.numbered(real("attraction").unit("N"), MAX_PATHS, attraction, about);
@@ -592,7 +433,7 @@ fn table() -> Rows<CellFmu> {
     b.array(
         real("f_operator"),
         6,
-        A::real(|m, i| Ok(m.outputs.f_operator[i])),
+        A::real(|m, i| Ok(m.outputs.cell.f_operator[i])),
         |i, v| {
             let (unit, what) = wrench_element(
                 i,
@@ -601,25 +442,30 @@ fn table() -> Rows<CellFmu> {
             v.unit(unit).description(what)
         },
     );
-    b.array(real("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
-        let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
-        v.unit(unit).description(what)
-    });
-    b.array(real("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
+    b.array(
+        real("f_drill"),
+        6,
+        A::real(|m, i| Ok(m.outputs.cell.f_drill[i])),
+        |i, v| {
+            let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
+            v.unit(unit).description(what)
+        },
+    );
+    b.array(real("f_est"), 6, A::real(|m, i| Ok(m.outputs.cell.f_est[i])), |i, v| {
         let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
         v.unit(unit).description(what)
     });
     b.add(
         int_out("holes_drilled").description("Holes drilled through so far"),
-        A::integer(|m, _| Ok(m.outputs.holes_drilled)),
+        A::integer(|m, _| Ok(count(m.outputs.cell.holes_drilled))),
     );
     b.add(
         int_out("switch_count").description("Completed Path Switches so far"),
-        A::integer(|m, _| Ok(m.outputs.switch_count)),
+        A::integer(|m, _| Ok(count(m.outputs.cell.switches))),
     );
     b.add(
         int_out("snap_count").description("Snap-Ins so far (a path's weight rose above 0.95)"),
-        A::integer(|m, _| Ok(m.outputs.snap_count)),
+        A::integer(|m, _| Ok(count(m.outputs.cell.snaps))),
     );
     b.add(
         int_out("expectations_failed")
@@ -638,68 +484,14 @@ fn table() -> Rows<CellFmu> {
 
 // ---------------------------------------------------------------------------------- worker
 
-/// The end of a run, as the worker reports it.
-#[derive(Debug, Clone, PartialEq)]
-struct Finished {
-    /// Cell time at the end [s].
-    t: f64,
-    outcome: String,
-    /// The error that ended the run (`file:line:column: reason`), and its kind.
-    error: Option<(ErrorKind, String)>,
-    passed: u64,
-    failed: u64,
-    messages: Vec<String>,
-    /// Events after the last observed step.
-    tail_events: Vec<LogLine>,
-    /// The final count of failed expectations for the last step's outputs.
-    final_failed: i32,
-}
+/// One communication point as the worker sends it: the outputs and the events since the one
+/// before.
+type Point = (CellOutputs, Vec<Event>);
 
-impl Finished {
-    fn of(report: &RunReport, events_seen: usize) -> Finished {
-        let e = &report.summary.expectations;
-        Finished {
-            t: report.summary.sim_time_s,
-            outcome: report.summary.outcome.clone(),
-            error: report.error.as_ref().map(|e| (e.kind, e.to_string())),
-            passed: e.passed,
-            failed: e.failed,
-            messages: e.messages.clone(),
-            tail_events: report
-                .events
-                .get(events_seen..)
-                .unwrap_or_default()
-                .iter()
-                .map(LogLine::of)
-                .collect(),
-            final_failed: i32::try_from(e.failed).unwrap_or(i32::MAX),
-        }
-    }
+/// How the run ended; or why it failed (start-up, the step hook, a panic), the message.
+type End = Result<Box<Finished>, String>;
 
-    fn summary(&self) -> String {
-        let mut s = format!(
-            "scenario finished at t = {} s: {}; expectations: {} passed, {} failed",
-            self.t, self.outcome, self.passed, self.failed
-        );
-        if !self.messages.is_empty() {
-            s.push_str(&format!(" ({})", self.messages.join("; ")));
-        }
-        s
-    }
-}
-
-/// Worker -> FMU.
-#[derive(Debug)]
-enum FromWorker {
-    /// The outputs at `t = 0` (sent just before the first step's).
-    Start(Box<CellOutputs>),
-    /// A step's outputs and the events since the previous one.
-    Step(Box<CellOutputs>, Vec<LogLine>),
-    /// The run ended.
-    Finished(Box<Finished>),
-    /// The run could not start, the hook failed, or the worker panicked.
-    Failed(String),
-}
+type JobBody = Box<dyn FnOnce(Job, SyncSender<Streamed<Point, End>>) -> End + Send>;
 
 /// Where the scenario comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -718,86 +510,36 @@ struct Job {
     out_dir: Option<PathBuf>,
 }
 
-type JobBody = Box<dyn FnOnce(Job, SyncSender<FromWorker>) -> FromWorker + Send>;
-
-/// The scenario run on the worker thread: load, run with the sending hook, report the end.
-fn run_scenario(job: Job, tx: SyncSender<FromWorker>) -> FromWorker {
-    let loaded = match &job.source {
+/// The scenario run on the worker thread: load, run sending every communication point (it
+/// blocks while `RUN_AHEAD` wait unread; a dropped receiver, the FMU stopping the run, ends
+/// it), report the end.
+fn run_scenario(job: Job, tx: SyncSender<Streamed<Point, End>>) -> End {
+    let (Source::File(p) | Source::Embedded(p, _)) = &job.source;
+    let shown = p.display().to_string();
+    let sc = match &job.source {
         Source::File(p) => Scenario::load(p),
         Source::Embedded(p, text) => Scenario::compile(p, text, Limits::default()),
     };
-    let shown = match &job.source {
-        Source::File(p) | Source::Embedded(p, _) => p.display().to_string(),
-    };
-    let sc = match loaded {
-        Ok(s) => s,
-        Err(e) => return FromWorker::Failed(format!("parameter 'scenario' ({shown}): {e}")),
-    };
-    let seen = std::rc::Rc::new(std::cell::Cell::new(0usize));
-    let seen_by_hook = seen.clone();
-    let hook_tx = tx.clone();
-    let mut observer = CellObserver::default();
-    let hook: StepHook = Box::new(move |cell: &Cell| {
-        let obs = match observer.observe(cell) {
-            Ok(o) => o,
-            Err(e) => {
-                let _ = hook_tx.send(FromWorker::Failed(format!("scenario {shown}: {e}")));
-                return false;
-            }
-        };
-        seen_by_hook.set(observer.events_seen());
-        if let Some(start) = obs.start {
-            if hook_tx.send(FromWorker::Start(Box::new(start))).is_err() {
-                return false;
-            }
-        }
-        // Blocks while RUN_AHEAD steps wait unread; a dropped receiver (the FMU stopped the
-        // run) ends the run.
-        hook_tx
-            .send(FromWorker::Step(Box::new(obs.outputs), obs.events))
-            .is_ok()
-    });
-    let record = job.out_dir.is_some();
-    let report = sc.run(RunOptions {
+    let sc = sc.map_err(|e| format!("parameter 'scenario' ({shown}): {e}"))?;
+    let opts = RunOptions {
         out_dir: job.out_dir.clone(),
-        record,
+        record: job.out_dir.is_some(),
         seed: Some(job.seed),
         overrides: job.overrides,
-        step_hook: Some(hook),
         ..RunOptions::default()
-    });
-    match report {
-        Ok(r) => FromWorker::Finished(Box::new(Finished::of(&r, seen.get()))),
-        Err(e) => FromWorker::Failed(match (e.kind, &job.out_dir) {
+    };
+    let send = move |o, events: &[Event]| tx.send(Streamed::Step((o, events.to_vec()))).is_ok();
+    match run_observed(&sc, opts, send) {
+        Ok(f) => Ok(Box::new(f)),
+        Err(CellError::Scenario(e)) => Err(match (e.kind, &job.out_dir) {
             (ErrorKind::Io, Some(dir)) => format!("parameter 'out_dir' ({}): {e}", dir.display()),
             _ => format!("parameter 'set': {e}"),
         }),
+        Err(e) => Err(format!("scenario {shown}: {e}")),
     }
 }
 
-/// The worker thread of a run.
-type Worker = pathsnap_fmu::worker::Worker<FromWorker>;
-
-/// Starts the worker of `job` running `body` (the scenario run, or a test's stand-in).
-fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
-    let panicked = |m: String| FromWorker::Failed(format!("the scenario worker thread panicked: {m}"));
-    Worker::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, move |tx| body(job, tx), panicked)
-}
-
-/// The worker's next message (a vanished worker is a failure).
-fn recv(worker: &Worker) -> FromWorker {
-    worker
-        .recv()
-        .unwrap_or_else(|| FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string()))
-}
-
 // ------------------------------------------------------------------------------------- FMU
-
-/// The running scenario: its worker and the step in hand.
-struct Run {
-    worker: Worker,
-    pending: Option<FromWorker>,
-}
 
 /// The cell FMU.
 pub struct CellFmu {
@@ -805,7 +547,8 @@ pub struct CellFmu {
     resources: Option<PathBuf>,
     logger: Logger,
     outputs: CellOutputs,
-    run: Option<Run>,
+    /// The running scenario's worker, read one communication point ahead.
+    run: Option<Stream<Point, End>>,
     /// The end of the run, once known.
     finished: Option<Box<Finished>>,
     /// Test hook: replaces the scenario run on the worker.
@@ -878,11 +621,11 @@ impl Parametrized for CellFmu {
 
 impl CellFmu {
     /// An FMU at rest (nothing running) that shows `outputs`.
-    fn showing(outputs: CellOutputs) -> CellFmu {
+    fn new(resources: Option<PathBuf>, logger: Logger, outputs: CellOutputs) -> CellFmu {
         CellFmu {
             params: rows().defaults(),
-            resources: None,
-            logger: Logger::disabled(),
+            resources,
+            logger,
             outputs,
             run: None,
             finished: None,
@@ -913,24 +656,27 @@ impl CellFmu {
 
     fn stop(&mut self) {
         if let Some(mut run) = self.run.take() {
-            run.worker.stop();
+            run.stop();
         }
     }
 
-    fn log_events(&self, events: &[LogLine]) {
+    fn log_events(&self, events: &[Event]) {
         for e in events {
             let status = match e.level {
                 EventLevel::Info => fmi2Status::fmi2OK,
                 EventLevel::Warning | EventLevel::Error => fmi2Status::fmi2Warning,
             };
-            self.logger.log(status, LOG_SCENARIO, &e.text);
+            self.logger.log(status, LOG_SCENARIO, &e.to_string());
         }
     }
 
-    /// The run has ended (known one step ahead): log it, remember it.
+    /// The run has ended after the step shown (known one step ahead): the outputs are the
+    /// scenario's last (`scenario_done`, the final count of failed expectations); log the end.
     fn ended(&mut self, f: Box<Finished>) {
-        self.log_events(&f.tail_events);
-        let status = if f.failed > 0 || f.error.is_some() {
+        self.outputs.finish(&f.report);
+        self.log_events(f.report.events.get(f.events_seen..).unwrap_or_default());
+        let failed = f.report.summary.expectations.failed > 0 || f.report.error.is_some();
+        let status = if failed {
             fmi2Status::fmi2Warning
         } else {
             fmi2Status::fmi2OK
@@ -939,30 +685,14 @@ impl CellFmu {
         self.finished = Some(f);
     }
 
-    /// Takes a message that ends the run (start-up or after the last step).
-    fn failure(msg: FromWorker) -> Option<FmuError> {
-        match msg {
-            FromWorker::Failed(m) => Some(FmuError::new(m)),
-            FromWorker::Finished(f) => f.error.as_ref().map(|(_, e)| FmuError::new(format!("scenario: {e}"))),
-            _ => None,
-        }
-    }
-
-    /// `next` is the message after the step in hand: if the run ended there, the step in hand
-    /// is the scenario's last (its outputs get `scenario_done` and the final count of failed
-    /// expectations). Returns what to keep pending.
-    fn look_ahead(&mut self, next: FromWorker) -> Result<FromWorker, FmuError> {
-        match next {
-            FromWorker::Finished(f) => {
-                self.outputs.scenario_done = true;
-                self.outputs.expectations_failed = f.final_failed;
-                self.ended(f.clone());
-                Ok(FromWorker::Finished(f))
-            }
-            FromWorker::Start(_) => Err(FmuError::new(
-                "pathsnap_cell: the worker restarted the scenario (a bug)",
-            )),
-            other => Ok(other),
+    /// The error of a run that ended at start-up.
+    fn failure(end: End) -> FmuError {
+        match end {
+            Err(m) => FmuError::new(m),
+            Ok(f) => match &f.report.error {
+                Some(e) => FmuError::new(format!("scenario: {e}")),
+                None => FmuError::new("pathsnap_cell: no first step after the start (a bug)"),
+            },
         }
     }
 }
@@ -989,15 +719,8 @@ impl FmuModel for CellFmu {
     }
 
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
-        Ok(CellFmu {
-            params: rows().defaults(),
-            resources: ctx.resources.map(Path::to_path_buf),
-            logger: ctx.logger.clone(),
-            outputs: CellOutputs::initial(),
-            run: None,
-            finished: None,
-            body: None,
-        })
+        let resources = ctx.resources.map(Path::to_path_buf);
+        Ok(CellFmu::new(resources, ctx.logger.clone(), CellOutputs::initial()))
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
@@ -1017,40 +740,34 @@ impl FmuModel for CellFmu {
             )
         );
         let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
-        let worker = spawn(job, body)?;
-        // The first step (the worker runs the script up to its first control step).
-        let first = recv(&worker);
-        let mut run = Run { worker, pending: None };
-        match first {
-            FromWorker::Start(o) => {
-                self.outputs = *o;
-                let step = recv(&run.worker);
-                if let FromWorker::Step(..) = step {
-                    run.pending = Some(step);
-                } else if let Some(e) = Self::failure(step) {
-                    return Err(e);
-                } else {
-                    return Err(FmuError::new("pathsnap_cell: no first step after the start (a bug)"));
-                }
-            }
-            FromWorker::Finished(f) if f.error.is_none() => {
-                // A script that never steps: done at once.
-                self.outputs = CellOutputs::initial();
-                self.outputs.scenario_done = true;
-                self.outputs.expectations_failed = f.final_failed;
-                self.ended(f.clone());
-                run.pending = Some(FromWorker::Finished(f));
-            }
-            other => {
-                return Err(Self::failure(other)
-                    .unwrap_or_else(|| FmuError::new("pathsnap_cell: a step before the start (a bug)")));
-            }
+        let panicked = |m: String| Err(format!("the scenario worker thread panicked: {m}"));
+        let lost = || Err("the scenario worker thread ended without reporting (a bug)".to_string());
+        let mut run = Stream::spawn(
+            WORKER_THREAD_NAME,
+            RUN_AHEAD - 2,
+            move |tx| body(job, tx),
+            panicked,
+            lost,
+        )?;
+        // The outputs at t = 0 (the worker runs the script up to its first control step).
+        match run.take() {
+            Next::Step((o, _), None) => self.outputs = o,
+            Next::Step(_, Some(end)) => return Err(Self::failure(end)),
+            // A script that never steps: done at once.
+            Next::End(Ok(f)) if f.report.error.is_none() => self.ended(f),
+            Next::End(end) => return Err(Self::failure(end)),
+        }
+        let n_paths = self.outputs.cell.n_paths;
+        if n_paths > MAX_PATHS {
+            let shown = format!("the cell has {n_paths} paths; the per-path outputs show the first {MAX_PATHS}");
+            self.logger.log(fmi2Status::fmi2Warning, LOG_SCENARIO, &shown);
         }
         self.logger.info(
             pathsnap_fmu::logger::LOG_EVENTS,
             &format!(
                 "cell initialized: {described}; {} paths, mode {}",
-                self.outputs.n_paths, self.outputs.mode
+                n_paths,
+                mode_code(self.outputs.cell.mode)
             ),
         );
         self.run = Some(run);
@@ -1064,37 +781,31 @@ impl FmuModel for CellFmu {
                 None => FmuError::new("pathsnap_cell: tick without a running scenario").into(),
             });
         };
-        let msg = match run.pending.take() {
-            Some(m) => m,
-            None => recv(&run.worker),
-        };
-        match msg {
-            FromWorker::Step(o, events) => {
-                let next = recv(&run.worker);
-                self.outputs = *o;
+        match run.take() {
+            Next::Step((o, events), last) => {
+                self.outputs = o;
                 self.log_events(&events);
-                let pending = self.look_ahead(next)?;
-                if let Some(run) = self.run.as_mut() {
-                    run.pending = Some(pending);
+                if let Some(Ok(f)) = last {
+                    self.ended(f);
                 }
                 Ok(())
             }
-            FromWorker::Finished(f) => {
+            Next::End(Ok(f)) => {
                 self.stop();
-                let result = match &f.error {
-                    Some((kind, e)) if *kind != ErrorKind::Interrupted => {
-                        Err(FmuError::new(format!("scenario failed at t = {} s: {e}", f.t)).into())
+                let result = match &f.report.error {
+                    Some(e) if e.kind != ErrorKind::Interrupted => {
+                        let t = f.report.summary.sim_time_s;
+                        Err(FmuError::new(format!("scenario failed at t = {t} s: {e}")).into())
                     }
                     _ => Err(StepError::Discard(f.summary())),
                 };
                 self.finished = Some(f);
                 result
             }
-            FromWorker::Failed(m) => {
+            Next::End(Err(m)) => {
                 self.stop();
                 Err(FmuError::new(m).into())
             }
-            FromWorker::Start(_) => Err(FmuError::new("pathsnap_cell: unexpected start message (a bug)").into()),
         }
     }
 
@@ -1244,10 +955,10 @@ mod tests {
         let e = fmu.exit_initialization_mode().expect_err("panicked");
         assert!(e.message().contains("panicked") && e.message().contains("boom"), "{e}");
         // While running: the tick that needs the step fails.
-        let mut fmu = fmu_with(Box::new(|_, tx: SyncSender<FromWorker>| {
-            let _ = tx.send(FromWorker::Start(Box::new(CellOutputs::initial())));
-            let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
-            let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
+        let mut fmu = fmu_with(Box::new(|_, tx: SyncSender<Streamed<Point, End>>| {
+            for _ in 0..3 {
+                let _ = tx.send(Streamed::Step((CellOutputs::initial(), Vec::new())));
+            }
             panic!("boom at step 3");
         }));
         fmu.exit_initialization_mode().expect("started");

@@ -232,8 +232,7 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, Replay
         if a.setup.is_none() {
             let first = check_replayable(cell).and_then(|()| {
                 let s = setup_of(cell, &path, &params)?;
-                let start = crate::cell::CellOutputs::at_start(cell).map_err(|e| e.to_string())?;
-                Ok((s, start))
+                Ok((s, cell.initial_readout::<0>()))
             });
             match first {
                 Ok((s, start)) => {

@@ -204,11 +204,11 @@ fn a_regression_scenario_equals_the_native_run_bit_for_bit() {
     println!(
         "snap_in.rhai through the cell FMU: {n} steps ({} s), bit-identical to the native run; snap_count {}, mu[1] \
          {:.4}",
-        last.t, last.snap_count, last.mu[0]
+        last.cell.t, last.cell.snaps, last.mu[0]
     );
     assert!(n > 5000, "{n} steps");
     assert!(last.scenario_done && last.expectations_failed == 0);
-    assert_eq!(last.snap_count, 1);
+    assert_eq!(last.cell.snaps, 1);
     assert!(f.terminated(), "terminated status after the discard");
     assert!((f.last_successful_time() - n as f64 * DT).abs() < 1e-9);
     assert_eq!(f.terminate(), OK);
@@ -265,14 +265,14 @@ fn the_default_scenario_equals_the_native_run_for_its_whole_length() {
     println!(
         "path_switch_drilling.rhai (the default) through the cell FMU: {n} steps = {} s bit-identical to the native \
          run (native {native_s:.1} s, FMU + comparison {:.1} s of wall time); holes {}, switches {}",
-        last.t,
+        last.cell.t,
         t0.elapsed().as_secs_f64(),
-        last.holes_drilled,
-        last.switch_count
+        last.cell.holes_drilled,
+        last.cell.switches
     );
-    assert!(last.t > 55.0, "{} s", last.t);
-    assert_eq!(last.holes_drilled, 3);
-    assert!(last.switch_count >= 2);
+    assert!(last.cell.t > 55.0, "{} s", last.cell.t);
+    assert_eq!(last.cell.holes_drilled, 3);
+    assert!(last.cell.switches >= 2);
     assert!(last.scenario_done && last.expectations_failed == 0);
     assert!(!rows[n - 1].scenario_done, "done only at the last step");
 }
@@ -583,7 +583,7 @@ fn initial_outputs_depend_on_the_declared_parameters_and_the_default_run_ends_ok
         },
         None,
     );
-    let end = rows.last().expect("rows").t;
+    let end = rows.last().expect("rows").cell.t;
     let stop = pathsnap_fmus::cell::DEFAULT_STOP_TIME;
     assert!(
         stop <= end - DT / 2.0,

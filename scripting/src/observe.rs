@@ -1,0 +1,121 @@
+//! Following a run step by step: a host's [`StepHook`] sees the cell after every control
+//! step; an [`Observer`] adds what happened since the step before (the new events) and the
+//! expectations failed so far. The cell FMU streams these observations from its worker
+//! thread; a native run collects the same on the calling thread ([`run_hooked`]).
+
+use std::path::Path;
+
+use pathsnap_sim::{Cell, Event, EventLevel};
+
+use crate::{Override, RunOptions, RunReport, Scenario, ScenarioError, StepHook};
+
+/// What a host sees of one control step besides the cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observed<'a> {
+    /// Steps observed before this one (0: the scenario's first control step).
+    pub index: u64,
+    /// The events logged since the step before (at the first step: since the start, e.g. a
+    /// load-data identification's).
+    pub events: &'a [Event],
+    /// The scenario's failed expectations so far (each logs an error event of source
+    /// `expect`); expectations after the last step are only in the run's summary.
+    pub expectations_failed: u64,
+}
+
+/// Follows a run from its step hook (see the [module docs](self)).
+#[derive(Debug, Clone, Default)]
+pub struct Observer {
+    steps: u64,
+    events_seen: usize,
+    expectations_failed: u64,
+}
+
+impl Observer {
+    /// Observes the cell after a step.
+    pub fn observe<'a>(&mut self, cell: &'a Cell) -> Observed<'a> {
+        let events = cell.events().get(self.events_seen..).unwrap_or_default();
+        let failed = events
+            .iter()
+            .filter(|e| e.source == "expect" && e.level == EventLevel::Error)
+            .count();
+        self.expectations_failed += failed as u64;
+        self.events_seen = cell.events().len();
+        self.steps += 1;
+        Observed {
+            index: self.steps - 1,
+            events,
+            expectations_failed: self.expectations_failed,
+        }
+    }
+
+    /// The cell's events observed so far (those after it are the run's last, in
+    /// [`RunReport::events`]).
+    pub fn events_seen(&self) -> usize {
+        self.events_seen
+    }
+}
+
+/// Runs the scenario file `scenario` on this thread with `overrides`, `seed` and the step
+/// hook `hook`, recording nothing and writing no files.
+pub fn run_hooked(
+    scenario: &Path,
+    overrides: Vec<Override>,
+    seed: u64,
+    hook: StepHook,
+) -> Result<RunReport, ScenarioError> {
+    Scenario::load(scenario)?.run(RunOptions {
+        record: false,
+        seed: Some(seed),
+        overrides,
+        step_hook: Some(hook),
+        ..RunOptions::default()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    use super::*;
+
+    #[test]
+    fn each_event_is_observed_once_at_the_step_after_it_with_the_failed_expectations_so_far() {
+        let dir = std::env::temp_dir().join(format!("pathsnap_observe_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let script = dir.join("observed.rhai");
+        let text = "run(0.002); note(\"a\"); expect(false, \"one\"); run(0.002); expect(false, \"two\"); \
+                    expect(true, \"fine\"); note(\"b\"); run(0.001); expect(false, \"after the last step\");";
+        std::fs::write(&script, text).expect("script");
+        let seen = Rc::new(RefCell::new(Vec::new()));
+        let s = seen.clone();
+        let mut observer = Observer::default();
+        let hook: StepHook = Box::new(move |cell: &Cell| {
+            let o = observer.observe(cell);
+            let sources: Vec<String> = o.events.iter().map(|e| e.source.clone()).collect();
+            s.borrow_mut()
+                .push((o.index, sources, o.expectations_failed, observer.events_seen()));
+            true
+        });
+        let report = run_hooked(&script, Vec::new(), 0, hook).expect("ran");
+        let seen = seen.take();
+        assert_eq!(seen.len(), 5, "one observation per control step");
+        let index: Vec<u64> = seen.iter().map(|s| s.0).collect();
+        assert_eq!(index, [0, 1, 2, 3, 4]);
+        // The note and the failed expectation after step 2 show up at step 3, the next two
+        // events at step 5; expectations count when they fail.
+        let at = |k: usize| (seen[k].1.iter().map(String::as_str).collect::<Vec<_>>(), seen[k].2);
+        assert_eq!(at(1), (vec![], 0));
+        assert_eq!(at(2), (vec!["script", "expect"], 1));
+        assert_eq!(at(3), (vec![], 1));
+        assert_eq!(at(4), (vec!["expect", "script"], 2));
+        // Every event is seen once, in order; the last failure comes after the last step.
+        let observed: Vec<&str> = seen.iter().flat_map(|s| s.1.iter().map(String::as_str)).collect();
+        let all: Vec<&str> = report.events.iter().map(|e| e.source.as_str()).collect();
+        assert_eq!(seen[4].3, observed.len());
+        assert_eq!(&all[..observed.len()], observed.as_slice());
+        assert_eq!(&all[observed.len()..], ["expect"]);
+        assert_eq!(report.summary.expectations.failed, 3);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
