@@ -1,7 +1,8 @@
 //! Files named by String parameters (a tasks file, a preset, a scenario, ...): one lookup for
 //! every FMU. A value starting with `{` is inline JSON; an absolute path is that file; a
 //! relative one is looked up in a list of directories in order (e.g. the master's working
-//! directory, then the FMU's resources directory), and an error names every place looked at.
+//! directory, then the FMU's resources directory), and an error names every place looked at;
+//! [`locate_or_embedded`] falls back to a copy compiled into the library.
 
 use std::path::{Path, PathBuf};
 
@@ -50,6 +51,49 @@ pub fn locate<'a>(value: &str, dirs: &[Dir<'a>]) -> Result<Found<'a>, Vec<String
         }
     }
     Err(missed)
+}
+
+/// Where [`locate_or_embedded`] found a file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Source {
+    /// A file: absolute, or found in one of the directories.
+    File(PathBuf),
+    /// The copy compiled into the library of a relative path that is in no directory (e.g. a
+    /// master that gives no resource location): the path, for messages, and the text.
+    Embedded(PathBuf, &'static str),
+}
+
+/// [`locate`], and if it finds nothing the `embedded` copy of the file; also how the file was
+/// found, for the log: `absolute path /x`, `found in the FMU's resources: /r/x (not in the
+/// working directory /w)` or `running the copy compiled into the FMU (fmuResourceLocation not
+/// given; not in the working directory /w)`. The error is [`locate`]'s: the places looked at.
+pub fn locate_or_embedded(
+    value: &str,
+    dirs: &[Dir<'_>],
+    embedded: Option<&'static str>,
+) -> Result<(Source, String), Vec<String>> {
+    match (locate(value, dirs), embedded) {
+        (Ok(Found { path, dir, missed }), _) => {
+            let mut how = match dir {
+                None => format!("absolute path {}", path.display()),
+                Some(dir) => format!("found in {dir}: {}", path.display()),
+            };
+            if !missed.is_empty() {
+                how.push_str(&format!(" (not in {})", missed.join(", ")));
+            }
+            Ok((Source::File(path), how))
+        }
+        (Err(looked), Some(text)) => {
+            let not_in = match looked.is_empty() {
+                true => dirs.first().map_or("any directory", |d| d.0).to_string(),
+                false => looked.join(", "),
+            };
+            let how =
+                format!("running the copy compiled into the FMU (fmuResourceLocation not given; not in {not_in})");
+            Ok((Source::Embedded(PathBuf::from(value), text), how))
+        }
+        (Err(looked), None) => Err(looked),
+    }
 }
 
 /// The text the String parameter `name` = `value` gives and where it came from: inline JSON
@@ -123,6 +167,45 @@ mod tests {
         let abs = b.join("x.json");
         let found = locate(abs.to_str().expect("utf-8"), &dirs).expect("absolute");
         assert_eq!((found.path, found.dir, found.missed.len()), (abs, None, 0));
+        std::fs::remove_dir_all(&root).expect("clean up");
+    }
+
+    #[test]
+    fn a_file_in_no_directory_is_the_embedded_copy_and_the_log_says_where_it_was_found() {
+        let root = std::env::temp_dir().join(format!("pathsnap-embedded-{}", std::process::id()));
+        let (a, b) = (root.join("a"), root.join("b"));
+        std::fs::create_dir_all(&a).expect("dir a");
+        std::fs::create_dir_all(&b).expect("dir b");
+        std::fs::write(b.join("x.rhai"), "run(1.0);").expect("b/x.rhai");
+        let dirs = [("dir a", Some(a.as_path())), ("dir b", Some(b.as_path()))];
+        let (src, how) = locate_or_embedded("x.rhai", &dirs, Some("copy")).expect("on disk");
+        assert_eq!(src, Source::File(b.join("x.rhai")), "a file on disk wins");
+        assert_eq!(
+            how,
+            format!(
+                "found in dir b: {} (not in dir a {})",
+                b.join("x.rhai").display(),
+                a.display()
+            )
+        );
+        let (src, how) = locate_or_embedded("y.rhai", &dirs, Some("copy")).expect("embedded");
+        assert_eq!(src, Source::Embedded(PathBuf::from("y.rhai"), "copy"));
+        assert!(
+            how.ends_with(&format!("not in dir a {}, dir b {})", a.display(), b.display())),
+            "{how}"
+        );
+        let (_, how) = locate_or_embedded("y.rhai", &[("dir a", None)], Some("copy")).expect("embedded");
+        assert!(how.ends_with("(fmuResourceLocation not given; not in dir a)"), "{how}");
+        assert_eq!(
+            locate_or_embedded("y.rhai", &dirs, None)
+                .map(|f| f.0)
+                .expect_err("nowhere")
+                .len(),
+            2
+        );
+        let abs = b.join("x.rhai");
+        let (_, how) = locate_or_embedded(abs.to_str().expect("utf-8"), &dirs, None).expect("absolute");
+        assert_eq!(how, format!("absolute path {}", abs.display()));
         std::fs::remove_dir_all(&root).expect("clean up");
     }
 }

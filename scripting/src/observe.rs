@@ -1,9 +1,11 @@
 //! Following a run step by step: a host's [`StepHook`] sees the cell after every control
 //! step; an [`Observer`] adds what happened since the step before (the new events) and the
 //! expectations failed so far. The cell FMU streams these observations from its worker
-//! thread; a native run collects the same on the calling thread ([`run_hooked`]).
+//! thread; a native run collects the same on the calling thread ([`run_observed`]).
 
+use std::cell::RefCell;
 use std::path::Path;
+use std::rc::Rc;
 
 use pathsnap_sim::{Cell, Event, EventLevel};
 
@@ -55,6 +57,45 @@ impl Observer {
     }
 }
 
+/// A run that [`run_observed`] followed.
+#[derive(Debug, Clone)]
+pub struct ObservedRun {
+    /// The run's report.
+    pub report: RunReport,
+    /// The cell's events observed at its steps; those after the last step are
+    /// `report.events[events_seen..]`.
+    pub events_seen: usize,
+}
+
+/// Runs `sc` with `opts` and a step hook that calls `f` with the cell and what an
+/// [`Observer`] sees of it after every control step. `f` says whether the run goes on; an
+/// error of `f` stops it and is returned instead of the run.
+pub fn run_observed<E: From<ScenarioError> + 'static>(
+    sc: &Scenario,
+    opts: RunOptions,
+    mut f: impl FnMut(&Cell, Observed<'_>) -> Result<bool, E> + 'static,
+) -> Result<ObservedRun, E> {
+    let state = Rc::new(RefCell::new((0, None)));
+    let s = state.clone();
+    let mut observer = Observer::default();
+    let hook: StepHook = Box::new(move |cell: &Cell| {
+        let o = observer.observe(cell);
+        s.borrow_mut().0 = observer.events_seen();
+        f(cell, o).unwrap_or_else(|e| {
+            s.borrow_mut().1 = Some(e);
+            false
+        })
+    });
+    let report = sc.run(RunOptions {
+        step_hook: Some(hook),
+        ..opts
+    })?;
+    match state.take() {
+        (_, Some(e)) => Err(e),
+        (events_seen, None) => Ok(ObservedRun { report, events_seen }),
+    }
+}
+
 /// Runs the scenario file `scenario` on this thread with `overrides`, `seed` and the step
 /// hook `hook`, recording nothing and writing no files.
 pub fn run_hooked(
@@ -78,6 +119,7 @@ mod tests {
     use std::rc::Rc;
 
     use super::*;
+    use crate::ErrorKind;
 
     #[test]
     fn each_event_is_observed_once_at_the_step_after_it_with_the_failed_expectations_so_far() {
@@ -116,6 +158,64 @@ mod tests {
         assert_eq!(&all[..observed.len()], observed.as_slice());
         assert_eq!(&all[observed.len()..], ["expect"]);
         assert_eq!(report.summary.expectations.failed, 3);
+        let ending = report.ending();
+        let start = format!(
+            "scenario finished at t = {} s: expectation_failed; expectations: 1 passed, 3 failed (",
+            report.summary.sim_time_s
+        );
+        assert!(
+            ending.starts_with(&start) && ending.ends_with(": after the last step)"),
+            "{ending}"
+        );
+        assert_eq!(ending.matches("; ").count(), 3, "the three messages: {ending}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_observed_run_stops_when_the_host_says_so_or_fails() {
+        let sc = Scenario::compile(Path::new("inline.rhai"), "run(1.0);", crate::Limits::default()).expect("compiles");
+        let opts = || RunOptions {
+            record: false,
+            ..RunOptions::default()
+        };
+        let calls = Rc::new(RefCell::new(0));
+        let c = calls.clone();
+        let stop_at = |k| move |_: &Cell, o: Observed<'_>| Ok::<_, ScenarioError>(o.index < k);
+        let run = run_observed(&sc, opts(), stop_at(4)).expect("ran");
+        assert_eq!(run.report.error.as_ref().map(|e| e.kind), Some(ErrorKind::Interrupted));
+        assert!(
+            (run.report.summary.sim_time_s - 0.005).abs() < 1e-12,
+            "stopped after its 5th step"
+        );
+        assert_eq!(
+            run.report.ending().split(':').nth(1),
+            Some(" interrupted; expectations")
+        );
+        #[derive(Debug, PartialEq)]
+        enum Host {
+            Refused(u64),
+            Scenario,
+        }
+        impl From<ScenarioError> for Host {
+            fn from(_: ScenarioError) -> Host {
+                Host::Scenario
+            }
+        }
+        let refuse = move |_: &Cell, o: Observed<'_>| {
+            *c.borrow_mut() += 1;
+            if o.index == 2 {
+                Err(Host::Refused(o.index))
+            } else {
+                Ok(true)
+            }
+        };
+        assert_eq!(run_observed(&sc, opts(), refuse).map(|_| ()), Err(Host::Refused(2)));
+        assert_eq!(*calls.borrow(), 3, "no step after the error");
+        let bad = RunOptions {
+            overrides: vec![Override::parse("no_such_setting=1").expect("syntax")],
+            ..opts()
+        };
+        let go_on = |_: &Cell, _: Observed<'_>| Ok::<_, Host>(true);
+        assert_eq!(run_observed(&sc, bad, go_on).map(|_| ()), Err(Host::Scenario));
     }
 }

@@ -97,6 +97,20 @@ impl RunReport {
             .map(|ev| format!("{:9.3} s  {:<10} {}", ev.t, ev.source, ev.message))
     }
 
+    /// How the run ended, in one line: `scenario finished at t = 2.5 s: ok; expectations: 3
+    /// passed, 0 failed`, then the failed expectations' messages in parentheses.
+    pub fn ending(&self) -> String {
+        let (s, e) = (&self.summary, &self.summary.expectations);
+        let mut line = format!(
+            "scenario finished at t = {} s: {}; expectations: {} passed, {} failed",
+            s.sim_time_s, s.outcome, e.passed, e.failed
+        );
+        if !e.messages.is_empty() {
+            line.push_str(&format!(" ({})", e.messages.join("; ")));
+        }
+        line
+    }
+
     /// 0 when every expectation held, 1 when one failed, 2 on an error, 130 when interrupted.
     pub fn exit_code(&self) -> u8 {
         match &self.error {

@@ -1,34 +1,22 @@
-//! `pathsnap_cell`: the whole drilling cell -- plant, controller, synthetic operator and drill
-//! ([`pathsnap_sim::Cell`]) driven by a Rhai scenario ([`pathsnap_scripting::Scenario`]) -- as
-//! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
-//! steps it and exposes its signals (every variable: `docs/fmu-variables.md`, generated from
-//! the table; [`MAX_PATHS`] path slots as in the controller FMU). The parameters `scenario`
-//! (empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set` overrides), `seed` and
-//! `out_dir` (empty: no files) are read at `fmi2ExitInitializationMode`.
+//! `pathsnap_cell`: the whole drilling cell ([`pathsnap_sim::Cell`]) driven by a Rhai scenario
+//! ([`pathsnap_scripting::Scenario`]) as an FMI 2.0 Co-Simulation FMU with no inputs: the
+//! scenario is the experiment. Parameters `scenario` (empty = [`DEFAULT_SCENARIO`]), `set`,
+//! `seed`, `out_dir`, read at `fmi2ExitInitializationMode`; outputs: the cell's readout
+//! ([`pathsnap_sim::Readout`], [`MAX_PATHS`] path slots), the controller's per-path outputs as
+//! the controller FMU reports them, the run's counters (every variable:
+//! `docs/fmu-variables.md`; the behaviour: `fmu/README.md`).
 //!
-//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; the outputs are those after
-//! the last step, at `t = 0` the cell's initial state (plant at rest at the start joints,
-//! every signal and wrench 0, the initial controller mode). The scenario's clock starts at the
-//! experiment's start time.
-//!
-//! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
-//! worker thread that loads and runs the scenario with a step hook sending each step's
-//! outputs through a bounded channel: the worker runs up to [`RUN_AHEAD`] steps ahead (the
-//! cell has no inputs, so the master cannot change a step it has not reached). The FMU keeps
-//! one step in hand, so at the last step it knows the script has ended (`scenario_done`, the
-//! final `expectations_failed`). Initialization waits for the first step: a missing scenario,
-//! a bad `set` entry or an early script error fail it with `fmi2Error` and a logged reason.
-//! After the end `fmi2DoStep` is `fmi2Discard`; a script failing while running makes that step
-//! `fmi2Error` with `file:line:column: reason`. `fmi2Terminate`, `fmi2Reset` and
-//! `fmi2FreeInstance` stop and join the worker; a panic there is caught and is `fmi2Error`.
-//! The outputs equal the native run of the same scenario, seed and overrides ([`run_native`])
-//! bit for bit. A script that ends without a step is done at initialization (outputs all 0,
-//! `scenario_done` true, the first `fmi2DoStep` discarded).
-//!
-//! Logging: the cell's events in `logScenario` (info), failed expectations and warnings as
-//! `fmi2Warning`, the end with its outcome. No FMU state. The resources hold the repository's
-//! scenarios ([`BUNDLED_FILES`], compiled in from `scenarios/`, a test checks none is left
-//! out) and [`SWEEP_SCENARIO`].
+//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; at `t = 0` the outputs are
+//! the cell as built ([`pathsnap_sim::Cell::initial_readout`]). The Rhai engine is not `Send`:
+//! a worker thread runs the scenario and streams each communication point
+//! ([`pathsnap_fmu::worker::Stream`], up to [`RUN_AHEAD`] steps ahead); the FMU reads one point
+//! ahead, so the scenario's last step already shows `scenario_done` and the final
+//! `expectations_failed`. Initialization waits for the first step (a bad scenario, `set` or an
+//! early script error is `fmi2Error` with the reason logged); after the end `fmi2DoStep` is
+//! `fmi2Discard`, a script error while running `fmi2Error` with `file:line:column`. The outputs
+//! equal [`run_native`] of the same scenario, seed and overrides bit for bit. Events go to
+//! `logScenario` (warnings and failed expectations as `fmi2Warning`). No FMU state. Resources:
+//! [`BUNDLED_FILES`] (a test checks it lists every committed file) and [`SWEEP_SCENARIO`].
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -37,16 +25,14 @@ use std::sync::mpsc::SyncSender;
 
 use pathsnap_fmu::adapter::{Access, Get, Rows};
 use pathsnap_fmu::ffi::fmi2Status;
-use pathsnap_fmu::files::{locate, Found};
+use pathsnap_fmu::files::{locate_or_embedded, Source};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::worker::{Next, Stream, Streamed};
 use pathsnap_fmu::{
     DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
 };
 use pathsnap_scripting::settings::SettingError;
-use pathsnap_scripting::{
-    ErrorKind, Limits, Observer, Override, RunOptions, RunReport, Scenario, ScenarioError, StepHook,
-};
+use pathsnap_scripting::{ErrorKind, Limits, ObservedRun, Override, RunOptions, RunReport, Scenario, ScenarioError};
 use pathsnap_sim::{Cell, Event, EventLevel, Readout};
 
 use crate::controller::{self, mode_code, MAX_PATHS, TICK};
@@ -69,12 +55,9 @@ pub const INITIAL_DEPENDENCIES: [&str; 3] = ["scenario", "set", "seed"];
 /// Log category of the scenario's events.
 pub const LOG_SCENARIO: &str = "logScenario";
 
-/// How many steps the worker may compute beyond the master's last communication point: the
-/// step the FMU holds in hand, the channel's `RUN_AHEAD - 2` and the one the worker has just
-/// computed while it waits to send it. The cell has no inputs, so running ahead changes no
-/// output; it lets the worker step at its own pace instead of waiting for each tick (a thread
-/// hand-over per step costs more than the step itself). Only a recording (`out_dir`) shows
-/// it: it may extend up to this many steps past the master's last communication point.
+/// How many steps the worker may compute beyond the master's last communication point (the
+/// point read ahead, the channel's `RUN_AHEAD - 2`, the one waiting to be sent): the cell has no
+/// inputs, so this changes no output, only how far a recording (`out_dir`) may extend.
 pub const RUN_AHEAD: usize = 64;
 
 /// Name of the worker threads (`/proc/<pid>/task/<tid>/comm`).
@@ -147,16 +130,6 @@ pub enum CellError {
     /// The scenario could not be loaded, or its run could not start.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// A relative scenario path is in none of the places looked at.
-    #[error(
-        "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
-         (looked in {}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)",
-        .looked.join(" and ")
-    )]
-    NotFound {
-        /// The places looked at.
-        looked: Vec<String>,
-    },
 }
 
 /// Parses the `set` parameter: `NAME=VALUE` entries separated by `;` (blank entries are
@@ -222,27 +195,6 @@ impl CellOutputs {
     }
 }
 
-/// The end of a run: its report and the cell's events observed before its last step.
-#[derive(Debug, Clone)]
-struct Finished {
-    report: RunReport,
-    events_seen: usize,
-}
-
-impl Finished {
-    fn summary(&self) -> String {
-        let (s, e) = (&self.report.summary, &self.report.summary.expectations);
-        let mut line = format!(
-            "scenario finished at t = {} s: {}; expectations: {} passed, {} failed",
-            s.sim_time_s, s.outcome, e.passed, e.failed
-        );
-        if !e.messages.is_empty() {
-            line.push_str(&format!(" ({})", e.messages.join("; ")));
-        }
-        line
-    }
-}
-
 /// Runs `sc` with `opts` and a step hook that gives `send` the outputs of every communication
 /// point, the one at `t = 0` first, and the cell's events since the one before; `send`
 /// returning false stops the run. Fails if the cell does not step at the FMU's tick.
@@ -250,42 +202,25 @@ fn run_observed(
     sc: &Scenario,
     opts: RunOptions,
     mut send: impl FnMut(CellOutputs, &[Event]) -> bool + 'static,
-) -> Result<Finished, CellError> {
-    let state = Rc::new(RefCell::new((0, None)));
-    let s = state.clone();
-    let mut observer = Observer::default();
-    let hook: StepHook = Box::new(move |cell: &Cell| {
-        let o = observer.observe(cell);
-        s.borrow_mut().0 = observer.events_seen();
+) -> Result<ObservedRun, CellError> {
+    pathsnap_scripting::run_observed(sc, opts, move |cell, o| {
         if o.index == 0 {
             if cell.dt() != TICK {
-                s.borrow_mut().1 = Some(CellError::Period { dt: cell.dt() });
-                return false;
+                return Err(CellError::Period { dt: cell.dt() });
             }
-            let start = CellOutputs {
-                cell: cell.initial_readout(),
-                ..CellOutputs::default()
-            };
-            if !send(start, &[]) {
-                return false;
+            let start = CellOutputs::default();
+            if !send(
+                CellOutputs {
+                    cell: cell.initial_readout(),
+                    ..start
+                },
+                &[],
+            ) {
+                return Ok(false);
             }
         }
-        send(CellOutputs::of(cell, o.expectations_failed), o.events)
-    });
-    let report = sc.run(RunOptions {
-        step_hook: Some(hook),
-        ..opts
-    })?;
-    match state.take() {
-        (_, Some(e)) => Err(e),
-        (events_seen, None) => Ok(Finished { report, events_seen }),
-    }
-}
-
-/// Runs `scenario` natively on this thread with the `set` overrides (as the `set` parameter),
-/// `seed` and a step hook, recording nothing.
-pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Result<RunReport, CellError> {
-    Ok(pathsnap_scripting::run_hooked(scenario, parse_set(set)?, seed, hook)?)
+        Ok(send(CellOutputs::of(cell, o.expectations_failed), o.events))
+    })
 }
 
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
@@ -336,11 +271,6 @@ fn rows() -> &'static Rows<CellFmu> {
     ROWS.get_or_init(table)
 }
 
-fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
-    let (unit, what) = six(i, WRENCH);
-    (unit, format!("{whose}, {what} in the base frame"))
-}
-
 fn table() -> Rows<CellFmu> {
     let mut b = Rows::new("pathsnap_cell");
     b.time("Simulation time (the scenario's clock starts at the start time)");
@@ -353,12 +283,8 @@ fn table() -> Rows<CellFmu> {
         "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
          switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
     ));
-    b.param(
-        Variable::integer("seed")
-            .fixed_parameter(0)
-            .min(0)
-            .description("Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`"),
-    );
+    let seed = "Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`";
+    b.param(Variable::integer("seed").fixed_parameter(0).min(0).description(seed));
     b.param(Variable::string("out_dir").fixed_parameter("").description(
         "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
          run.mcap, summary.json and the files the script writes",
@@ -372,53 +298,44 @@ fn table() -> Rows<CellFmu> {
             .depends_on_none()
             .initial_depends_on(INITIAL_DEPENDENCIES.map(str::to_string))
     };
-    let int_out = |name: &str| out(Variable::integer(name));
-    let bool_out = |name: &str| out(Variable::boolean(name).discrete());
     let real = |name: &str| out(Variable::real(name));
-    b.array(
-        real("tcp_pos").unit("m"),
-        3,
-        A::real(|m, i| Ok(m.outputs.cell.tcp_pos[i])),
-        |i, v| v.description(format!("Plant TCP position {} in the base frame", XYZ[i])),
-    );
-    b.array(
-        real("tcp_quat").unit("1"),
-        4,
-        A::real(|m, i| Ok(m.outputs.cell.tcp_quat[i])),
-        |i, v| {
-            v.description(format!(
-                "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
-                WXYZ[i]
-            ))
-        },
-    );
-    b.numbered(
-        real("q").unit("rad"),
-        7,
-        A::real(|m, i| Ok(m.outputs.cell.q[i])),
-        "Plant position of joint {}",
-    );
-    b.add(
-        int_out("mode").description(
-            "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
-             Switch, 4 path following (the controller FMU's encoding)",
-        ),
-        A::integer(|m, _| Ok(mode_code(m.outputs.cell.mode))),
-    );
-    b.add(
-        int_out("active_path").description(
-            "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds 0.5, \
-             Path Switch the path followed (0 during a transition), path following its path",
-        ),
-        A::integer(|m, _| Ok(m.outputs.active_path)),
-    );
-    b.add(
-        int_out("n_paths").description("Number of the cell's task paths (the used entries of the per-path outputs)"),
-        A::integer(|m, _| Ok(count(m.outputs.cell.n_paths))),
-    );
-    let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
-        (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
-    path_weights(&mut b, real, mu, belief);
+    let int = |b: &mut Rows<CellFmu>, name: &str, about: &str, get: Get<CellFmu, i32>| {
+        b.add(out(Variable::integer(name)).description(about), A::integer(get));
+    };
+    let flag = |b: &mut Rows<CellFmu>, name: &str, about: &str, get: Get<CellFmu, bool>| {
+        b.add(
+            out(Variable::boolean(name).discrete()).description(about),
+            A::boolean(get),
+        );
+    };
+    let wrench = |b: &mut Rows<CellFmu>, name: &str, whose: &'static str, get: Get<CellFmu, f64>| {
+        b.array(real(name), 6, A::real(get), |i, v| {
+            let (unit, what) = six(i, WRENCH);
+            v.unit(unit).description(format!("{whose}, {what} in the base frame"))
+        });
+    };
+    let tcp_pos = A::real(|m, i| Ok(m.outputs.cell.tcp_pos[i]));
+    b.array(real("tcp_pos").unit("m"), 3, tcp_pos, |i, v| {
+        v.description(format!("Plant TCP position {} in the base frame", XYZ[i]))
+    });
+    let tcp_quat = A::real(|m, i| Ok(m.outputs.cell.tcp_quat[i]));
+    b.array(real("tcp_quat").unit("1"), 4, tcp_quat, |i, v| {
+        v.description(format!(
+            "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
+            WXYZ[i]
+        ))
+    });
+    let q = A::real(|m, i| Ok(m.outputs.cell.q[i]));
+    b.numbered(real("q").unit("rad"), 7, q, "Plant position of joint {}");
+    let about = "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 \
+        Path Switch, 4 path following (the controller FMU's encoding)";
+    int(&mut b, "mode", about, |m, _| Ok(mode_code(m.outputs.cell.mode)));
+    let about = "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds \
+        0.5, Path Switch the path followed (0 during a transition), path following its path";
+    int(&mut b, "active_path", about, |m, _| Ok(m.outputs.active_path));
+    let about = "Number of the cell's task paths (the used entries of the per-path outputs)";
+    int(&mut b, "n_paths", about, |m, _| Ok(count(m.outputs.cell.n_paths)));
+    path_weights(&mut b, real, |m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
     let distance = A::real(|m, i| Ok(m.outputs.cell.distance[i]));
     let about = "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)";
     b.numbered(real("distance").unit("m"), MAX_PATHS, distance, about);
@@ -426,59 +343,29 @@ fn table() -> Rows<CellFmu> {
     let about = "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
         modes; 0 otherwise)";
     b.numbered(real("attraction").unit("N"), MAX_PATHS, attraction, about);
-    b.add(
-        bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        A::boolean(|m, _| Ok(m.outputs.in_transition)),
-    );
-    b.array(
-        real("f_operator"),
-        6,
-        A::real(|m, i| Ok(m.outputs.cell.f_operator[i])),
-        |i, v| {
-            let (unit, what) = wrench_element(
-                i,
-                "Operator's wrench at the TCP during the last step (grip, pushes, tremor)",
-            );
-            v.unit(unit).description(what)
-        },
-    );
-    b.array(
-        real("f_drill"),
-        6,
-        A::real(|m, i| Ok(m.outputs.cell.f_drill[i])),
-        |i, v| {
-            let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
-            v.unit(unit).description(what)
-        },
-    );
-    b.array(real("f_est"), 6, A::real(|m, i| Ok(m.outputs.cell.f_est[i])), |i, v| {
-        let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
-        v.unit(unit).description(what)
+    let about = "Path Switch: a transition between paths runs";
+    flag(&mut b, "in_transition", about, |m, _| Ok(m.outputs.in_transition));
+    let whose = "Operator's wrench at the TCP during the last step (grip, pushes, tremor)";
+    wrench(&mut b, "f_operator", whose, |m, i| Ok(m.outputs.cell.f_operator[i]));
+    let whose = "Wrench of the workpiece on the drill bit during the last step";
+    wrench(&mut b, "f_drill", whose, |m, i| Ok(m.outputs.cell.f_drill[i]));
+    let whose = "Controller's momentum-observer estimate of the external TCP wrench";
+    wrench(&mut b, "f_est", whose, |m, i| Ok(m.outputs.cell.f_est[i]));
+    let about = "Holes drilled through so far";
+    int(&mut b, "holes_drilled", about, |m, _| {
+        Ok(count(m.outputs.cell.holes_drilled))
     });
-    b.add(
-        int_out("holes_drilled").description("Holes drilled through so far"),
-        A::integer(|m, _| Ok(count(m.outputs.cell.holes_drilled))),
-    );
-    b.add(
-        int_out("switch_count").description("Completed Path Switches so far"),
-        A::integer(|m, _| Ok(count(m.outputs.cell.switches))),
-    );
-    b.add(
-        int_out("snap_count").description("Snap-Ins so far (a path's weight rose above 0.95)"),
-        A::integer(|m, _| Ok(count(m.outputs.cell.snaps))),
-    );
-    b.add(
-        int_out("expectations_failed")
-            .description("Failed expectations of the script so far (at the scenario's last step: the final count)"),
-        A::integer(|m, _| Ok(m.outputs.expectations_failed)),
-    );
-    b.add(
-        bool_out("scenario_done").description(
-            "The script has ended after this step: the scenario's last communication point (later steps are \
-             discarded)",
-        ),
-        A::boolean(|m, _| Ok(m.outputs.scenario_done)),
-    );
+    let about = "Completed Path Switches so far";
+    int(&mut b, "switch_count", about, |m, _| Ok(count(m.outputs.cell.switches)));
+    let about = "Snap-Ins so far (a path's weight rose above 0.95)";
+    int(&mut b, "snap_count", about, |m, _| Ok(count(m.outputs.cell.snaps)));
+    let about = "Failed expectations of the script so far (at the scenario's last step: the final count)";
+    int(&mut b, "expectations_failed", about, |m, _| {
+        Ok(m.outputs.expectations_failed)
+    });
+    let about = "The script has ended after this step: the scenario's last communication point (later steps are \
+        discarded)";
+    flag(&mut b, "scenario_done", about, |m, _| Ok(m.outputs.scenario_done));
     b
 }
 
@@ -489,17 +376,9 @@ fn table() -> Rows<CellFmu> {
 type Point = (CellOutputs, Vec<Event>);
 
 /// How the run ended; or why it failed (start-up, the step hook, a panic), the message.
-type End = Result<Box<Finished>, String>;
+type End = Result<Box<ObservedRun>, String>;
 
 type JobBody = Box<dyn FnOnce(Job, SyncSender<Streamed<Point, End>>) -> End + Send>;
-
-/// Where the scenario comes from.
-#[derive(Debug, Clone, PartialEq)]
-enum Source {
-    File(PathBuf),
-    /// The embedded copy of a bundled file (no resources directory): path for messages, text.
-    Embedded(PathBuf, &'static str),
-}
 
 /// Everything the worker needs (all `Send`).
 #[derive(Debug, Clone)]
@@ -550,64 +429,35 @@ pub struct CellFmu {
     /// The running scenario's worker, read one communication point ahead.
     run: Option<Stream<Point, End>>,
     /// The end of the run, once known.
-    finished: Option<Box<Finished>>,
+    finished: Option<Box<ObservedRun>>,
     /// Test hook: replaces the scenario run on the worker.
     body: Option<JobBody>,
 }
 
-impl std::fmt::Debug for CellFmu {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CellFmu")
-            .field("params", &self.params)
-            .field("outputs", &self.outputs)
-            .field("running", &self.run.is_some())
-            .finish_non_exhaustive()
-    }
+/// Where the scenario `rel` comes from, and how it was found (for the log): an absolute path
+/// as it is; a relative one in the master's working directory `cwd`, else in the FMU's
+/// `resources` (which hold the repository's `scenarios/`), else the copy of a bundled file
+/// compiled into the library (a master that gives no resource location). The error names
+/// every place looked at.
+fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), String> {
+    let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
+    locate_or_embedded(rel, &dirs, bundled(rel)).map_err(|looked| {
+        let looked = match looked.is_empty() {
+            true => "no working directory and no resources directory".to_string(),
+            false => looked.join(" and "),
+        };
+        format!(
+            "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
+             (looked in {looked}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)"
+        )
+    })
 }
 
-/// Where the scenario `rel` comes from, and how it was found (for the log):
-///
-/// 1. an absolute path: that file;
-/// 2. a relative path: the master's working directory `cwd` if the file exists there, else
-///    the FMU's resources directory `resources` (which holds the repository's `scenarios/`),
-///    else the copy of a bundled file compiled into the library (a master that gives no
-///    resource location).
-///
-/// The error names every place looked at.
-fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), CellError> {
-    let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
-    match locate(rel, &dirs) {
-        Ok(Found { path, dir: None, .. }) => {
-            let how = format!("absolute path {}", path.display());
-            Ok((Source::File(path), how))
-        }
-        Ok(Found {
-            path,
-            dir: Some(dir),
-            missed,
-        }) => {
-            let mut how = format!("found in {dir}: {}", path.display());
-            if !missed.is_empty() {
-                how.push_str(&format!(" (not in {})", missed.join(", ")));
-            }
-            Ok((Source::File(path), how))
-        }
-        Err(looked) => match bundled(rel) {
-            Some(text) => {
-                let not_in = if looked.is_empty() {
-                    "the working directory".to_string()
-                } else {
-                    looked.join(", ")
-                };
-                let how =
-                    format!("running the copy compiled into the FMU (fmuResourceLocation not given; not in {not_in})");
-                Ok((Source::Embedded(PathBuf::from(rel), text), how))
-            }
-            None if looked.is_empty() => Err(CellError::NotFound {
-                looked: vec!["no working directory and no resources directory".to_string()],
-            }),
-            None => Err(CellError::NotFound { looked }),
-        },
+fn warning_if(warn: bool) -> fmi2Status {
+    if warn {
+        fmi2Status::fmi2Warning
+    } else {
+        fmi2Status::fmi2OK
     }
 }
 
@@ -633,8 +483,9 @@ impl CellFmu {
         }
     }
 
-    /// The scenario source, the overrides and the output directory from the parameters.
-    fn job(&self) -> Result<Job, FmuError> {
+    /// The scenario source, the overrides and the output directory from the parameters, and
+    /// what they are for the log.
+    fn job(&self) -> Result<(Job, String), FmuError> {
         let (value, set) = (self.params.string("scenario")?.trim(), self.params.string("set")?);
         let rel = if value.is_empty() { DEFAULT_SCENARIO } else { value };
         let (source, how) = resolve_scenario(rel, std::env::current_dir().ok().as_deref(), self.resources.as_deref())
@@ -646,12 +497,21 @@ impl CellFmu {
             u64::try_from(seed).map_err(|_| FmuError::new(format!("parameter 'seed' = {seed} (allowed: >= 0)")))?;
         let out_dir = self.params.string("out_dir")?.trim();
         let out_dir = (!out_dir.is_empty()).then(|| PathBuf::from(out_dir));
-        Ok(Job {
+        let shown = match &source {
+            Source::File(p) => p.display().to_string(),
+            Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
+        };
+        let files = out_dir
+            .as_ref()
+            .map_or("no files written".into(), |d| format!("out_dir {}", d.display()));
+        let described = format!("scenario {shown}, set {set:?}, seed {seed}, {files}");
+        let job = Job {
             source,
             overrides,
             seed,
             out_dir,
-        })
+        };
+        Ok((job, described))
     }
 
     fn stop(&mut self) {
@@ -662,26 +522,18 @@ impl CellFmu {
 
     fn log_events(&self, events: &[Event]) {
         for e in events {
-            let status = match e.level {
-                EventLevel::Info => fmi2Status::fmi2OK,
-                EventLevel::Warning | EventLevel::Error => fmi2Status::fmi2Warning,
-            };
-            self.logger.log(status, LOG_SCENARIO, &e.to_string());
+            self.logger
+                .log(warning_if(e.level != EventLevel::Info), LOG_SCENARIO, &e.to_string());
         }
     }
 
     /// The run has ended after the step shown (known one step ahead): the outputs are the
     /// scenario's last (`scenario_done`, the final count of failed expectations); log the end.
-    fn ended(&mut self, f: Box<Finished>) {
+    fn ended(&mut self, f: Box<ObservedRun>) {
         self.outputs.finish(&f.report);
         self.log_events(f.report.events.get(f.events_seen..).unwrap_or_default());
         let failed = f.report.summary.expectations.failed > 0 || f.report.error.is_some();
-        let status = if failed {
-            fmi2Status::fmi2Warning
-        } else {
-            fmi2Status::fmi2OK
-        };
-        self.logger.log(status, LOG_SCENARIO, &f.summary());
+        self.logger.log(warning_if(failed), LOG_SCENARIO, &f.report.ending());
         self.finished = Some(f);
     }
 
@@ -725,20 +577,7 @@ impl FmuModel for CellFmu {
 
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         self.stop();
-        let job = self.job()?;
-        let described = format!(
-            "scenario {}, set {:?}, seed {}, {}",
-            match &job.source {
-                Source::File(p) => p.display().to_string(),
-                Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
-            },
-            self.params.string("set")?,
-            job.seed,
-            job.out_dir.as_ref().map_or_else(
-                || "no files written".to_string(),
-                |d| format!("out_dir {}", d.display())
-            )
-        );
+        let (job, described) = self.job()?;
         let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
         let panicked = |m: String| Err(format!("the scenario worker thread panicked: {m}"));
         let lost = || Err("the scenario worker thread ended without reporting (a bug)".to_string());
@@ -777,7 +616,7 @@ impl FmuModel for CellFmu {
     fn tick(&mut self, _tick: &Tick) -> Result<(), StepError> {
         let Some(run) = self.run.as_mut() else {
             return Err(match &self.finished {
-                Some(f) => StepError::Discard(f.summary()),
+                Some(f) => StepError::Discard(f.report.ending()),
                 None => FmuError::new("pathsnap_cell: tick without a running scenario").into(),
             });
         };
@@ -797,7 +636,7 @@ impl FmuModel for CellFmu {
                         let t = f.report.summary.sim_time_s;
                         Err(FmuError::new(format!("scenario failed at t = {t} s: {e}")).into())
                     }
-                    _ => Err(StepError::Discard(f.summary())),
+                    _ => Err(StepError::Discard(f.report.ending())),
                 };
                 self.finished = Some(f);
                 result

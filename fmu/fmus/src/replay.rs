@@ -43,7 +43,7 @@ use pathsnap_scripting::{RunReport, StepHook};
 use pathsnap_sim::Cell;
 use serde::{Deserialize, Serialize};
 
-use crate::cell::run_hooked;
+use crate::cell::{parse_set, CellError};
 use crate::controller::{mode_code, MAX_PATHS, TICK};
 
 /// How to configure the two FMUs like the recorded cell.
@@ -120,7 +120,7 @@ pub fn mode_inputs(mode: Mode, last_follow: i32) -> (i32, i32) {
 pub enum ReplayError {
     /// The scenario could not be run (a missing file, a bad `set` entry, ...).
     #[error(transparent)]
-    Run(#[from] crate::cell::CellError),
+    Run(#[from] CellError),
     /// The scenario does something the plant and controller FMUs cannot express.
     #[error("{}: cannot replay through the FMUs: {reason}", .scenario.display())]
     NotReplayable {
@@ -269,7 +269,7 @@ pub fn record(scenario: &Path, set: &str, seed: u64) -> Result<Recording, Replay
         });
         true
     });
-    let report = run_hooked(scenario, set, seed, hook)?;
+    let report = pathsnap_scripting::run_hooked(scenario, parse_set(set)?, seed, hook).map_err(CellError::from)?;
     let mut acc = acc.take();
     let scenario = scenario.to_path_buf();
     if let Some(reason) = acc.failure.take() {
