@@ -24,7 +24,7 @@ use std::rc::Rc;
 use std::sync::mpsc::SyncSender;
 
 use pathsnap_fmu::adapter::{Access, Get, Rows};
-use pathsnap_fmu::ffi::fmi2Status;
+use pathsnap_fmu::ffi::fmi2Status::{self, fmi2OK, fmi2Warning};
 use pathsnap_fmu::files::{locate_or_embedded, Source};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::worker::{Next, Stream, Streamed};
@@ -41,12 +41,9 @@ use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
-/// The default experiment's stop time \[s\]: just inside [`DEFAULT_SCENARIO`], which ends at
-/// 61.08 s (after the third hole's retract), so that a default run ends with `fmi2OK`: a step
-/// past the scenario's end is `fmi2Discard`, which FMU checkers count as an error, and a stop
-/// time on the last step itself would depend on how a master accumulates its time. Run to
-/// the scenario's end (or past it, ending in `fmi2Discard`) to see `scenario_done`. A test
-/// checks that the stop time stays inside the scenario, and at most 0.5 s before its end.
+/// The default experiment's stop time \[s\]: just inside [`DEFAULT_SCENARIO`] (which ends at
+/// 61.08 s), so a default run ends with `fmi2OK` (a step past the end is `fmi2Discard`, which
+/// checkers count as an error); a test checks it is at most 0.5 s before the end.
 pub const DEFAULT_STOP_TIME: f64 = 61.0;
 
 /// The parameters every output's initial value depends on (`ModelStructure/InitialUnknowns`).
@@ -167,6 +164,14 @@ impl CellOutputs {
         Self::default()
     }
 
+    /// The outputs at `t = 0`: the cell as built, every other output 0.
+    fn at_start(cell: &Cell) -> Self {
+        Self {
+            cell: cell.initial_readout(),
+            ..Self::default()
+        }
+    }
+
     /// The outputs after a step, with the failed expectations so far.
     fn of(cell: &Cell, expectations_failed: u64) -> Self {
         let c = Some((cell.controller(), cell.controller().mode()));
@@ -208,14 +213,7 @@ fn run_observed(
             if cell.dt() != TICK {
                 return Err(CellError::Period { dt: cell.dt() });
             }
-            let start = CellOutputs::default();
-            if !send(
-                CellOutputs {
-                    cell: cell.initial_readout(),
-                    ..start
-                },
-                &[],
-            ) {
+            if !send(CellOutputs::at_start(cell), &[]) {
                 return Ok(false);
             }
         }
@@ -455,9 +453,9 @@ fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> 
 
 fn warning_if(warn: bool) -> fmi2Status {
     if warn {
-        fmi2Status::fmi2Warning
+        fmi2Warning
     } else {
-        fmi2Status::fmi2OK
+        fmi2OK
     }
 }
 
@@ -581,34 +579,26 @@ impl FmuModel for CellFmu {
         let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
         let panicked = |m: String| Err(format!("the scenario worker thread panicked: {m}"));
         let lost = || Err("the scenario worker thread ended without reporting (a bug)".to_string());
-        let mut run = Stream::spawn(
-            WORKER_THREAD_NAME,
-            RUN_AHEAD - 2,
-            move |tx| body(job, tx),
-            panicked,
-            lost,
-        )?;
+        let body = move |tx| body(job, tx);
+        let mut run = Stream::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, body, panicked, lost)?;
         // The outputs at t = 0 (the worker runs the script up to its first control step).
         match run.take() {
             Next::Step((o, _), None) => self.outputs = o,
             Next::Step(_, Some(end)) => return Err(Self::failure(end)),
             // A script that never steps: done at once.
-            Next::End(Ok(f)) if f.report.error.is_none() => self.ended(f),
+            Next::End(Ok(f)) if f.report.error.is_none() => {
+                self.outputs = CellOutputs::initial();
+                self.ended(f);
+            }
             Next::End(end) => return Err(Self::failure(end)),
         }
-        let n_paths = self.outputs.cell.n_paths;
-        if n_paths > MAX_PATHS {
-            let shown = format!("the cell has {n_paths} paths; the per-path outputs show the first {MAX_PATHS}");
-            self.logger.log(fmi2Status::fmi2Warning, LOG_SCENARIO, &shown);
+        let (n, mode) = (self.outputs.cell.n_paths, mode_code(self.outputs.cell.mode));
+        if n > MAX_PATHS {
+            let shown = format!("the cell has {n} paths; the per-path outputs show the first {MAX_PATHS}");
+            self.logger.log(fmi2Warning, LOG_SCENARIO, &shown);
         }
-        self.logger.info(
-            pathsnap_fmu::logger::LOG_EVENTS,
-            &format!(
-                "cell initialized: {described}; {} paths, mode {}",
-                n_paths,
-                mode_code(self.outputs.cell.mode)
-            ),
-        );
+        let initialized = format!("cell initialized: {described}; {n} paths, mode {mode}");
+        self.logger.info(pathsnap_fmu::logger::LOG_EVENTS, &initialized);
         self.run = Some(run);
         Ok(())
     }
