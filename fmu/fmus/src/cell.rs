@@ -1,51 +1,39 @@
-//! `pathsnap_cell`: the whole drilling cell -- plant, controller, synthetic operator and drill
-//! ([`pathsnap_sim::Cell`]) driven by a Rhai scenario ([`pathsnap_scripting::Scenario`]) -- as
-//! an FMI 2.0 Co-Simulation FMU. It has no inputs: the scenario is the experiment; the FMU
-//! steps it and exposes its signals (every variable: `docs/fmu-variables.md`, generated from
-//! the table; [`MAX_PATHS`] path slots as in the controller FMU). The parameters `scenario`
-//! (empty = [`DEFAULT_SCENARIO`]), `set` (`pathsnap run --set` overrides), `seed` and
-//! `out_dir` (empty: no files) are read at `fmi2ExitInitializationMode`.
+//! `pathsnap_cell`: the whole drilling cell ([`pathsnap_sim::Cell`]) driven by a Rhai scenario
+//! ([`pathsnap_scripting::Scenario`]) as an FMI 2.0 Co-Simulation FMU with no inputs: the
+//! scenario is the experiment. Parameters `scenario` (empty = [`DEFAULT_SCENARIO`]), `set`,
+//! `seed`, `out_dir`, read at `fmi2ExitInitializationMode`; outputs: the cell's readout
+//! ([`pathsnap_sim::Readout`], [`MAX_PATHS`] path slots), the controller's per-path outputs as
+//! the controller FMU reports them, the run's counters (every variable:
+//! `docs/fmu-variables.md`; the behaviour: `fmu/README.md`).
 //!
-//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; the outputs are those after
-//! the last step, at `t = 0` the cell's initial state (plant at rest at the start joints,
-//! every signal and wrench 0, the initial controller mode). The scenario's clock starts at the
-//! experiment's start time.
-//!
-//! Execution model: the Rhai engine is not `Send`, so `fmi2ExitInitializationMode` starts a
-//! worker thread that loads and runs the scenario with a step hook sending each step's
-//! outputs through a bounded channel: the worker runs up to [`RUN_AHEAD`] steps ahead (the
-//! cell has no inputs, so the master cannot change a step it has not reached). The FMU keeps
-//! one step in hand, so at the last step it knows the script has ended (`scenario_done`, the
-//! final `expectations_failed`). Initialization waits for the first step: a missing scenario,
-//! a bad `set` entry or an early script error fail it with `fmi2Error` and a logged reason.
-//! After the end `fmi2DoStep` is `fmi2Discard`; a script failing while running makes that step
-//! `fmi2Error` with `file:line:column: reason`. `fmi2Terminate`, `fmi2Reset` and
-//! `fmi2FreeInstance` stop and join the worker; a panic there is caught and is `fmi2Error`.
-//! The outputs equal the native run of the same scenario, seed and overrides ([`run_native`])
-//! bit for bit. A script that ends without a step is done at initialization (outputs all 0,
-//! `scenario_done` true, the first `fmi2DoStep` discarded).
-//!
-//! Logging: the cell's events in `logScenario` (info), failed expectations and warnings as
-//! `fmi2Warning`, the end with its outcome. No FMU state. The resources hold the repository's
-//! scenarios ([`BUNDLED_FILES`], compiled in from `scenarios/`, a test checks none is left
-//! out) and [`SWEEP_SCENARIO`].
+//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; at `t = 0` the outputs are
+//! the cell as built ([`pathsnap_sim::Cell::initial_readout`]). The Rhai engine is not `Send`:
+//! a worker thread runs the scenario and streams each communication point
+//! ([`pathsnap_fmu::worker::Stream`], up to [`RUN_AHEAD`] steps ahead); the FMU reads one point
+//! ahead, so the scenario's last step already shows `scenario_done` and the final
+//! `expectations_failed`. Initialization waits for the first step (a bad scenario, `set` or an
+//! early script error is `fmi2Error` with the reason logged); after the end `fmi2DoStep` is
+//! `fmi2Discard`, a script error while running `fmi2Error` with `file:line:column`. The outputs
+//! equal [`run_native`] of the same scenario, seed and overrides bit for bit. Events go to
+//! `logScenario` (warnings and failed expectations as `fmi2Warning`). No FMU state. Resources:
+//! [`BUNDLED_FILES`] (a test checks it lists every committed file) and [`SWEEP_SCENARIO`].
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::mpsc::SyncSender;
 
-use nalgebra::SVector;
 use pathsnap_fmu::adapter::{Access, Get, Rows};
-use pathsnap_fmu::ffi::fmi2Status;
-use pathsnap_fmu::files::{locate, Found};
+use pathsnap_fmu::ffi::fmi2Status::{self, fmi2OK, fmi2Warning};
+use pathsnap_fmu::files::{locate_or_embedded, Source};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
+use pathsnap_fmu::worker::{Next, Stream, Streamed};
 use pathsnap_fmu::{
-    Causality, DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef,
-    Variable,
+    DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
 };
-use pathsnap_models::{iiwa14, spatial::quat_wxyz};
-use pathsnap_plant::{Plant, PlantState};
-use pathsnap_scripting::{ErrorKind, Limits, Override, RunOptions, RunReport, Scenario, StepHook};
-use pathsnap_sim::{Cell, EventLevel};
+use pathsnap_scripting::settings::SettingError;
+use pathsnap_scripting::{ErrorKind, Limits, ObservedRun, Override, RunOptions, RunReport, Scenario, ScenarioError};
+use pathsnap_sim::{Cell, Event, EventLevel, Readout};
 
 use crate::controller::{MAX_PATHS, TICK};
 use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
@@ -53,12 +41,9 @@ use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
 
-/// The default experiment's stop time \[s\]: just inside [`DEFAULT_SCENARIO`], which ends at
-/// 61.08 s (after the third hole's retract), so that a default run ends with `fmi2OK`: a step
-/// past the scenario's end is `fmi2Discard`, which FMU checkers count as an error, and a stop
-/// time on the last step itself would depend on how a master accumulates its time. Run to
-/// the scenario's end (or past it, ending in `fmi2Discard`) to see `scenario_done`. A test
-/// checks that the stop time stays inside the scenario, and at most 0.5 s before its end.
+/// The default experiment's stop time \[s\]: just inside [`DEFAULT_SCENARIO`] (which ends at
+/// 61.08 s), so a default run ends with `fmi2OK` (a step past the end is `fmi2Discard`, which
+/// checkers count as an error); a test checks it is at most 0.5 s before the end.
 pub const DEFAULT_STOP_TIME: f64 = 61.0;
 
 /// The parameters every output's initial value depends on (`ModelStructure/InitialUnknowns`).
@@ -67,12 +52,9 @@ pub const INITIAL_DEPENDENCIES: [&str; 3] = ["scenario", "set", "seed"];
 /// Log category of the scenario's events.
 pub const LOG_SCENARIO: &str = "logScenario";
 
-/// How many steps the worker may compute beyond the master's last communication point: the
-/// step the FMU holds in hand, the channel's `RUN_AHEAD - 2` and the one the worker has just
-/// computed while it waits to send it. The cell has no inputs, so running ahead changes no
-/// output; it lets the worker step at its own pace instead of waiting for each tick (a thread
-/// hand-over per step costs more than the step itself). Only a recording (`out_dir`) shows
-/// it: it may extend up to this many steps past the master's last communication point.
+/// How many steps the worker may compute beyond the master's last communication point (the
+/// point read ahead, the channel's `RUN_AHEAD - 2`, the one waiting to be sent): the cell has no
+/// inputs, so this changes no output, only how far a recording (`out_dir`) may extend.
 pub const RUN_AHEAD: usize = 64;
 
 /// Name of the worker threads (`/proc/<pid>/task/<tid>/comm`).
@@ -129,16 +111,9 @@ pub fn bundled(rel: &str) -> Option<&'static str> {
 /// Why a native run of the cell, or the setup of the cell FMU's run, failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CellError {
-    /// An entry (1-based) of the `set` parameter is not `NAME=VALUE`.
-    #[error("parameter 'set', entry {entry} ({text:?}): {reason}")]
-    SetEntry {
-        /// The entry, 1-based.
-        entry: usize,
-        /// Its text.
-        text: String,
-        /// What is wrong with it.
-        reason: String,
-    },
+    /// An entry of the `set` parameter is not `NAME=VALUE`.
+    #[error("parameter 'set', {0}")]
+    Set(#[from] SettingError),
     /// The scenario's control period is not the FMU's tick.
     #[error(
         "the scenario's control period is dt = {dt} s, but the cell FMU steps the cell at its tick of {} s: \
@@ -149,183 +124,64 @@ pub enum CellError {
         /// The scenario's period \[s\].
         dt: f64,
     },
-    /// The plant of the cell's configuration could not be built (`what`: which part).
-    #[error("{what}: {reason}")]
-    Plant {
-        /// `plant model` or `initial plant`.
-        what: &'static str,
-        /// The error.
-        reason: String,
-    },
     /// The scenario could not be loaded, or its run could not start.
-    #[error("{0}")]
-    Scenario(String),
-    /// A relative scenario path is in none of the places looked at.
-    #[error(
-        "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
-         (looked in {}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)",
-        .looked.join(" and ")
-    )]
-    NotFound {
-        /// The places looked at.
-        looked: Vec<String>,
-    },
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
 }
 
 /// Parses the `set` parameter: `NAME=VALUE` entries separated by `;` (blank entries are
-/// skipped), each exactly as `pathsnap run --set NAME=VALUE`.
+/// skipped), each exactly as `pathsnap run --set NAME=VALUE` ([`Override::parse_list`]).
 pub fn parse_set(value: &str) -> Result<Vec<Override>, CellError> {
-    value
-        .split(';')
-        .enumerate()
-        .filter(|(_, e)| !e.trim().is_empty())
-        .map(|(i, e)| {
-            Override::parse(e.trim()).map_err(|m| CellError::SetEntry {
-                entry: i + 1,
-                text: e.trim().to_string(),
-                reason: m.to_string(),
-            })
-        })
-        .collect()
-}
-
-/// A message for the FMU's log.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LogLine {
-    /// The FMI log category the message goes to.
-    pub level: EventLevel,
-    /// The message.
-    pub text: String,
-}
-
-impl LogLine {
-    /// A cell event as the FMU logs it: `t = 1.234 s, source: message`.
-    pub fn of(e: &pathsnap_sim::Event) -> LogLine {
-        LogLine {
-            level: e.level,
-            text: format!("t = {:.3} s, {}: {}", e.t, e.source, e.message),
-        }
-    }
+    Ok(Override::parse_list(value)?)
 }
 
 /// Every output of the cell FMU at one communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CellOutputs {
-    /// Cell time \[s\] (0 at the start of the scenario).
-    pub t: f64,
-    /// TCP position \[m\] (base frame).
-    pub tcp_pos: [f64; 3],
-    /// TCP orientation (w, x, y, z), w >= 0.
-    pub tcp_quat: [f64; 4],
-    /// Joint positions \[rad\] (the plant's measurement).
-    pub q: [f64; 7],
-    /// The controller's mode code (the `mode` codes of the controller FMU).
-    pub mode: i32,
-    /// The active path, 1-based, 0 = none.
+    /// The cell after the step (at `t = 0`: as built; before initialization: all 0).
+    pub cell: Readout<MAX_PATHS>,
+    /// The active path (1-based, 0 = none), as the controller FMU reports it.
     pub active_path: i32,
-    /// Number of paths of the scenario.
-    pub n_paths: i32,
-    /// Each path's Snap-In weight `mu_i` (4.11) (entries beyond `n_paths` are 0).
+    /// Each path's weight, as the controller FMU's `mu`.
     pub mu: [f64; MAX_PATHS],
-    /// Each path's Path Switch belief (4.35).
+    /// Each path's Path Switch belief (4.35), as the controller FMU's `belief`.
     pub belief: [f64; MAX_PATHS],
-    /// Each path's distance `d_t` from the TCP \[m\].
-    pub distance: [f64; MAX_PATHS],
-    /// Each path's weighted transversal spring force `mu_t |K_t e_t|` \[N\] (Snap-In; 0 otherwise).
-    pub attraction: [f64; MAX_PATHS],
     /// A Path Switch transition is running.
     pub in_transition: bool,
-    /// The operator's wrench on the TCP `[force; torque]` [N, Nm] (base frame).
-    pub f_operator: [f64; 6],
-    /// The drill's wrench on the TCP `[force; torque]` [N, Nm] (base frame).
-    pub f_drill: [f64; 6],
-    /// The controller's estimate of the external TCP wrench [N, Nm].
-    pub f_est: [f64; 6],
-    /// Holes drilled through so far.
-    pub holes_drilled: i32,
-    /// Completed Path Switches so far.
-    pub switch_count: i32,
-    /// Snap-Ins (a weight above 0.95) so far.
-    pub snap_count: i32,
     /// The scenario's expectations that failed so far.
     pub expectations_failed: i32,
     /// The scenario's script has ended.
     pub scenario_done: bool,
 }
 
-fn count(n: usize) -> i32 {
-    i32::try_from(n).unwrap_or(i32::MAX)
+fn count<T: TryInto<i32>>(n: T) -> i32 {
+    n.try_into().unwrap_or(i32::MAX)
 }
 
 impl CellOutputs {
     /// Before initialization: every output 0 (`tcp_quat` = (1, 0, 0, 0)).
     pub fn initial() -> Self {
+        Self::default()
+    }
+
+    /// The outputs at `t = 0`: the cell as built, every other output 0.
+    fn at_start(cell: &Cell) -> Self {
         Self {
-            tcp_quat: [1.0, 0.0, 0.0, 0.0],
+            cell: cell.initial_readout(),
             ..Self::default()
         }
     }
 
-    /// The cell's state at `t = 0`, reconstructed from its configuration (the hook first sees
-    /// the cell after its first step): the plant at rest at `q0` exactly as [`Cell::new`]
-    /// builds it, the mode of the first step (a script may change the configured one before
-    /// it), every signal and wrench 0.
-    pub fn at_start(cell: &Cell) -> Result<Self, CellError> {
-        let c = cell.config();
-        let plant_error = |what, e: &dyn std::fmt::Display| CellError::Plant {
-            what,
-            reason: e.to_string(),
-        };
-        let model = iiwa14(c.plant_inertia, c.tool).map_err(|e| plant_error("plant model", &e))?;
-        let mut plant_cfg = c.plant.clone();
-        plant_cfg.sensor_noise.seed = c.seed;
-        let plant = Plant::new(model, plant_cfg, PlantState::at_rest(SVector::from(c.q0)))
-            .map_err(|e| plant_error("initial plant", &e))?;
-        let o = plant.output();
-        Ok(Self {
-            tcp_pos: o.tcp_pos.into(),
-            tcp_quat: quat_wxyz(&o.tcp_rot),
-            q: std::array::from_fn(|i| o.q[i]),
-            mode: cell.controller().mode().code(),
-            n_paths: count(cell.paths().len()),
-            ..Self::initial()
-        })
-    }
-
-    /// The outputs after a step (`expectations_failed` is kept by [`CellObserver`]).
-    pub fn of(cell: &Cell) -> Self {
-        let ctrl = cell.controller();
-        let o = cell.plant().output();
-        let s = ctrl.signals();
-        let n = s.paths.len().min(MAX_PATHS);
-        let mut distance = [0.0; MAX_PATHS];
-        let mut attraction = [0.0; MAX_PATHS];
-        for i in 0..n {
-            distance[i] = s.paths[i].d_t;
-            attraction[i] = s.paths[i].attraction_t;
-        }
-        let w_op = cell.operator_wrench().total;
-        let w_drill = cell.drill_output().wrench;
+    /// The outputs after a step, with the failed expectations so far.
+    fn of(cell: &Cell, expectations_failed: u64) -> Self {
+        let s = cell.controller().signals();
         Self {
-            t: cell.t(),
-            tcp_pos: o.tcp_pos.into(),
-            tcp_quat: quat_wxyz(&o.tcp_rot),
-            q: std::array::from_fn(|i| o.q[i]),
-            mode: ctrl.mode().code(),
+            cell: cell.readout(),
             active_path: crate::slots::active_slot(s),
-            n_paths: count(cell.paths().len()),
             mu: std::array::from_fn(|i| s.path_weight(i)),
             belief: std::array::from_fn(|i| s.path_belief(i)),
-            distance,
-            attraction,
             in_transition: s.switching(),
-            f_operator: std::array::from_fn(|i| w_op[i]),
-            f_drill: std::array::from_fn(|i| w_drill[i]),
-            f_est: s.f_est,
-            holes_drilled: i32::try_from(cell.holes_drilled()).unwrap_or(i32::MAX),
-            switch_count: count(cell.switches().iter().filter(|s| s.completed).count()),
-            snap_count: count(cell.snaps().iter().filter(|s| s.event == "in").count()),
-            expectations_failed: 0,
+            expectations_failed: count(expectations_failed),
             scenario_done: false,
         }
     }
@@ -334,104 +190,35 @@ impl CellOutputs {
     /// final count of failed expectations (including those after the last step).
     pub fn finish(&mut self, report: &RunReport) {
         self.scenario_done = true;
-        self.expectations_failed = i32::try_from(report.summary.expectations.failed).unwrap_or(i32::MAX);
+        self.expectations_failed = count(report.summary.expectations.failed);
     }
 
     /// Every output as `(name, value)` in the order of the FMU's variable table (Integers and
     /// Booleans as numbers), e.g. for CSV files.
     pub fn named_values(&self) -> Vec<(String, f64)> {
-        let fmu = CellFmu::showing(*self);
-        let r = rows();
-        let mut out = Vec::new();
-        for (vr, v) in (0..).zip(r.table().iter()) {
-            if v.causality != Causality::Output {
-                continue;
-            }
-            let value = r
-                .get_real(&fmu, vr)
-                .or_else(|_| r.get_integer(&fmu, vr).map(f64::from))
-                .or_else(|_| r.get_boolean(&fmu, vr).map(|b| f64::from(u8::from(b))));
-            if let Ok(x) = value {
-                out.push((v.name.clone(), x));
-            }
-        }
-        out
+        rows().output_values(&CellFmu::new(None, Logger::disabled(), *self))
     }
 }
 
-/// What the step hook sees of one step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Observation {
-    /// The outputs at `t = 0` (on the first step only).
-    pub start: Option<CellOutputs>,
-    /// The outputs after the step.
-    pub outputs: CellOutputs,
-    /// The cell's events since the previous step.
-    pub events: Vec<LogLine>,
-}
-
-/// Follows a run step by step (the cell FMU's step hook, and [`run_native`]): the outputs, the
-/// new events and the failed expectations so far.
-#[derive(Debug, Clone, Default)]
-pub struct CellObserver {
-    steps: u64,
-    events_seen: usize,
-    expectations_failed: i32,
-}
-
-impl CellObserver {
-    /// Observes the cell after a step. Fails if the cell does not step at the FMU's tick.
-    pub fn observe(&mut self, cell: &Cell) -> Result<Observation, CellError> {
-        let mut events = Vec::new();
-        let start = if self.steps == 0 {
+/// Runs `sc` with `opts` and a step hook that gives `send` the outputs of every communication
+/// point, the one at `t = 0` first, and the cell's events since the one before; `send`
+/// returning false stops the run. Fails if the cell does not step at the FMU's tick.
+fn run_observed(
+    sc: &Scenario,
+    opts: RunOptions,
+    mut send: impl FnMut(CellOutputs, &[Event]) -> bool + 'static,
+) -> Result<ObservedRun, CellError> {
+    pathsnap_scripting::run_observed(sc, opts, move |cell, o| {
+        if o.index == 0 {
             if cell.dt() != TICK {
                 return Err(CellError::Period { dt: cell.dt() });
             }
-            if cell.paths().len() > MAX_PATHS {
-                events.push(LogLine {
-                    level: EventLevel::Warning,
-                    text: format!(
-                        "the cell has {} paths; the per-path outputs show the first {MAX_PATHS}",
-                        cell.paths().len()
-                    ),
-                });
+            if !send(CellOutputs::at_start(cell), &[]) {
+                return Ok(false);
             }
-            Some(CellOutputs::at_start(cell)?)
-        } else {
-            None
-        };
-        self.steps += 1;
-        for e in cell.events().get(self.events_seen..).unwrap_or_default() {
-            if e.source == "expect" && e.level == EventLevel::Error {
-                self.expectations_failed = self.expectations_failed.saturating_add(1);
-            }
-            events.push(LogLine::of(e));
         }
-        self.events_seen = cell.events().len();
-        let mut outputs = CellOutputs::of(cell);
-        outputs.expectations_failed = self.expectations_failed;
-        Ok(Observation { start, outputs, events })
-    }
-
-    /// Events logged so far.
-    pub fn events_seen(&self) -> usize {
-        self.events_seen
-    }
-}
-
-/// Runs `scenario` natively on this thread with the `set` overrides (as the `set` parameter),
-/// `seed` and a step hook, recording nothing.
-pub fn run_hooked(scenario: &Path, set: &str, seed: u64, hook: StepHook) -> Result<RunReport, CellError> {
-    let overrides = parse_set(set)?;
-    let sc = Scenario::load(scenario).map_err(|e| CellError::Scenario(e.to_string()))?;
-    sc.run(RunOptions {
-        record: false,
-        seed: Some(seed),
-        overrides,
-        step_hook: Some(hook),
-        ..RunOptions::default()
+        Ok(send(CellOutputs::of(cell, o.expectations_failed), o.events))
     })
-    .map_err(|e| CellError::Scenario(e.to_string()))
 }
 
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
@@ -449,36 +236,25 @@ pub struct NativeRun {
 /// (the hook then stops the run, as `fmi2Terminate` does), recording nothing: the reference
 /// the FMU-in-the-loop tests compare against.
 pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, CellError> {
-    use std::cell::RefCell;
-    use std::rc::Rc;
     let rows = Rc::new(RefCell::new(Vec::<CellOutputs>::new()));
-    let failure = Rc::new(RefCell::new(None::<CellError>));
-    let (r, f) = (rows.clone(), failure.clone());
-    let mut observer = CellObserver::default();
-    let mut steps = 0u64;
-    let hook: StepHook = Box::new(move |cell: &Cell| match observer.observe(cell) {
-        Ok(obs) => {
-            let mut rows = r.borrow_mut();
-            rows.extend(obs.start);
-            rows.push(obs.outputs);
-            steps += 1;
-            max_steps.is_none_or(|m| steps < m)
-        }
-        Err(e) => {
-            *f.borrow_mut() = Some(e);
-            false
-        }
-    });
-    let report = run_hooked(scenario, set, seed, hook)?;
-    if let Some(e) = failure.borrow_mut().take() {
-        return Err(e);
-    }
+    let r = rows.clone();
+    let opts = RunOptions {
+        record: false,
+        seed: Some(seed),
+        overrides: parse_set(set)?,
+        ..RunOptions::default()
+    };
+    let report = run_observed(&Scenario::load(scenario)?, opts, move |o, _| {
+        let mut rows = r.borrow_mut();
+        rows.push(o);
+        let steps = rows.len() as u64 - 1;
+        steps == 0 || max_steps.is_none_or(|m| steps < m)
+    })?
+    .report;
     let mut rows = rows.take();
     let stopped = matches!(&report.error, Some(e) if e.kind == ErrorKind::Interrupted);
-    if !stopped {
-        if let Some(last) = rows.last_mut() {
-            last.finish(&report);
-        }
+    if let (false, Some(last)) = (stopped, rows.last_mut()) {
+        last.finish(&report);
     }
     Ok(NativeRun { rows, report })
 }
@@ -493,11 +269,6 @@ fn rows() -> &'static Rows<CellFmu> {
     ROWS.get_or_init(table)
 }
 
-fn wrench_element(i: usize, whose: &str) -> (&'static str, String) {
-    let (unit, what) = six(i, WRENCH);
-    (unit, format!("{whose}, {what} in the base frame"))
-}
-
 fn table() -> Rows<CellFmu> {
     let mut b = Rows::new("pathsnap_cell");
     b.time("Simulation time (the scenario's clock starts at the start time)");
@@ -510,12 +281,8 @@ fn table() -> Rows<CellFmu> {
         "Overrides NAME=VALUE separated by ';', exactly as `pathsnap run --set`: settings (snap.c_t=4, \
          switch.b_th=0.7, operator.hand.stiffness=400, ...) or the script's variables (push_force=60)",
     ));
-    b.param(
-        Variable::integer("seed")
-            .fixed_parameter(0)
-            .min(0)
-            .description("Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`"),
-    );
+    let seed = "Seed of the run (drill noise, tremor, sensor noise), as `pathsnap run --seed`";
+    b.param(Variable::integer("seed").fixed_parameter(0).min(0).description(seed));
     b.param(Variable::string("out_dir").fixed_parameter("").description(
         "Empty = write no files; else a directory (absolute, or relative to the working directory) for \
          run.mcap, summary.json and the files the script writes",
@@ -529,183 +296,87 @@ fn table() -> Rows<CellFmu> {
             .depends_on_none()
             .initial_depends_on(INITIAL_DEPENDENCIES.map(str::to_string))
     };
-    let int_out = |name: &str| out(Variable::integer(name));
-    let bool_out = |name: &str| out(Variable::boolean(name).discrete());
     let real = |name: &str| out(Variable::real(name));
-    b.array(
-        real("tcp_pos").unit("m"),
-        3,
-        A::real(|m, i| Ok(m.outputs.tcp_pos[i])),
-        |i, v| v.description(format!("Plant TCP position {} in the base frame", XYZ[i])),
-    );
-    b.array(
-        real("tcp_quat").unit("1"),
-        4,
-        A::real(|m, i| Ok(m.outputs.tcp_quat[i])),
-        |i, v| {
-            v.description(format!(
-                "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
-                WXYZ[i]
-            ))
-        },
-    );
-    b.numbered(
-        real("q").unit("rad"),
-        7,
-        A::real(|m, i| Ok(m.outputs.q[i])),
-        "Plant position of joint {}",
-    );
-    b.add(
-        int_out("mode").description(
-            "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 Path \
-             Switch, 4 path following (the controller FMU's encoding)",
-        ),
-        A::integer(|m, _| Ok(m.outputs.mode)),
-    );
-    b.add(
-        int_out("active_path").description(
-            "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds 0.5, \
-             Path Switch the path followed (0 during a transition), path following its path",
-        ),
-        A::integer(|m, _| Ok(m.outputs.active_path)),
-    );
-    b.add(
-        int_out("n_paths").description("Number of the cell's task paths (the used entries of the per-path outputs)"),
-        A::integer(|m, _| Ok(m.outputs.n_paths)),
-    );
-    let (mu, belief): (Get<CellFmu, f64>, Get<CellFmu, f64>) =
-        (|m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
-    path_weights(&mut b, real, mu, belief);
-    let distance = A::real(|m, i| Ok(m.outputs.distance[i]));
+    let int = |b: &mut Rows<CellFmu>, name: &str, about: &str, get: Get<CellFmu, i32>| {
+        b.add(out(Variable::integer(name)).description(about), A::integer(get));
+    };
+    let flag = |b: &mut Rows<CellFmu>, name: &str, about: &str, get: Get<CellFmu, bool>| {
+        b.add(
+            out(Variable::boolean(name).discrete()).description(about),
+            A::boolean(get),
+        );
+    };
+    let wrench = |b: &mut Rows<CellFmu>, name: &str, whose: &'static str, get: Get<CellFmu, f64>| {
+        b.array(real(name), 6, A::real(get), |i, v| {
+            let (unit, what) = six(i, WRENCH);
+            v.unit(unit).description(format!("{whose}, {what} in the base frame"))
+        });
+    };
+    let tcp_pos = A::real(|m, i| Ok(m.outputs.cell.tcp_pos[i]));
+    b.array(real("tcp_pos").unit("m"), 3, tcp_pos, |i, v| {
+        v.description(format!("Plant TCP position {} in the base frame", XYZ[i]))
+    });
+    let tcp_quat = A::real(|m, i| Ok(m.outputs.cell.tcp_quat[i]));
+    b.array(real("tcp_quat").unit("1"), 4, tcp_quat, |i, v| {
+        v.description(format!(
+            "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
+            WXYZ[i]
+        ))
+    });
+    let q = A::real(|m, i| Ok(m.outputs.cell.q[i]));
+    b.numbered(real("q").unit("rad"), 7, q, "Plant position of joint {}");
+    let about = "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 \
+        Path Switch, 4 path following (the controller FMU's encoding)";
+    int(&mut b, "mode", about, |m, _| Ok(m.outputs.cell.mode.code()));
+    let about = "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds \
+        0.5, Path Switch the path followed (0 during a transition), path following its path";
+    int(&mut b, "active_path", about, |m, _| Ok(m.outputs.active_path));
+    let about = "Number of the cell's task paths (the used entries of the per-path outputs)";
+    int(&mut b, "n_paths", about, |m, _| Ok(count(m.outputs.cell.n_paths)));
+    path_weights(&mut b, real, |m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
+    let distance = A::real(|m, i| Ok(m.outputs.cell.distance[i]));
     let about = "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)";
     b.numbered(real("distance").unit("m"), MAX_PATHS, distance, about);
-    let attraction = A::real(|m, i| Ok(m.outputs.attraction[i]));
+    let attraction = A::real(|m, i| Ok(m.outputs.cell.attraction[i]));
     let about = "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
         modes; 0 otherwise)";
     b.numbered(real("attraction").unit("N"), MAX_PATHS, attraction, about);
-    b.add(
-        bool_out("in_transition").description("Path Switch: a transition between paths runs"),
-        A::boolean(|m, _| Ok(m.outputs.in_transition)),
-    );
-    b.array(
-        real("f_operator"),
-        6,
-        A::real(|m, i| Ok(m.outputs.f_operator[i])),
-        |i, v| {
-            let (unit, what) = wrench_element(
-                i,
-                "Operator's wrench at the TCP during the last step (grip, pushes, tremor)",
-            );
-            v.unit(unit).description(what)
-        },
-    );
-    b.array(real("f_drill"), 6, A::real(|m, i| Ok(m.outputs.f_drill[i])), |i, v| {
-        let (unit, what) = wrench_element(i, "Wrench of the workpiece on the drill bit during the last step");
-        v.unit(unit).description(what)
+    let about = "Path Switch: a transition between paths runs";
+    flag(&mut b, "in_transition", about, |m, _| Ok(m.outputs.in_transition));
+    let whose = "Operator's wrench at the TCP during the last step (grip, pushes, tremor)";
+    wrench(&mut b, "f_operator", whose, |m, i| Ok(m.outputs.cell.f_operator[i]));
+    let whose = "Wrench of the workpiece on the drill bit during the last step";
+    wrench(&mut b, "f_drill", whose, |m, i| Ok(m.outputs.cell.f_drill[i]));
+    let whose = "Controller's momentum-observer estimate of the external TCP wrench";
+    wrench(&mut b, "f_est", whose, |m, i| Ok(m.outputs.cell.f_est[i]));
+    let about = "Holes drilled through so far";
+    int(&mut b, "holes_drilled", about, |m, _| {
+        Ok(count(m.outputs.cell.holes_drilled))
     });
-    b.array(real("f_est"), 6, A::real(|m, i| Ok(m.outputs.f_est[i])), |i, v| {
-        let (unit, what) = wrench_element(i, "Controller's momentum-observer estimate of the external TCP wrench");
-        v.unit(unit).description(what)
+    let about = "Completed Path Switches so far";
+    int(&mut b, "switch_count", about, |m, _| Ok(count(m.outputs.cell.switches)));
+    let about = "Snap-Ins so far (a path's weight rose above 0.95)";
+    int(&mut b, "snap_count", about, |m, _| Ok(count(m.outputs.cell.snaps)));
+    let about = "Failed expectations of the script so far (at the scenario's last step: the final count)";
+    int(&mut b, "expectations_failed", about, |m, _| {
+        Ok(m.outputs.expectations_failed)
     });
-    b.add(
-        int_out("holes_drilled").description("Holes drilled through so far"),
-        A::integer(|m, _| Ok(m.outputs.holes_drilled)),
-    );
-    b.add(
-        int_out("switch_count").description("Completed Path Switches so far"),
-        A::integer(|m, _| Ok(m.outputs.switch_count)),
-    );
-    b.add(
-        int_out("snap_count").description("Snap-Ins so far (a path's weight rose above 0.95)"),
-        A::integer(|m, _| Ok(m.outputs.snap_count)),
-    );
-    b.add(
-        int_out("expectations_failed")
-            .description("Failed expectations of the script so far (at the scenario's last step: the final count)"),
-        A::integer(|m, _| Ok(m.outputs.expectations_failed)),
-    );
-    b.add(
-        bool_out("scenario_done").description(
-            "The script has ended after this step: the scenario's last communication point (later steps are \
-             discarded)",
-        ),
-        A::boolean(|m, _| Ok(m.outputs.scenario_done)),
-    );
+    let about = "The script has ended after this step: the scenario's last communication point (later steps are \
+        discarded)";
+    flag(&mut b, "scenario_done", about, |m, _| Ok(m.outputs.scenario_done));
     b
 }
 
 // ---------------------------------------------------------------------------------- worker
 
-/// The end of a run, as the worker reports it.
-#[derive(Debug, Clone, PartialEq)]
-struct Finished {
-    /// Cell time at the end [s].
-    t: f64,
-    outcome: String,
-    /// The error that ended the run (`file:line:column: reason`), and its kind.
-    error: Option<(ErrorKind, String)>,
-    passed: u64,
-    failed: u64,
-    messages: Vec<String>,
-    /// Events after the last observed step.
-    tail_events: Vec<LogLine>,
-    /// The final count of failed expectations for the last step's outputs.
-    final_failed: i32,
-}
+/// One communication point as the worker sends it: the outputs and the events since the one
+/// before.
+type Point = (CellOutputs, Vec<Event>);
 
-impl Finished {
-    fn of(report: &RunReport, events_seen: usize) -> Finished {
-        let e = &report.summary.expectations;
-        Finished {
-            t: report.summary.sim_time_s,
-            outcome: report.summary.outcome.clone(),
-            error: report.error.as_ref().map(|e| (e.kind, e.to_string())),
-            passed: e.passed,
-            failed: e.failed,
-            messages: e.messages.clone(),
-            tail_events: report
-                .events
-                .get(events_seen..)
-                .unwrap_or_default()
-                .iter()
-                .map(LogLine::of)
-                .collect(),
-            final_failed: i32::try_from(e.failed).unwrap_or(i32::MAX),
-        }
-    }
+/// How the run ended; or why it failed (start-up, the step hook, a panic), the message.
+type End = Result<Box<ObservedRun>, String>;
 
-    fn summary(&self) -> String {
-        let mut s = format!(
-            "scenario finished at t = {} s: {}; expectations: {} passed, {} failed",
-            self.t, self.outcome, self.passed, self.failed
-        );
-        if !self.messages.is_empty() {
-            s.push_str(&format!(" ({})", self.messages.join("; ")));
-        }
-        s
-    }
-}
-
-/// Worker -> FMU.
-#[derive(Debug)]
-enum FromWorker {
-    /// The outputs at `t = 0` (sent just before the first step's).
-    Start(Box<CellOutputs>),
-    /// A step's outputs and the events since the previous one.
-    Step(Box<CellOutputs>, Vec<LogLine>),
-    /// The run ended.
-    Finished(Box<Finished>),
-    /// The run could not start, the hook failed, or the worker panicked.
-    Failed(String),
-}
-
-/// Where the scenario comes from.
-#[derive(Debug, Clone, PartialEq)]
-enum Source {
-    File(PathBuf),
-    /// The embedded copy of a bundled file (no resources directory): path for messages, text.
-    Embedded(PathBuf, &'static str),
-}
+type JobBody = Box<dyn FnOnce(Job, SyncSender<Streamed<Point, End>>) -> End + Send>;
 
 /// Everything the worker needs (all `Send`).
 #[derive(Debug, Clone)]
@@ -716,86 +387,36 @@ struct Job {
     out_dir: Option<PathBuf>,
 }
 
-type JobBody = Box<dyn FnOnce(Job, SyncSender<FromWorker>) -> FromWorker + Send>;
-
-/// The scenario run on the worker thread: load, run with the sending hook, report the end.
-fn run_scenario(job: Job, tx: SyncSender<FromWorker>) -> FromWorker {
-    let loaded = match &job.source {
+/// The scenario run on the worker thread: load, run sending every communication point (it
+/// blocks while `RUN_AHEAD` wait unread; a dropped receiver, the FMU stopping the run, ends
+/// it), report the end.
+fn run_scenario(job: Job, tx: SyncSender<Streamed<Point, End>>) -> End {
+    let (Source::File(p) | Source::Embedded(p, _)) = &job.source;
+    let shown = p.display().to_string();
+    let sc = match &job.source {
         Source::File(p) => Scenario::load(p),
         Source::Embedded(p, text) => Scenario::compile(p, text, Limits::default()),
     };
-    let shown = match &job.source {
-        Source::File(p) | Source::Embedded(p, _) => p.display().to_string(),
-    };
-    let sc = match loaded {
-        Ok(s) => s,
-        Err(e) => return FromWorker::Failed(format!("parameter 'scenario' ({shown}): {e}")),
-    };
-    let seen = std::rc::Rc::new(std::cell::Cell::new(0usize));
-    let seen_by_hook = seen.clone();
-    let hook_tx = tx.clone();
-    let mut observer = CellObserver::default();
-    let hook: StepHook = Box::new(move |cell: &Cell| {
-        let obs = match observer.observe(cell) {
-            Ok(o) => o,
-            Err(e) => {
-                let _ = hook_tx.send(FromWorker::Failed(format!("scenario {shown}: {e}")));
-                return false;
-            }
-        };
-        seen_by_hook.set(observer.events_seen());
-        if let Some(start) = obs.start {
-            if hook_tx.send(FromWorker::Start(Box::new(start))).is_err() {
-                return false;
-            }
-        }
-        // Blocks while RUN_AHEAD steps wait unread; a dropped receiver (the FMU stopped the
-        // run) ends the run.
-        hook_tx
-            .send(FromWorker::Step(Box::new(obs.outputs), obs.events))
-            .is_ok()
-    });
-    let record = job.out_dir.is_some();
-    let report = sc.run(RunOptions {
+    let sc = sc.map_err(|e| format!("parameter 'scenario' ({shown}): {e}"))?;
+    let opts = RunOptions {
         out_dir: job.out_dir.clone(),
-        record,
+        record: job.out_dir.is_some(),
         seed: Some(job.seed),
         overrides: job.overrides,
-        step_hook: Some(hook),
         ..RunOptions::default()
-    });
-    match report {
-        Ok(r) => FromWorker::Finished(Box::new(Finished::of(&r, seen.get()))),
-        Err(e) => FromWorker::Failed(match (e.kind, &job.out_dir) {
+    };
+    let send = move |o, events: &[Event]| tx.send(Streamed::Step((o, events.to_vec()))).is_ok();
+    match run_observed(&sc, opts, send) {
+        Ok(f) => Ok(Box::new(f)),
+        Err(CellError::Scenario(e)) => Err(match (e.kind, &job.out_dir) {
             (ErrorKind::Io, Some(dir)) => format!("parameter 'out_dir' ({}): {e}", dir.display()),
             _ => format!("parameter 'set': {e}"),
         }),
+        Err(e) => Err(format!("scenario {shown}: {e}")),
     }
 }
 
-/// The worker thread of a run.
-type Worker = pathsnap_fmu::worker::Worker<FromWorker>;
-
-/// Starts the worker of `job` running `body` (the scenario run, or a test's stand-in).
-fn spawn(job: Job, body: JobBody) -> Result<Worker, FmuError> {
-    let panicked = |m: String| FromWorker::Failed(format!("the scenario worker thread panicked: {m}"));
-    Worker::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, move |tx| body(job, tx), panicked)
-}
-
-/// The worker's next message (a vanished worker is a failure).
-fn recv(worker: &Worker) -> FromWorker {
-    worker
-        .recv()
-        .unwrap_or_else(|| FromWorker::Failed("the scenario worker thread ended without reporting (a bug)".to_string()))
-}
-
 // ------------------------------------------------------------------------------------- FMU
-
-/// The running scenario: its worker and the step in hand.
-struct Run {
-    worker: Worker,
-    pending: Option<FromWorker>,
-}
 
 /// The cell FMU.
 pub struct CellFmu {
@@ -803,66 +424,38 @@ pub struct CellFmu {
     resources: Option<PathBuf>,
     logger: Logger,
     outputs: CellOutputs,
-    run: Option<Run>,
+    /// The running scenario's worker, read one communication point ahead.
+    run: Option<Stream<Point, End>>,
     /// The end of the run, once known.
-    finished: Option<Box<Finished>>,
+    finished: Option<Box<ObservedRun>>,
     /// Test hook: replaces the scenario run on the worker.
     body: Option<JobBody>,
 }
 
-impl std::fmt::Debug for CellFmu {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CellFmu")
-            .field("params", &self.params)
-            .field("outputs", &self.outputs)
-            .field("running", &self.run.is_some())
-            .finish_non_exhaustive()
-    }
+/// Where the scenario `rel` comes from, and how it was found (for the log): an absolute path
+/// as it is; a relative one in the master's working directory `cwd`, else in the FMU's
+/// `resources` (which hold the repository's `scenarios/`), else the copy of a bundled file
+/// compiled into the library (a master that gives no resource location). The error names
+/// every place looked at.
+fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), String> {
+    let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
+    locate_or_embedded(rel, &dirs, bundled(rel)).map_err(|looked| {
+        let looked = match looked.is_empty() {
+            true => "no working directory and no resources directory".to_string(),
+            false => looked.join(" and "),
+        };
+        format!(
+            "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
+             (looked in {looked}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)"
+        )
+    })
 }
 
-/// Where the scenario `rel` comes from, and how it was found (for the log):
-///
-/// 1. an absolute path: that file;
-/// 2. a relative path: the master's working directory `cwd` if the file exists there, else
-///    the FMU's resources directory `resources` (which holds the repository's `scenarios/`),
-///    else the copy of a bundled file compiled into the library (a master that gives no
-///    resource location).
-///
-/// The error names every place looked at.
-fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), CellError> {
-    let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
-    match locate(rel, &dirs) {
-        Ok(Found { path, dir: None, .. }) => {
-            let how = format!("absolute path {}", path.display());
-            Ok((Source::File(path), how))
-        }
-        Ok(Found {
-            path,
-            dir: Some(dir),
-            missed,
-        }) => {
-            let mut how = format!("found in {dir}: {}", path.display());
-            if !missed.is_empty() {
-                how.push_str(&format!(" (not in {})", missed.join(", ")));
-            }
-            Ok((Source::File(path), how))
-        }
-        Err(looked) => match bundled(rel) {
-            Some(text) => {
-                let not_in = if looked.is_empty() {
-                    "the working directory".to_string()
-                } else {
-                    looked.join(", ")
-                };
-                let how =
-                    format!("running the copy compiled into the FMU (fmuResourceLocation not given; not in {not_in})");
-                Ok((Source::Embedded(PathBuf::from(rel), text), how))
-            }
-            None if looked.is_empty() => Err(CellError::NotFound {
-                looked: vec!["no working directory and no resources directory".to_string()],
-            }),
-            None => Err(CellError::NotFound { looked }),
-        },
+fn warning_if(warn: bool) -> fmi2Status {
+    if warn {
+        fmi2Warning
+    } else {
+        fmi2OK
     }
 }
 
@@ -876,11 +469,11 @@ impl Parametrized for CellFmu {
 
 impl CellFmu {
     /// An FMU at rest (nothing running) that shows `outputs`.
-    fn showing(outputs: CellOutputs) -> CellFmu {
+    fn new(resources: Option<PathBuf>, logger: Logger, outputs: CellOutputs) -> CellFmu {
         CellFmu {
             params: rows().defaults(),
-            resources: None,
-            logger: Logger::disabled(),
+            resources,
+            logger,
             outputs,
             run: None,
             finished: None,
@@ -888,8 +481,9 @@ impl CellFmu {
         }
     }
 
-    /// The scenario source, the overrides and the output directory from the parameters.
-    fn job(&self) -> Result<Job, FmuError> {
+    /// The scenario source, the overrides and the output directory from the parameters, and
+    /// what they are for the log.
+    fn job(&self) -> Result<(Job, String), FmuError> {
         let (value, set) = (self.params.string("scenario")?.trim(), self.params.string("set")?);
         let rel = if value.is_empty() { DEFAULT_SCENARIO } else { value };
         let (source, how) = resolve_scenario(rel, std::env::current_dir().ok().as_deref(), self.resources.as_deref())
@@ -901,66 +495,54 @@ impl CellFmu {
             u64::try_from(seed).map_err(|_| FmuError::new(format!("parameter 'seed' = {seed} (allowed: >= 0)")))?;
         let out_dir = self.params.string("out_dir")?.trim();
         let out_dir = (!out_dir.is_empty()).then(|| PathBuf::from(out_dir));
-        Ok(Job {
+        let shown = match &source {
+            Source::File(p) => p.display().to_string(),
+            Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
+        };
+        let files = out_dir
+            .as_ref()
+            .map_or("no files written".into(), |d| format!("out_dir {}", d.display()));
+        let described = format!("scenario {shown}, set {set:?}, seed {seed}, {files}");
+        let job = Job {
             source,
             overrides,
             seed,
             out_dir,
-        })
+        };
+        Ok((job, described))
     }
 
     fn stop(&mut self) {
         if let Some(mut run) = self.run.take() {
-            run.worker.stop();
+            run.stop();
         }
     }
 
-    fn log_events(&self, events: &[LogLine]) {
+    fn log_events(&self, events: &[Event]) {
         for e in events {
-            let status = match e.level {
-                EventLevel::Info => fmi2Status::fmi2OK,
-                EventLevel::Warning | EventLevel::Error => fmi2Status::fmi2Warning,
-            };
-            self.logger.log(status, LOG_SCENARIO, &e.text);
+            self.logger
+                .log(warning_if(e.level != EventLevel::Info), LOG_SCENARIO, &e.to_string());
         }
     }
 
-    /// The run has ended (known one step ahead): log it, remember it.
-    fn ended(&mut self, f: Box<Finished>) {
-        self.log_events(&f.tail_events);
-        let status = if f.failed > 0 || f.error.is_some() {
-            fmi2Status::fmi2Warning
-        } else {
-            fmi2Status::fmi2OK
-        };
-        self.logger.log(status, LOG_SCENARIO, &f.summary());
+    /// The run has ended after the step shown (known one step ahead): the outputs are the
+    /// scenario's last (`scenario_done`, the final count of failed expectations); log the end.
+    fn ended(&mut self, f: Box<ObservedRun>) {
+        self.outputs.finish(&f.report);
+        self.log_events(f.report.events.get(f.events_seen..).unwrap_or_default());
+        let failed = f.report.summary.expectations.failed > 0 || f.report.error.is_some();
+        self.logger.log(warning_if(failed), LOG_SCENARIO, &f.report.ending());
         self.finished = Some(f);
     }
 
-    /// Takes a message that ends the run (start-up or after the last step).
-    fn failure(msg: FromWorker) -> Option<FmuError> {
-        match msg {
-            FromWorker::Failed(m) => Some(FmuError::new(m)),
-            FromWorker::Finished(f) => f.error.as_ref().map(|(_, e)| FmuError::new(format!("scenario: {e}"))),
-            _ => None,
-        }
-    }
-
-    /// `next` is the message after the step in hand: if the run ended there, the step in hand
-    /// is the scenario's last (its outputs get `scenario_done` and the final count of failed
-    /// expectations). Returns what to keep pending.
-    fn look_ahead(&mut self, next: FromWorker) -> Result<FromWorker, FmuError> {
-        match next {
-            FromWorker::Finished(f) => {
-                self.outputs.scenario_done = true;
-                self.outputs.expectations_failed = f.final_failed;
-                self.ended(f.clone());
-                Ok(FromWorker::Finished(f))
-            }
-            FromWorker::Start(_) => Err(FmuError::new(
-                "pathsnap_cell: the worker restarted the scenario (a bug)",
-            )),
-            other => Ok(other),
+    /// The error of a run that ended at start-up.
+    fn failure(end: End) -> FmuError {
+        match end {
+            Err(m) => FmuError::new(m),
+            Ok(f) => match &f.report.error {
+                Some(e) => FmuError::new(format!("scenario: {e}")),
+                None => FmuError::new("pathsnap_cell: no first step after the start (a bug)"),
+            },
         }
     }
 }
@@ -987,70 +569,36 @@ impl FmuModel for CellFmu {
     }
 
     fn instantiate(ctx: &InstantiateContext<'_>) -> Result<Self, FmuError> {
-        Ok(CellFmu {
-            params: rows().defaults(),
-            resources: ctx.resources.map(Path::to_path_buf),
-            logger: ctx.logger.clone(),
-            outputs: CellOutputs::initial(),
-            run: None,
-            finished: None,
-            body: None,
-        })
+        let resources = ctx.resources.map(Path::to_path_buf);
+        Ok(CellFmu::new(resources, ctx.logger.clone(), CellOutputs::initial()))
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         self.stop();
-        let job = self.job()?;
-        let described = format!(
-            "scenario {}, set {:?}, seed {}, {}",
-            match &job.source {
-                Source::File(p) => p.display().to_string(),
-                Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
-            },
-            self.params.string("set")?,
-            job.seed,
-            job.out_dir.as_ref().map_or_else(
-                || "no files written".to_string(),
-                |d| format!("out_dir {}", d.display())
-            )
-        );
+        let (job, described) = self.job()?;
         let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
-        let worker = spawn(job, body)?;
-        // The first step (the worker runs the script up to its first control step).
-        let first = recv(&worker);
-        let mut run = Run { worker, pending: None };
-        match first {
-            FromWorker::Start(o) => {
-                self.outputs = *o;
-                let step = recv(&run.worker);
-                if let FromWorker::Step(..) = step {
-                    run.pending = Some(step);
-                } else if let Some(e) = Self::failure(step) {
-                    return Err(e);
-                } else {
-                    return Err(FmuError::new("pathsnap_cell: no first step after the start (a bug)"));
-                }
-            }
-            FromWorker::Finished(f) if f.error.is_none() => {
-                // A script that never steps: done at once.
+        let panicked = |m: String| Err(format!("the scenario worker thread panicked: {m}"));
+        let lost = || Err("the scenario worker thread ended without reporting (a bug)".to_string());
+        let body = move |tx| body(job, tx);
+        let mut run = Stream::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, body, panicked, lost)?;
+        // The outputs at t = 0 (the worker runs the script up to its first control step).
+        match run.take() {
+            Next::Step((o, _), None) => self.outputs = o,
+            Next::Step(_, Some(end)) => return Err(Self::failure(end)),
+            // A script that never steps: done at once.
+            Next::End(Ok(f)) if f.report.error.is_none() => {
                 self.outputs = CellOutputs::initial();
-                self.outputs.scenario_done = true;
-                self.outputs.expectations_failed = f.final_failed;
-                self.ended(f.clone());
-                run.pending = Some(FromWorker::Finished(f));
+                self.ended(f);
             }
-            other => {
-                return Err(Self::failure(other)
-                    .unwrap_or_else(|| FmuError::new("pathsnap_cell: a step before the start (a bug)")));
-            }
+            Next::End(end) => return Err(Self::failure(end)),
         }
-        self.logger.info(
-            pathsnap_fmu::logger::LOG_EVENTS,
-            &format!(
-                "cell initialized: {described}; {} paths, mode {}",
-                self.outputs.n_paths, self.outputs.mode
-            ),
-        );
+        let (n, mode) = (self.outputs.cell.n_paths, self.outputs.cell.mode.code());
+        if n > MAX_PATHS {
+            let shown = format!("the cell has {n} paths; the per-path outputs show the first {MAX_PATHS}");
+            self.logger.log(fmi2Warning, LOG_SCENARIO, &shown);
+        }
+        let initialized = format!("cell initialized: {described}; {n} paths, mode {mode}");
+        self.logger.info(pathsnap_fmu::logger::LOG_EVENTS, &initialized);
         self.run = Some(run);
         Ok(())
     }
@@ -1058,41 +606,35 @@ impl FmuModel for CellFmu {
     fn tick(&mut self, _tick: &Tick) -> Result<(), StepError> {
         let Some(run) = self.run.as_mut() else {
             return Err(match &self.finished {
-                Some(f) => StepError::Discard(f.summary()),
+                Some(f) => StepError::Discard(f.report.ending()),
                 None => FmuError::new("pathsnap_cell: tick without a running scenario").into(),
             });
         };
-        let msg = match run.pending.take() {
-            Some(m) => m,
-            None => recv(&run.worker),
-        };
-        match msg {
-            FromWorker::Step(o, events) => {
-                let next = recv(&run.worker);
-                self.outputs = *o;
+        match run.take() {
+            Next::Step((o, events), last) => {
+                self.outputs = o;
                 self.log_events(&events);
-                let pending = self.look_ahead(next)?;
-                if let Some(run) = self.run.as_mut() {
-                    run.pending = Some(pending);
+                if let Some(Ok(f)) = last {
+                    self.ended(f);
                 }
                 Ok(())
             }
-            FromWorker::Finished(f) => {
+            Next::End(Ok(f)) => {
                 self.stop();
-                let result = match &f.error {
-                    Some((kind, e)) if *kind != ErrorKind::Interrupted => {
-                        Err(FmuError::new(format!("scenario failed at t = {} s: {e}", f.t)).into())
+                let result = match &f.report.error {
+                    Some(e) if e.kind != ErrorKind::Interrupted => {
+                        let t = f.report.summary.sim_time_s;
+                        Err(FmuError::new(format!("scenario failed at t = {t} s: {e}")).into())
                     }
-                    _ => Err(StepError::Discard(f.summary())),
+                    _ => Err(StepError::Discard(f.report.ending())),
                 };
                 self.finished = Some(f);
                 result
             }
-            FromWorker::Failed(m) => {
+            Next::End(Err(m)) => {
                 self.stop();
                 Err(FmuError::new(m).into())
             }
-            FromWorker::Start(_) => Err(FmuError::new("pathsnap_cell: unexpected start message (a bug)").into()),
         }
     }
 
@@ -1242,10 +784,10 @@ mod tests {
         let e = fmu.exit_initialization_mode().expect_err("panicked");
         assert!(e.message().contains("panicked") && e.message().contains("boom"), "{e}");
         // While running: the tick that needs the step fails.
-        let mut fmu = fmu_with(Box::new(|_, tx: SyncSender<FromWorker>| {
-            let _ = tx.send(FromWorker::Start(Box::new(CellOutputs::initial())));
-            let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
-            let _ = tx.send(FromWorker::Step(Box::new(CellOutputs::initial()), Vec::new()));
+        let mut fmu = fmu_with(Box::new(|_, tx: SyncSender<Streamed<Point, End>>| {
+            for _ in 0..3 {
+                let _ = tx.send(Streamed::Step((CellOutputs::initial(), Vec::new())));
+            }
             panic!("boom at step 3");
         }));
         fmu.exit_initialization_mode().expect("started");
