@@ -1,0 +1,183 @@
+//! The observer's optional low-pass and the deadband and threshold the belief system's force
+//! passes (Section 4.2.1), in closed loop with the plant at 1 kHz.
+
+mod common;
+
+use common::*;
+use nalgebra::Vector3;
+use pathsnap_control::*;
+
+/// Path following on a line through the start pose while a sideways push ramps up over 0.5 s
+/// to `f` newtons and stays; returns the estimated TCP wrench, whether it was valid, and the
+/// torque of each step. Without feedback the estimate does not enter the torque.
+fn follow_and_push(f: f64, observer: impl Fn(&mut ControllerParams)) -> (Vec<[f64; 6]>, Vec<bool>, Vec<V7>) {
+    let (p, q) = tcp_at(&q_start());
+    let path = line_through("line", p, q * Vector3::z(), 0.2, 0.2, q);
+    let mut params = params(Preset::PathSwitch, false);
+    observer(&mut params);
+    let mut l = Loop::new(q_start(), params, vec![path], Mode::PathFollowing { path: 0 });
+    let side = q * Vector3::y();
+    let (mut est, mut valid, mut tau) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..2000 {
+        let ramp = (k as f64 * DT / 0.5).min(1.0);
+        l.step(force(f * ramp * side));
+        est.push(l.ctrl.signals().f_est);
+        valid.push(l.ctrl.signals().f_est_valid);
+        tau.push(*l.ctrl.tau());
+    }
+    (est, valid, tau)
+}
+
+#[test]
+fn the_low_pass_filters_the_estimate_with_its_exact_discrete_first_order_lag() {
+    // w_k = w_(k-1) + a (f_k - w_(k-1)), a = 1 - exp(-2 pi f_c dt): the zero-order-hold
+    // discretisation of a first-order low-pass with corner f_c, applied to the estimate the
+    // same run has without the filter.
+    let hz = 5.0;
+    let (raw, _, tau_raw) = follow_and_push(20.0, |_| {});
+    let (filtered, _, tau_filtered) = follow_and_push(20.0, |p| p.observer.lowpass_hz = Some(hz));
+    assert_eq!(
+        tau_raw, tau_filtered,
+        "without feedback the filter does not change the torque"
+    );
+    let a = 1.0 - (-std::f64::consts::TAU * hz * DT).exp();
+    let mut w = [0.0; 6];
+    let mut worst = 0.0f64;
+    for (f, got) in raw.iter().zip(&filtered) {
+        for i in 0..6 {
+            w[i] += a * (f[i] - w[i]);
+            worst = worst.max((got[i] - w[i]).abs());
+        }
+    }
+    let last = raw.last().expect("steps");
+    let pushed = Vector3::new(last[0], last[1], last[2]).norm();
+    println!("low-pass {hz} Hz: largest deviation from the filter by hand {worst:.1e} N ({pushed:.2} N estimated)");
+    assert!(pushed > 19.0, "the estimate settles at the push: {pushed} N");
+    assert!(worst < 1e-12, "{worst:e}");
+    // The filter lags a ramp by its rate times the time constant tau = 1/(2 pi f_c) = 32 ms,
+    // less exp(-t / tau) of it while it starts: 0.2 s into the 40 N/s ramp, 1.27 N.
+    let k = 200;
+    let norm = |v: &[f64; 6]| Vector3::new(v[0], v[1], v[2]).norm();
+    let rate = (norm(&raw[k + 1]) - norm(&raw[k - 1])) / (2.0 * DT);
+    let tau_f = 1.0 / (std::f64::consts::TAU * hz);
+    let want = rate * tau_f * (1.0 - (-0.2 / tau_f).exp());
+    let lag = norm(&raw[k]) - norm(&filtered[k]);
+    println!("lag at 0.2 s: {lag:.3} N, rate x tau: {want:.3} N");
+    assert!((lag - want).abs() < 0.05 * want, "lag {lag} N, want {want} N");
+}
+
+#[test]
+fn the_force_counts_as_valid_once_it_exceeds_the_deadband_plus_the_threshold() {
+    // Threshold 5 N: a 12 N push is valid; with a 10 N deadband it is 2 N and not, while a
+    // 20 N one (10 N after the deadband) is.
+    let threshold = Preset::PathSwitch.params().observer.force_threshold;
+    assert_eq!(threshold, 5.0);
+    let settled = |f: f64, deadband: f64| {
+        let (est, valid, _) = follow_and_push(f, |p| p.observer.deadband = deadband);
+        let last = est.last().expect("steps");
+        let norm = Vector3::new(last[0], last[1], last[2]).norm();
+        assert!((norm - f).abs() < 0.5, "estimate {norm} N for a {f} N push");
+        *valid.last().expect("steps")
+    };
+    assert!(settled(12.0, 0.0));
+    assert!(!settled(12.0, 10.0));
+    assert!(settled(20.0, 10.0));
+    assert!(!settled(4.0, 0.0));
+}
+
+/// The (M, D, K) triples of direction `r` the mode's law uses, as the feedback module states
+/// them: the path impedance and the trajectory tracking in the path modes (tracking alone
+/// during a transition), the path impedance and the free motion (mass `m_free`, damping
+/// `m_free D_dam`, no spring) in Snap-In, and in the Orientation Snap for the rotation, free
+/// motion alone otherwise.
+fn law_impedances(p: &ControllerParams, mode: Mode, in_transition: bool, r: usize) -> Vec<(f64, f64, f64)> {
+    let (imp, tr, sp) = (&p.impedance, &p.switch.trajectory, &p.snap);
+    let path = (imp.mass[r], imp.damping[r], imp.stiffness[r]);
+    let tracking = (tr.mass[r], tr.damping[r], tr.stiffness[r]);
+    let free = if r < 3 {
+        (sp.free_mass_t, sp.free_mass_t * sp.d_dam_t[r], 0.0)
+    } else {
+        (sp.free_inertia_r, sp.free_inertia_r * sp.d_dam_r[r - 3], 0.0)
+    };
+    match mode {
+        Mode::PathFollowing { .. } | Mode::PathSwitch if in_transition => vec![tracking],
+        Mode::PathFollowing { .. } | Mode::PathSwitch => vec![path, tracking],
+        Mode::SnapIn => vec![path, free],
+        Mode::OrientationSnap if r >= 3 => vec![path, free],
+        _ => vec![free],
+    }
+}
+
+#[test]
+fn the_passive_feedback_filters_at_the_cutoffs_of_the_mode_s_impedances() {
+    // With the passive feedback the translational force is low-passed at the highest cutoff
+    // that keeps each of the law's impedances passive for the robot's apparent masses here
+    // (capped at max_cutoff_hz), the torque at the lowest such cutoff of the rotational ones.
+    let (p0, q) = tcp_at(&q_start());
+    let on_it = line_through("on", p0, q * Vector3::z(), 0.2, 0.2, q);
+    // 3 cm beside the TCP: constructed in path following, the controller enters the path with
+    // a transition.
+    let beside = line_through("beside", p0 + 0.03 * (q * Vector3::y()), q * Vector3::z(), 0.2, 0.2, q);
+    let aside = line_through("aside", p0 + 0.3 * (q * Vector3::y()), q * Vector3::z(), 0.2, 0.2, q);
+    let cases = [
+        ("Snap-In", Preset::SnapIn, Mode::SnapIn, vec![on_it.clone()], false),
+        (
+            "path following",
+            Preset::PathSwitch,
+            Mode::PathFollowing { path: 0 },
+            vec![on_it.clone()],
+            false,
+        ),
+        (
+            "entering a path",
+            Preset::PathSwitch,
+            Mode::PathFollowing { path: 0 },
+            vec![beside],
+            true,
+        ),
+        (
+            "Path Switch",
+            Preset::PathSwitch,
+            Mode::PathSwitch,
+            vec![on_it.clone(), aside],
+            false,
+        ),
+        (
+            "Orientation Snap",
+            Preset::TeachIn,
+            Mode::OrientationSnap,
+            vec![],
+            false,
+        ),
+    ];
+    for (name, preset, mode, paths, transition) in cases {
+        let mut params = params(preset, true);
+        params.feedback.passive = true;
+        let mut l = Loop::new(q_start(), params, paths, mode);
+        for _ in 0..20 {
+            l.step(force(Vector3::new(5.0, 0.0, 0.0)));
+        }
+        assert_eq!(l.ctrl.signals().in_transition, transition, "{name}");
+        let d = l.ctrl.data();
+        let mut chol = nalgebra::SMatrix::<f64, 7, 7>::zeros();
+        pathsnap_models::cholesky(&d.mass_matrix, &mut chol).expect("positive definite");
+        let range = |rows: usize| {
+            let j3 = d.jacobian.fixed_rows::<3>(rows).into_owned();
+            pathsnap_control::feedback::apparent_mass_range(&chol, &j3)
+        };
+        let p = l.ctrl.params();
+        let band = |r0: usize, (lo, hi): (f64, f64)| {
+            let pairs = (r0..r0 + 3).flat_map(|r| law_impedances(p, mode, transition, r));
+            pathsnap_control::feedback::passive_band(lo, hi, pairs)
+        };
+        let want_t = band(0, range(0))
+            .1
+            .min(std::f64::consts::TAU * p.feedback.max_cutoff_hz);
+        let want_r = band(3, range(3)).0;
+        let state = l.ctrl.snapshot().state;
+        let (got_t, got_r) = (state.feedback_force.cutoff, state.feedback_torque.cutoff);
+        println!("{name}: force cutoff {got_t:.2} rad/s (by hand {want_t:.2}), torque {got_r:.2} rad/s ({want_r:.2})");
+        assert!((got_t - want_t).abs() <= 1e-12 * want_t, "{name}: {got_t} vs {want_t}");
+        assert!((got_r - want_r).abs() <= 1e-12 * want_r, "{name}: {got_r} vs {want_r}");
+    }
+}
