@@ -169,6 +169,27 @@ fn parallel_paths() -> (Vec<Path>, Vector3<f64>, V7) {
     )
 }
 
+/// The delay from the start of a constant push of `f` newtons at a candidate to the switch
+/// (docs/thesis.md): the winner's belief grows at `eps_f (2 F(t) - S) / 2` while positive, with
+/// the observer's estimate `F_est(t) = f (1 - exp(-K_O (t - dt)))` (one period of sampling
+/// delay) less the deadband, `F(t) = max(F_est(t) - deadband, 0)`, and `S = f_h,t`; integrated
+/// in 1 us steps until it passes `b_th`.
+fn predicted_delay(p: &ControllerParams, f: f64) -> f64 {
+    let (sw, o) = (&p.switch, &p.observer);
+    let (mut b, mut t) = (0.0, 0.0);
+    while b <= sw.b_th {
+        t += 1e-6;
+        let fe = if t > DT {
+            f * (1.0 - (-o.gain * (t - DT)).exp())
+        } else {
+            0.0
+        };
+        let counted = (fe - o.deadband).max(0.0);
+        b += 1e-6 * (sw.eps_f * (2.0 * counted - sw.f_h_t) / 2.0).max(0.0);
+    }
+    t
+}
+
 #[test]
 fn a_35_n_push_does_not_switch_and_60_n_switches_after_the_predicted_delay() {
     // With external-torque feedback the path impedance decouples the directions, so a sideways
@@ -185,22 +206,8 @@ fn a_35_n_push_does_not_switch_and_60_n_switches_after_the_predicted_delay() {
     println!("35 N for 10 s: no switch; beliefs {:?}", l.ctrl.signals().beliefs);
     // Release, let the distance-based update restore the beliefs, then push with 60 N.
     assert!(push(&mut l, 3.0, |_| Vector3::zeros()).is_none());
-    let sw = l.ctrl.params().switch;
-    let k_o = l.ctrl.params().observer.gain;
     let (delay, event) = push(&mut l, 3.0, |_| 60.0 * side).expect("60 N must switch");
-    // Prediction (docs/thesis.md): bdot_w = eps_f (2 F_est(t) - S) / 2 while F_est > S/2, with the
-    // observer's estimate F_est(t) = F (1 - exp(-K_O (t - dt))) (one period of sampling delay).
-    let (f, s) = (60.0, sw.f_h_t);
-    let (mut b, mut t) = (0.0, 0.0);
-    while b <= sw.b_th {
-        t += 1e-6;
-        let fe = if t > DT {
-            f * (1.0 - (-k_o * (t - DT)).exp())
-        } else {
-            0.0
-        };
-        b += 1e-6 * (sw.eps_f * (2.0 * fe - s) / 2.0).max(0.0);
-    }
+    let t = predicted_delay(l.ctrl.params(), 60.0);
     println!(
         "60 N: switched after {:.1} ms, predicted {:.1} ms ({event:?})",
         1e3 * delay,
@@ -209,6 +216,43 @@ fn a_35_n_push_does_not_switch_and_60_n_switches_after_the_predicted_delay() {
     // Tolerance 3 ms: the belief integrates in 1 ms steps (up to 1 ms late) and the TCP deflects
     // towards the candidate (distance 0.30 -> 0.29 m) while the push builds up.
     assert!((delay - t).abs() < 3e-3, "delay {delay} vs {t}");
+    assert!(matches!(event, SwitchEvent::Started { from: 0, to: 1, .. }));
+}
+
+#[test]
+fn a_deadband_delays_the_switch_by_the_force_it_does_not_count() {
+    // With a 20 N deadband an 80 N push counts as 60 N once the estimate has settled: it
+    // switches, later than 60 N without one by the time the estimate needs for the extra
+    // 20 N, as predicted; 55 N (35 N counted) does not switch within 10 s.
+    let (paths, side, q0) = parallel_paths();
+    let mut p = params(Preset::PathSwitch, true);
+    p.observer.deadband = 20.0;
+    let mut l = Loop::new(q0, p, paths.clone(), Mode::PathSwitch);
+    for _ in 0..500 {
+        l.step(Vector6::zeros());
+    }
+    assert!(
+        push(&mut l, 10.0, |_| 55.0 * side).is_none(),
+        "55 N less a 20 N deadband switched"
+    );
+    let mut l = Loop::new(q0, p, paths, Mode::PathSwitch);
+    for _ in 0..500 {
+        l.step(Vector6::zeros());
+    }
+    let (delay, event) = push(&mut l, 3.0, |_| 80.0 * side).expect("80 N less 20 N must switch");
+    let t = predicted_delay(l.ctrl.params(), 80.0);
+    let without = predicted_delay(&params(Preset::PathSwitch, true), 60.0);
+    println!(
+        "80 N, 20 N deadband: switched after {:.1} ms, predicted {:.1} ms (60 N without one: {:.1} ms)",
+        1e3 * delay,
+        1e3 * t,
+        1e3 * without
+    );
+    assert!((delay - t).abs() < 3e-3, "delay {delay} vs {t}");
+    assert!(
+        t > without + 0.01,
+        "the deadband should delay the switch: {t} vs {without}"
+    );
     assert!(matches!(event, SwitchEvent::Started { from: 0, to: 1, .. }));
 }
 
