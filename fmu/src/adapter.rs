@@ -101,6 +101,8 @@ pub struct Rows<M> {
     access: Vec<(Access<M>, usize)>,
     /// The rows kept in a [`ParamStore`](crate::params::ParamStore) ([`Rows::param`]).
     pub(crate) keys: Vec<crate::params::ParamKey>,
+    /// What makes a variable one of this table's outputs ([`Rows::output_shape`]).
+    shape: fn(Variable) -> Variable,
 }
 
 impl<M> std::fmt::Debug for Rows<M> {
@@ -120,7 +122,62 @@ impl<M> Rows<M> {
             table: VariableTable::new(),
             access: Vec::new(),
             keys: Vec::new(),
+            shape: Variable::output,
         }
+    }
+
+    /// How the output rows added from here on ([`Rows::output`], [`Rows::output_real`], ...)
+    /// are declared: `shape` turns a bare variable into an output with the table's causality and
+    /// dependencies, e.g. `|v| v.output().depends_on_none()` for outputs without direct
+    /// feed-through (the default is [`Variable::output`]).
+    pub fn output_shape(&mut self, shape: fn(Variable) -> Variable) {
+        self.shape = shape;
+    }
+
+    /// An output: `var` (a bare variable: name, type, unit, description) in the table's
+    /// [output shape](Rows::output_shape), read by `access`.
+    pub fn output(&mut self, var: Variable, access: Access<M>) {
+        self.add((self.shape)(var), access);
+    }
+
+    /// A Real output `name` in `unit`, described by `description`, read by `get`.
+    pub fn output_real(&mut self, name: &str, unit: &str, description: impl Into<String>, get: Get<M, f64>) {
+        self.output(
+            Variable::real(name).unit(unit).description(description),
+            Access::real(get),
+        );
+    }
+
+    /// An Integer output `name`, described by `description`, read by `get`.
+    pub fn output_int(&mut self, name: &str, description: impl Into<String>, get: Get<M, i32>) {
+        self.output(Variable::integer(name).description(description), Access::integer(get));
+    }
+
+    /// A Boolean output `name` (discrete), described by `description`, read by `get`.
+    pub fn output_bool(&mut self, name: &str, description: impl Into<String>, get: Get<M, bool>) {
+        self.output(
+            Variable::boolean(name).discrete().description(description),
+            Access::boolean(get),
+        );
+    }
+
+    /// The Real outputs `name[1..=n]` in the table's output shape, read by `get` (it gets the
+    /// 0-based element), `each` adjusting element `i` (its unit, description, dependencies).
+    pub fn output_array(&mut self, name: &str, n: usize, get: Get<M, f64>, each: impl Fn(usize, Variable) -> Variable) {
+        self.array((self.shape)(Variable::real(name)), n, Access::real(get), each);
+    }
+
+    /// The Real outputs `name[1..=n]` in `unit`, element `i` (0-based) described by
+    /// `about(i)` (e.g. [`nth`]`("Commanded torque of joint {}")`), read by `get`.
+    pub fn output_reals(
+        &mut self,
+        name: &str,
+        unit: &str,
+        n: usize,
+        get: Get<M, f64>,
+        about: impl Fn(usize) -> String,
+    ) {
+        self.output_array(name, n, get, |i, v| v.unit(unit).description(about(i)));
     }
 
     /// The independent variable `time` (s), described by `description`.
@@ -159,9 +216,7 @@ impl<M> Rows<M> {
     /// [`Rows::array`] with element `i` described by `description` with its first `{}`
     /// replaced by the 1-based index `i + 1` ("Measured position of joint {}").
     pub fn numbered(&mut self, template: Variable, n: usize, access: Access<M>, description: &str) {
-        self.array(template, n, access, |i, v| {
-            v.description(description.replacen("{}", &(i + 1).to_string(), 1))
-        });
+        self.array(template, n, access, |i, v| v.description(nth(description)(i)));
     }
 
     /// The variable table (for [`ModelInfo`](crate::ModelInfo)).
@@ -274,6 +329,13 @@ impl<M> Rows<M> {
             _ => Err(self.wrong_type(vr, "String")),
         }
     }
+}
+
+/// The description of element `i` (0-based) of a numbered family: `template` with its first
+/// `{}` replaced by the 1-based index `i + 1` (`nth("Position of joint {}")(0)` is
+/// "Position of joint 1").
+pub fn nth(template: &str) -> impl Fn(usize) -> String + '_ {
+    move |i| template.replacen("{}", &(i + 1).to_string(), 1)
 }
 
 /// Writes the eight typed getters and setters of [`FmuModel`](crate::FmuModel) from a
@@ -554,6 +616,54 @@ mod tests {
         assert_eq!(r.output_values(&m), named(&[("n", -3.0), ("on", 0.0), ("y", 3.0)]));
         let m = Toy { n: 2, ..m };
         assert_eq!(r.output_values(&m), named(&[("n", 2.0), ("on", 1.0), ("y", 3.0)]));
+    }
+
+    #[test]
+    fn the_output_builders_give_the_rows_the_long_form_gives() {
+        let shape = |v: Variable| v.output().depends_on_none().initial_depends_on(["x[1]"]);
+        let mut long = rows();
+        long.add(
+            shape(Variable::real("y").unit("m").description("twice x[3]")),
+            Access::real(|m: &Toy, _| Ok(m.x[2] * 2.0)),
+        );
+        long.add(
+            shape(Variable::integer("k").description("minus n")),
+            Access::integer(|m: &Toy, _| Ok(-m.n)),
+        );
+        long.add(
+            shape(Variable::boolean("on").discrete().description("n > 0")),
+            Access::boolean(|m: &Toy, _| Ok(m.n > 0)),
+        );
+        let about = |i: usize| format!("x[{}] plus 1", i + 1);
+        let z = Access::real(|m: &Toy, i| Ok(m.x[i] + 1.0));
+        long.array(shape(Variable::real("z")).unit("1"), 3, z, |i, v| {
+            v.description(about(i))
+        });
+        let mut short = rows();
+        short.output_shape(|v| v.output().depends_on_none().initial_depends_on(["x[1]"]));
+        short.output_real("y", "m", "twice x[3]", |m, _| Ok(m.x[2] * 2.0));
+        short.output_int("k", "minus n", |m, _| Ok(-m.n));
+        short.output_bool("on", "n > 0", |m, _| Ok(m.n > 0));
+        short.output_reals("z", "1", 3, |m, i| Ok(m.x[i] + 1.0), nth("x[{}] plus 1"));
+        assert_eq!(short.table(), long.table(), "the same variables");
+        let m = Toy {
+            x: [0.5, -1.0, 1.5],
+            n: 4,
+        };
+        let values = short.output_values(&m);
+        assert_eq!(values, long.output_values(&m), "the same getters");
+        let names: Vec<_> = values.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["n", "y", "k", "on", "z[1]", "z[2]", "z[3]"]);
+        assert_eq!(
+            values.iter().map(|(_, x)| *x).collect::<Vec<_>>(),
+            [4.0, 3.0, -4.0, 1.0, 1.5, 0.0, 2.5]
+        );
+        let mut plain = Rows::new("toy");
+        plain.output_int("n", "the count", |m: &Toy, _| Ok(m.n));
+        let n = plain.table().get(0).expect("one row");
+        assert_eq!(n.causality, crate::Causality::Output, "the default shape is an output");
+        assert_eq!(n.description.as_deref(), Some("the count"));
+        assert_eq!(nth("joint {} of {}")(6), "joint 7 of {}");
     }
 
     #[test]

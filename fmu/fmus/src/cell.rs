@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::sync::mpsc::SyncSender;
 
-use pathsnap_fmu::adapter::{Access, Get, Rows};
+use pathsnap_fmu::adapter::{nth, Rows};
 use pathsnap_fmu::ffi::fmi2Status::{self, fmi2OK, fmi2Warning};
 use pathsnap_fmu::files::{locate_or_embedded, Source};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
@@ -36,7 +36,7 @@ use pathsnap_scripting::{ErrorKind, Limits, ObservedRun, Override, RunOptions, R
 use pathsnap_sim::{Cell, Event, EventLevel, Readout};
 
 use crate::controller::{MAX_PATHS, TICK};
-use crate::slots::{path_weights, six, WRENCH, WXYZ, XYZ};
+use crate::slots::{path_weights, wrench, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
@@ -261,8 +261,6 @@ pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>)
 
 // ------------------------------------------------------------------------------- variables
 
-type A = Access<CellFmu>;
-
 /// The variable table with every row's getter and setter, built once.
 fn rows() -> &'static Rows<CellFmu> {
     static ROWS: std::sync::OnceLock<Rows<CellFmu>> = std::sync::OnceLock::new();
@@ -270,7 +268,7 @@ fn rows() -> &'static Rows<CellFmu> {
 }
 
 fn table() -> Rows<CellFmu> {
-    let mut b = Rows::new("pathsnap_cell");
+    let mut b = Rows::<CellFmu>::new("pathsnap_cell");
     b.time("Simulation time (the scenario's clock starts at the start time)");
     b.param(Variable::string("scenario").fixed_parameter("").description(format!(
         "Scenario .rhai file: absolute, or relative to the FMU's resources directory (which holds the \
@@ -291,58 +289,51 @@ fn table() -> Rows<CellFmu> {
     // No output depends on an input (the cell has none). The initial outputs (after
     // fmi2ExitInitializationMode: the scenario's first step) depend on the scenario and how it
     // is run; `out_dir` only says where files go.
-    let out = |v: Variable| {
+    b.output_shape(|v| {
         v.output()
             .depends_on_none()
             .initial_depends_on(INITIAL_DEPENDENCIES.map(str::to_string))
-    };
-    let real = |name: &str| out(Variable::real(name));
-    let int = |b: &mut Rows<CellFmu>, name: &str, about: &str, get: Get<CellFmu, i32>| {
-        b.add(out(Variable::integer(name)).description(about), A::integer(get));
-    };
-    let flag = |b: &mut Rows<CellFmu>, name: &str, about: &str, get: Get<CellFmu, bool>| {
-        b.add(
-            out(Variable::boolean(name).discrete()).description(about),
-            A::boolean(get),
-        );
-    };
-    let wrench = |b: &mut Rows<CellFmu>, name: &str, whose: &'static str, get: Get<CellFmu, f64>| {
-        b.array(real(name), 6, A::real(get), |i, v| {
-            let (unit, what) = six(i, WRENCH);
-            v.unit(unit).description(format!("{whose}, {what} in the base frame"))
-        });
-    };
-    let tcp_pos = A::real(|m, i| Ok(m.outputs.cell.tcp_pos[i]));
-    b.array(real("tcp_pos").unit("m"), 3, tcp_pos, |i, v| {
-        v.description(format!("Plant TCP position {} in the base frame", XYZ[i]))
     });
-    let tcp_quat = A::real(|m, i| Ok(m.outputs.cell.tcp_quat[i]));
-    b.array(real("tcp_quat").unit("1"), 4, tcp_quat, |i, v| {
-        v.description(format!(
+    let about = |i| format!("Plant TCP position {} in the base frame", XYZ[i]);
+    b.output_reals("tcp_pos", "m", 3, |m, i| Ok(m.outputs.cell.tcp_pos[i]), about);
+    let about = |i| {
+        format!(
             "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
             WXYZ[i]
-        ))
-    });
-    let q = A::real(|m, i| Ok(m.outputs.cell.q[i]));
-    b.numbered(real("q").unit("rad"), 7, q, "Plant position of joint {}");
+        )
+    };
+    b.output_reals("tcp_quat", "1", 4, |m, i| Ok(m.outputs.cell.tcp_quat[i]), about);
+    b.output_reals(
+        "q",
+        "rad",
+        7,
+        |m, i| Ok(m.outputs.cell.q[i]),
+        nth("Plant position of joint {}"),
+    );
     let about = "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 \
         Path Switch, 4 path following (the controller FMU's encoding)";
-    int(&mut b, "mode", about, |m, _| Ok(m.outputs.cell.mode.code()));
+    b.output_int("mode", about, |m, _| Ok(m.outputs.cell.mode.code()));
     let about = "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds \
         0.5, Path Switch the path followed (0 during a transition), path following its path";
-    int(&mut b, "active_path", about, |m, _| Ok(m.outputs.active_path));
+    b.output_int("active_path", about, |m, _| Ok(m.outputs.active_path));
     let about = "Number of the cell's task paths (the used entries of the per-path outputs)";
-    int(&mut b, "n_paths", about, |m, _| Ok(count(m.outputs.cell.n_paths)));
-    path_weights(&mut b, real, |m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
-    let distance = A::real(|m, i| Ok(m.outputs.cell.distance[i]));
-    let about = "Distance of the TCP from path {} (path modes; 0 otherwise and if unused)";
-    b.numbered(real("distance").unit("m"), MAX_PATHS, distance, about);
-    let attraction = A::real(|m, i| Ok(m.outputs.cell.attraction[i]));
-    let about = "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
-        modes; 0 otherwise)";
-    b.numbered(real("attraction").unit("N"), MAX_PATHS, attraction, about);
+    b.output_int("n_paths", about, |m, _| Ok(count(m.outputs.cell.n_paths)));
+    path_weights(&mut b, |m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
+    let about = nth("Distance of the TCP from path {} (path modes; 0 otherwise and if unused)");
+    b.output_reals("distance", "m", MAX_PATHS, |m, i| Ok(m.outputs.cell.distance[i]), about);
+    let about = nth(
+        "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
+        modes; 0 otherwise)",
+    );
+    b.output_reals(
+        "attraction",
+        "N",
+        MAX_PATHS,
+        |m, i| Ok(m.outputs.cell.attraction[i]),
+        about,
+    );
     let about = "Path Switch: a transition between paths runs";
-    flag(&mut b, "in_transition", about, |m, _| Ok(m.outputs.in_transition));
+    b.output_bool("in_transition", about, |m, _| Ok(m.outputs.in_transition));
     let whose = "Operator's wrench at the TCP during the last step (grip, pushes, tremor)";
     wrench(&mut b, "f_operator", whose, |m, i| Ok(m.outputs.cell.f_operator[i]));
     let whose = "Wrench of the workpiece on the drill bit during the last step";
@@ -350,20 +341,16 @@ fn table() -> Rows<CellFmu> {
     let whose = "Controller's momentum-observer estimate of the external TCP wrench";
     wrench(&mut b, "f_est", whose, |m, i| Ok(m.outputs.cell.f_est[i]));
     let about = "Holes drilled through so far";
-    int(&mut b, "holes_drilled", about, |m, _| {
-        Ok(count(m.outputs.cell.holes_drilled))
-    });
+    b.output_int("holes_drilled", about, |m, _| Ok(count(m.outputs.cell.holes_drilled)));
     let about = "Completed Path Switches so far";
-    int(&mut b, "switch_count", about, |m, _| Ok(count(m.outputs.cell.switches)));
+    b.output_int("switch_count", about, |m, _| Ok(count(m.outputs.cell.switches)));
     let about = "Snap-Ins so far (a path's weight rose above 0.95)";
-    int(&mut b, "snap_count", about, |m, _| Ok(count(m.outputs.cell.snaps)));
+    b.output_int("snap_count", about, |m, _| Ok(count(m.outputs.cell.snaps)));
     let about = "Failed expectations of the script so far (at the scenario's last step: the final count)";
-    int(&mut b, "expectations_failed", about, |m, _| {
-        Ok(m.outputs.expectations_failed)
-    });
+    b.output_int("expectations_failed", about, |m, _| Ok(m.outputs.expectations_failed));
     let about = "The script has ended after this step: the scenario's last communication point (later steps are \
         discarded)";
-    flag(&mut b, "scenario_done", about, |m, _| Ok(m.outputs.scenario_done));
+    b.output_bool("scenario_done", about, |m, _| Ok(m.outputs.scenario_done));
     b
 }
 

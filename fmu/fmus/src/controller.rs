@@ -34,7 +34,7 @@ use pathsnap_control::gains::GAINS;
 use pathsnap_control::{
     Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, PresetChoice, Signals, TaskFile,
 };
-use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
+use pathsnap_fmu::adapter::{log_event, nth, put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::files::{read_text, Dir};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::{
@@ -45,7 +45,7 @@ use pathsnap_models::{iiwa14, InertiaSet, ToolKind, IIWA_DOF};
 use pathsnap_sim::IdentifiedModel;
 use serde::{Deserialize, Serialize};
 
-use crate::slots::{active_slot, one_based, path_weights, six, WRENCH, WXYZ, XYZ};
+use crate::slots::{active_slot, one_based, path_weights, wrench, WXYZ, XYZ};
 use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
 
 const N: usize = IIWA_DOF;
@@ -90,7 +90,7 @@ fn rows() -> &'static Rows<ControllerFmu> {
 }
 
 fn table() -> Rows<ControllerFmu> {
-    let mut b = Rows::new("pathsnap_controller");
+    let mut b = Rows::<ControllerFmu>::new("pathsnap_controller");
     b.time("Simulation time");
 
     // Fixed parameters.
@@ -170,96 +170,62 @@ fn table() -> Rows<ControllerFmu> {
     );
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
-    let out = |v: Variable| v.output().depends_on_none().initial_depends_on(Vec::<String>::new());
-    let real = |name: &str, unit: &str| out(Variable::real(name)).unit(unit);
-    let flag = |name: &str| out(Variable::boolean(name).discrete());
-    b.numbered(
-        real("tau", "N.m"),
-        N,
-        A::real(|m, i| Ok(m.last()?.map_or(0.0, |c| c.tau()[i]))),
-        "Commanded torque of joint {}",
-    );
-    b.add(
-        out(Variable::integer("active_path")).description(
-            "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
-             followed (0 during a transition), path following its path",
-        ),
-        A::integer(|m, _| signal(m, 0, active_slot)),
-    );
-    b.add(
-        out(Variable::integer("active_orientation"))
-            .description("Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none"),
-        A::integer(|m, _| signal(m, 0, |s| one_based(s.active_orientation()))),
-    );
-    let (mu, belief): (Get<ControllerFmu, f64>, Get<ControllerFmu, f64>) = (
+    b.output_shape(|v| v.output().depends_on_none().initial_depends_on(Vec::<String>::new()));
+    let tau: Get<ControllerFmu, f64> = |m, i| Ok(m.last()?.map_or(0.0, |c| c.tau()[i]));
+    b.output_reals("tau", "N.m", N, tau, nth("Commanded torque of joint {}"));
+    let about = "Active path (1-based; 0 = none): Snap-In the path whose weight exceeds 0.5, Path Switch the path \
+        followed (0 during a transition), path following its path";
+    b.output_int("active_path", about, |m, _| signal(m, 0, active_slot));
+    let about = "Orientation Snap: the grid orientation (1-based) whose weight exceeds 0.5; 0 = none";
+    b.output_int("active_orientation", about, |m, _| {
+        signal(m, 0, |s| one_based(s.active_orientation()))
+    });
+    path_weights(
+        &mut b,
         |m, i| signal(m, 0.0, |s| s.path_weight(i)),
         |m, i| signal(m, 0.0, |s| s.path_belief(i)),
     );
-    path_weights(&mut b, |name| out(Variable::real(name)), mu, belief);
-    b.add(
-        flag("in_transition").description("Path Switch: a transition between paths runs"),
-        A::boolean(|m, _| signal(m, false, Signals::switching)),
-    );
-    b.add(
-        real("transition_progress", "1")
-            .description("Path Switch: progress of the running transition in [0, 1] (0 when none)"),
-        A::real(|m, _| signal(m, 0.0, Signals::switch_progress)),
-    );
-    b.array(
-        out(Variable::real("f_est")),
-        6,
-        A::real(|m, i| signal(m, 0.0, |s| s.f_est[i])),
-        |i, v| {
-            let (unit, what) = six(i, WRENCH);
-            v.unit(unit).description(format!(
-                "Momentum-observer estimate of the external TCP wrench, {what} in the base frame"
-            ))
-        },
-    );
-    b.add(
-        flag("f_est_valid").description("The estimated force passes the threshold (Path Switch uses it)"),
-        A::boolean(|m, _| signal(m, false, |s| s.f_est_valid)),
-    );
-    b.add(
-        real("nu_t", "1").description("Translational damping weight nu_t (4.10)"),
-        A::real(|m, _| signal(m, 0.0, |s| s.nu_t)),
-    );
-    b.add(
-        real("nu_r", "1").description("Rotational damping weight nu_r (4.10)"),
-        A::real(|m, _| signal(m, 0.0, |s| s.nu_r)),
-    );
-    b.array(
-        real("tcp_pos", "m"),
-        3,
-        A::real(|m, i| signal(m, 0.0, |s| s.tcp_pos[i])),
-        |i, v| {
-            v.description(format!(
-                "TCP position {} in the base frame (controller's model at the input q)",
-                XYZ[i]
-            ))
-        },
-    );
+    let about = "Path Switch: a transition between paths runs";
+    b.output_bool("in_transition", about, |m, _| signal(m, false, Signals::switching));
+    let about = "Path Switch: progress of the running transition in [0, 1] (0 when none)";
+    b.output_real("transition_progress", "1", about, |m, _| {
+        signal(m, 0.0, Signals::switch_progress)
+    });
+    let whose = "Momentum-observer estimate of the external TCP wrench";
+    wrench(&mut b, "f_est", whose, |m, i| signal(m, 0.0, |s| s.f_est[i]));
+    let about = "The estimated force passes the threshold (Path Switch uses it)";
+    b.output_bool("f_est_valid", about, |m, _| signal(m, false, |s| s.f_est_valid));
+    let about = "Translational damping weight nu_t (4.10)";
+    b.output_real("nu_t", "1", about, |m, _| signal(m, 0.0, |s| s.nu_t));
+    let about = "Rotational damping weight nu_r (4.10)";
+    b.output_real("nu_r", "1", about, |m, _| signal(m, 0.0, |s| s.nu_r));
+    let about = |i| {
+        format!(
+            "TCP position {} in the base frame (controller's model at the input q)",
+            XYZ[i]
+        )
+    };
+    b.output_reals("tcp_pos", "m", 3, |m, i| signal(m, 0.0, |s| s.tcp_pos[i]), about);
     let quat: Get<ControllerFmu, f64> = |m, i| signal(m, [1.0, 0.0, 0.0, 0.0][i], |s| s.tcp_quat[i]);
-    b.array(real("tcp_quat", "1"), 4, A::real(quat), |i, v| {
-        v.description(format!(
+    let about = |i| {
+        format!(
             "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), controller's model",
             WXYZ[i]
-        ))
+        )
+    };
+    b.output_reals("tcp_quat", "1", 4, quat, about);
+    let about = "Transversal distance of the TCP from the active path (0 when none)";
+    b.output_real("transversal_error", "m", about, |m, _| {
+        signal(m, 0.0, |s| s.on_active_path(|p| p.xi[1].hypot(p.xi[2])))
     });
-    b.add(
-        real("transversal_error", "m")
-            .description("Transversal distance of the TCP from the active path (0 when none)"),
-        A::real(|m, _| signal(m, 0.0, |s| s.on_active_path(|p| p.xi[1].hypot(p.xi[2])))),
-    );
-    b.add(
-        real("rotation_error", "1")
-            .description("Rotation error ||eps|| to the active path's orientation (0 when none)"),
-        A::real(|m, _| signal(m, 0.0, |s| s.on_active_path(|p| p.d_r))),
-    );
-    b.add(
-        real("manipulability", "1").description("Manipulability sqrt(det(J J^T)) of the TCP Jacobian"),
-        A::real(|m, _| signal(m, 0.0, |s| s.manipulability)),
-    );
+    let about = "Rotation error ||eps|| to the active path's orientation (0 when none)";
+    b.output_real("rotation_error", "1", about, |m, _| {
+        signal(m, 0.0, |s| s.on_active_path(|p| p.d_r))
+    });
+    let about = "Manipulability sqrt(det(J J^T)) of the TCP Jacobian";
+    b.output_real("manipulability", "1", about, |m, _| {
+        signal(m, 0.0, |s| s.manipulability)
+    });
     b
 }
 

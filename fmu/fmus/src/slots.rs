@@ -2,8 +2,7 @@
 //! in descriptions, the per-path rows and the 1-based numbering of a path slot.
 
 use pathsnap_control::Signals;
-use pathsnap_fmu::adapter::{Access, Get, Rows};
-use pathsnap_fmu::Variable;
+use pathsnap_fmu::adapter::{nth, Get, Rows};
 
 use crate::controller::MAX_PATHS;
 
@@ -23,14 +22,23 @@ pub(crate) fn six(i: usize, parts: [(&'static str, &'static str); 2]) -> (&'stat
 /// The halves of a wrench.
 pub(crate) const WRENCH: [(&str, &str); 2] = [("N", "force"), ("N.m", "torque")];
 
-/// The per-path rows `mu[1..N]` and `belief[1..N]` (`N` = [`MAX_PATHS`]) of the controller and
-/// the cell FMU: `out` makes an output variable of a name, `mu` and `belief` read path `i`.
-pub(crate) fn path_weights<M>(b: &mut Rows<M>, out: impl Fn(&str) -> Variable, mu: Get<M, f64>, belief: Get<M, f64>) {
+/// The output rows `name[1..6]` of a wrench [force; torque] in the base frame, element `i`
+/// read by `get` and described as "`whose`, force x in the base frame".
+pub(crate) fn wrench<M>(b: &mut Rows<M>, name: &str, whose: &str, get: Get<M, f64>) {
+    b.output_array(name, 6, get, |i, v| {
+        let (unit, what) = six(i, WRENCH);
+        v.unit(unit).description(format!("{whose}, {what} in the base frame"))
+    });
+}
+
+/// The per-path output rows `mu[1..N]` and `belief[1..N]` (`N` = [`MAX_PATHS`]) of the
+/// controller and the cell FMU: `mu` and `belief` read path `i`.
+pub(crate) fn path_weights<M>(b: &mut Rows<M>, mu: Get<M, f64>, belief: Get<M, f64>) {
     let mu_about =
         "Weight of path {} (Snap-In mu_i; Path Switch and path following: 1 on the active path; 0 if unused)";
-    b.numbered(out("mu").unit("1"), MAX_PATHS, Access::real(mu), mu_about);
+    b.output_reals("mu", "1", MAX_PATHS, mu, nth(mu_about));
     let belief_about = "Path Switch belief of path {} (0 in other modes and if unused)";
-    b.numbered(out("belief").unit("1"), MAX_PATHS, Access::real(belief), belief_about);
+    b.output_reals("belief", "1", MAX_PATHS, belief, nth(belief_about));
 }
 
 /// A 0-based index as an FMU output numbers it: 1-based, 0 = none.
