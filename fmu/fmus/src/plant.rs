@@ -58,7 +58,7 @@ fn rows() -> &'static Rows<PlantFmu> {
 fn table() -> Rows<PlantFmu> {
     let cfg = PlantConfig::<N>::default();
     let stops = EndStops::default();
-    let mut b = Rows::new("pathsnap_plant");
+    let mut b = Rows::<PlantFmu>::new("pathsnap_plant");
     b.time("Simulation time");
 
     // Parameters.
@@ -91,35 +91,26 @@ fn table() -> Rows<PlantFmu> {
             .max(1000)
             .description("Integration sub-steps per 1 ms tick"),
     );
-    b.param(
-        Variable::boolean("torque_saturation")
-            .fixed_parameter(cfg.torque_saturation)
-            .description("Clamp the motor torques to the iiwa torque limits"),
-    );
-    b.param(
-        Variable::boolean("internal_gravity_compensation")
-            .fixed_parameter(cfg.internal_gravity_compensation)
-            .description("The robot adds g(q) of the plant's own model to tau at every integration stage"),
-    );
-    b.param(
-        Variable::boolean("end_stops")
-            .fixed_parameter(stops.enabled)
-            .description("Stiff damped joint end stops beyond the position limits"),
-    );
-    b.param(
-        Variable::real("end_stop_stiffness")
-            .fixed_parameter(stops.stiffness)
-            .unit("N.m/rad")
-            .min(0.0)
-            .description("End-stop spring stiffness"),
-    );
-    b.param(
-        Variable::real("end_stop_damping")
-            .fixed_parameter(stops.damping)
-            .unit("N.m.s/rad")
-            .min(0.0)
-            .description("End-stop damping (only while moving further into the stop)"),
-    );
+    // A fixed Boolean, and a fixed non-negative Real in a unit.
+    let flag = |name: &str, start: bool, about: &str| Variable::boolean(name).fixed_parameter(start).description(about);
+    let real = |name: &str, start: f64, unit: &str, about: &str| {
+        let v = Variable::real(name).fixed_parameter(start).unit(unit);
+        v.min(0.0).description(about)
+    };
+    let about = "Clamp the motor torques to the iiwa torque limits";
+    b.param(flag("torque_saturation", cfg.torque_saturation, about));
+    let about = "The robot adds g(q) of the plant's own model to tau at every integration stage";
+    b.param(flag(
+        "internal_gravity_compensation",
+        cfg.internal_gravity_compensation,
+        about,
+    ));
+    let about = "Stiff damped joint end stops beyond the position limits";
+    b.param(flag("end_stops", stops.enabled, about));
+    let about = "End-stop spring stiffness";
+    b.param(real("end_stop_stiffness", stops.stiffness, "N.m/rad", about));
+    let about = "End-stop damping (only while moving further into the stop)";
+    b.param(real("end_stop_damping", stops.damping, "N.m.s/rad", about));
     let friction = Variable::real("viscous_friction")
         .fixed_parameter(0.0)
         .unit("N.m.s/rad");
@@ -133,27 +124,13 @@ fn table() -> Rows<PlantFmu> {
             .min(0)
             .description("Seed of the sensor noise generator (ChaCha8)"),
     );
-    b.param(
-        Variable::real("q_noise_std")
-            .fixed_parameter(cfg.sensor_noise.q_std)
-            .unit("rad")
-            .min(0.0)
-            .description("Standard deviation of the noise on q (0 = none)"),
-    );
-    b.param(
-        Variable::real("dq_noise_std")
-            .fixed_parameter(cfg.sensor_noise.qd_std)
-            .unit("rad/s")
-            .min(0.0)
-            .description("Standard deviation of the noise on dq (0 = none)"),
-    );
-    b.param(
-        Variable::real("tau_ext_noise_std")
-            .fixed_parameter(cfg.sensor_noise.tau_ext_std)
-            .unit("N.m")
-            .min(0.0)
-            .description("Standard deviation of the noise on tau_ext (0 = none)"),
-    );
+    let noise = &cfg.sensor_noise;
+    let about = "Standard deviation of the noise on q (0 = none)";
+    b.param(real("q_noise_std", noise.q_std, "rad", about));
+    let about = "Standard deviation of the noise on dq (0 = none)";
+    b.param(real("dq_noise_std", noise.qd_std, "rad/s", about));
+    let about = "Standard deviation of the noise on tau_ext (0 = none)";
+    b.param(real("tau_ext_noise_std", noise.tau_ext_std, "N.m", about));
 
     // Inputs.
     b.array(
@@ -186,109 +163,108 @@ fn table() -> Rows<PlantFmu> {
     let q0 = element_names("q0", N);
     let dq0 = element_names("dq0", N);
     let pose_deps: Vec<String> = q0.iter().cloned().chain(["tool".to_string()]).collect();
-    let out = |name: &str| Variable::real(name).output().depends_on_none();
-    b.array(out("q").unit("rad"), N, A::real(|m, i| Ok(output(m)?.q[i])), |i, v| {
-        v.description(format!("Measured position of joint {} (with noise)", i + 1))
-            .initial_depends_on([q0[i].as_str(), "noise_seed", "q_noise_std"])
-    });
-    b.array(
-        out("dq").unit("rad/s"),
+    b.output_shape(|v| v.output().depends_on_none());
+    b.output_array(
+        "q",
         N,
-        A::real(|m, i| Ok(output(m)?.qd[i])),
+        |m, i| Ok(output(m)?.q[i]),
         |i, v| {
-            v.description(format!("Measured velocity of joint {} (with noise)", i + 1))
+            v.unit("rad")
+                .description(format!("Measured position of joint {} (with noise)", i + 1))
+                .initial_depends_on([q0[i].as_str(), "noise_seed", "q_noise_std"])
+        },
+    );
+    b.output_array(
+        "dq",
+        N,
+        |m, i| Ok(output(m)?.qd[i]),
+        |i, v| {
+            v.unit("rad/s")
+                .description(format!("Measured velocity of joint {} (with noise)", i + 1))
                 .initial_depends_on([dq0[i].as_str(), "noise_seed", "dq_noise_std"])
         },
     );
-    b.array(
-        out("tcp_pos").unit("m"),
+    b.output_array(
+        "tcp_pos",
         3,
-        A::real(|m, i| Ok(output(m)?.tcp_pos[i])),
+        |m, i| Ok(output(m)?.tcp_pos[i]),
         |i, v| {
-            v.description(format!("TCP position {} in the base frame", XYZ[i]))
-                .initial_depends_on(&pose_deps)
+            let about = format!("TCP position {} in the base frame", XYZ[i]);
+            v.unit("m").description(about).initial_depends_on(&pose_deps)
         },
     );
-    b.array(
-        out("tcp_quat").unit("1"),
+    b.output_array(
+        "tcp_quat",
         4,
-        A::real(|m, i| Ok(quat_wxyz(&output(m)?.tcp_rot)[i])),
+        |m, i| Ok(quat_wxyz(&output(m)?.tcp_rot)[i]),
         |i, v| {
-            v.description(format!(
+            let about = format!(
                 "TCP orientation quaternion, component {} (w, x, y, z; w >= 0), base frame",
                 WXYZ[i]
-            ))
-            .initial_depends_on(&pose_deps)
+            );
+            v.unit("1").description(about).initial_depends_on(&pose_deps)
         },
     );
-    b.array(
-        out("tau_ext").unit("N.m"),
+    b.output_array(
+        "tau_ext",
         N,
-        A::real(|m, i| Ok(output(m)?.tau_ext[i])),
+        |m, i| Ok(output(m)?.tau_ext[i]),
         |i, v| {
-            v.description(format!(
+            let about = format!(
                 "External torque of joint {} caused by f_ext during the last step, at the state reached \
-                 (what joint torque sensors report; with noise)",
+             (what joint torque sensors report; with noise)",
                 i + 1
-            ))
-            .initial_depends_on(["noise_seed", "tau_ext_noise_std"])
+            );
+            v.unit("N.m")
+                .description(about)
+                .initial_depends_on(["noise_seed", "tau_ext_noise_std"])
         },
     );
     let twist_deps: Vec<String> = pose_deps.iter().cloned().chain(dq0.iter().cloned()).collect();
-    b.array(
-        out("tcp_twist"),
+    b.output_array(
+        "tcp_twist",
         6,
-        A::real(|m, i| Ok(output(m)?.tcp_twist[i])),
+        |m, i| Ok(output(m)?.tcp_twist[i]),
         |i, v| {
             let (unit, what) = six(i, [("m/s", "linear velocity"), ("rad/s", "angular velocity")]);
-            v.unit(unit)
-                .description(format!("TCP {what} in the base frame"))
-                .initial_depends_on(&twist_deps)
+            let about = format!("TCP {what} in the base frame");
+            v.unit(unit).description(about).initial_depends_on(&twist_deps)
         },
     );
-    b.array(
-        out("tau_applied").unit("N.m"),
+    let none = Vec::<String>::new;
+    b.output_array(
+        "tau_applied",
         N,
-        A::real(|m, i| Ok(output(m)?.tau_applied[i])),
+        |m, i| Ok(output(m)?.tau_applied[i]),
         |i, v| {
-            v.description(format!(
+            let about = format!(
                 "Motor torque of joint {} at the last integration stage of the last step (after saturation)",
                 i + 1
-            ))
-            .initial_depends_on(Vec::<String>::new())
+            );
+            v.unit("N.m").description(about).initial_depends_on(none())
         },
     );
     let energy_deps: Vec<String> = pose_deps.iter().cloned().chain(["inertia_set".to_string()]).collect();
-    b.add(
-        out("kinetic_energy")
-            .unit("J")
-            .description("Kinetic energy of the true state")
-            .initial_depends_on(energy_deps.iter().chain(&dq0)),
-        A::real(|m, _| Ok(m.life.get()?.energy().0)),
-    );
-    b.add(
-        out("potential_energy")
-            .unit("J")
-            .description("Potential energy of the true state (gravity)")
-            .initial_depends_on(&energy_deps),
+    let about = "Kinetic energy of the true state";
+    let energy = Variable::real("kinetic_energy").unit("J").description(about);
+    let kinetic = A::real(|m, _| Ok(m.life.get()?.energy().0));
+    b.output(energy.initial_depends_on(energy_deps.iter().chain(&dq0)), kinetic);
+    let about = "Potential energy of the true state (gravity)";
+    let energy = Variable::real("potential_energy").unit("J").description(about);
+    b.output(
+        energy.initial_depends_on(&energy_deps),
         A::real(|m, _| Ok(m.life.get()?.energy().1)),
     );
-    b.add(
-        Variable::boolean("in_end_stop")
-            .output()
-            .discrete()
-            .depends_on_none()
-            .initial_depends_on(&q0)
-            .description("Some joint is beyond its position limit (in its end stop)"),
+    let about = "Some joint is beyond its position limit (in its end stop)";
+    let flag = Variable::boolean("in_end_stop").discrete().description(about);
+    b.output(
+        flag.initial_depends_on(&q0),
         A::boolean(|m, _| Ok(output(m)?.in_end_stop)),
     );
-    b.add(
-        Variable::boolean("torque_saturated")
-            .output()
-            .discrete()
-            .depends_on_none()
-            .initial_depends_on(Vec::<String>::new())
-            .description("Some motor torque was clamped to its limit during the last step"),
+    let about = "Some motor torque was clamped to its limit during the last step";
+    let flag = Variable::boolean("torque_saturated").discrete().description(about);
+    b.output(
+        flag.initial_depends_on(none()),
         A::boolean(|m, _| Ok(output(m)?.torque_saturated)),
     );
     b
