@@ -6,6 +6,10 @@
 //! [`Variable`] of the model description and an [`Access`] (the getter and, if the variable
 //! can be set, the setter). [`table_accessors!`](crate::table_accessors) then writes the eight
 //! typed getters and setters of [`FmuModel`](crate::FmuModel) from the table.
+//! Outputs, the bulk of a table, take one line each: [`Rows::output_shape`] declares once how
+//! the table's outputs look (causality, dependencies), [`Rows::output_real`],
+//! [`Rows::output_int`], [`Rows::output_bool`], [`Rows::output_reals`] and
+//! [`Rows::output_array`] add rows in that shape.
 //!
 //! ```ignore
 //! fn rows() -> &'static Rows<PlantFmu> {

@@ -103,11 +103,8 @@ fn table() -> Rows<ControllerFmu> {
     let preset = "Controller parameters: teach_in, snap_in or path_switch (thesis Tables A.3-A.5), or a .json file \
         of ControllerParams resolved like tasks (e.g. presets/path_switch.json); tunable: a change while running \
         is applied with the mode and gains set at the same communication point, as one bumpless change";
-    b.param(
-        Variable::string("preset")
-            .tunable_parameter(DEFAULT_PRESET.name())
-            .description(preset),
-    );
+    let tunable = Variable::string("preset").tunable_parameter(DEFAULT_PRESET.name());
+    b.param(tunable.description(preset));
     let inertia = "Link inertias of the controller's own model: lbrstack_cad or drake_menagerie";
     b.param(fixed("inertia_set", InertiaSet::default().name()).description(inertia));
     let tool = "Tool of the controller's own model: drill (TCP at the drill tip) or none (TCP = flange)";
@@ -118,13 +115,12 @@ fn table() -> Rows<ControllerFmu> {
          (looked up in the working directory, then in the FMU's resources directory); empty = the nominal \
          model",
     ));
-    b.add(
-        Variable::integer("n_paths")
-            .calculated_parameter()
-            .initial_depends_on(["tasks"])
-            .description("Number of task paths (the used entries of mu[..] and belief[..])"),
-        A::integer(|m, _| Ok(i32::try_from(m.life.get()?.controller.paths().len()).unwrap_or(i32::MAX))),
-    );
+    let about = "Number of task paths (the used entries of mu[..] and belief[..])";
+    let n_paths = Variable::integer("n_paths")
+        .calculated_parameter()
+        .initial_depends_on(["tasks"]);
+    let count = A::integer(|m, _| Ok(i32::try_from(m.life.get()?.controller.paths().len()).unwrap_or(i32::MAX)));
+    b.add(n_paths.description(about), count);
 
     // Tunable parameters.
     let switch = |name: &str, start: bool| Variable::boolean(name).tunable_parameter(start);
@@ -144,30 +140,16 @@ fn table() -> Rows<ControllerFmu> {
     let dq = A::real_set(|m, i| Ok(m.input.qd[i]), |m, i, v| put(&mut m.input.qd[i], v));
     b.numbered(input("dq", "rad/s"), N, dq, "Measured velocity of joint {}");
     let tau_ext = A::real_set(|m, i| Ok(m.input.tau_ext[i]), |m, i, v| put(&mut m.input.tau_ext[i], v));
-    b.numbered(
-        input("tau_ext", "N.m"),
-        N,
-        tau_ext,
-        "Measured external torque of joint {} (used with tau_ext_feedback)",
-    );
-    let mode = format!(
+    let about = "Measured external torque of joint {} (used with tau_ext_feedback)";
+    b.numbered(input("tau_ext", "N.m"), N, tau_ext, about);
+    let about = format!(
         "{} on path follow_path (validated when set, acts from the next tick)",
         Mode::CODES
     );
-    b.param(
-        Variable::integer("mode")
-            .input(0)
-            .min(0)
-            .max(Mode::MAX_CODE)
-            .description(mode),
-    );
-    b.param(
-        Variable::integer("follow_path")
-            .input(1)
-            .min(1)
-            .max(MAX_PATHS as i32)
-            .description("The path (1-based) of mode 4"),
-    );
+    let mode = Variable::integer("mode").input(0).min(0);
+    b.param(mode.max(Mode::MAX_CODE).description(about));
+    let follow = Variable::integer("follow_path").input(1).min(1);
+    b.param(follow.max(MAX_PATHS as i32).description("The path (1-based) of mode 4"));
 
     // Outputs: those of the last tick, no direct feed-through; all 0 before the first tick.
     b.output_shape(|v| v.output().depends_on_none().initial_depends_on(Vec::<String>::new()));
