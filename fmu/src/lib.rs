@@ -129,6 +129,7 @@ pub mod params;
 mod registry;
 pub mod snapshot;
 mod spec;
+pub mod staging;
 mod state;
 pub mod units;
 pub mod uri;

@@ -37,6 +37,7 @@ use pathsnap_control::{
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
 use pathsnap_fmu::files::{read_text, Dir};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
+use pathsnap_fmu::staging::Staged;
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
     StepError, Tick, Value, ValueRef, Variability, Variable,
@@ -462,9 +463,7 @@ pub struct ControllerFmu {
     life: Built<Sim>,
     /// The parameters the running controller was last configured with; `params` may hold
     /// changes set since, applied together at the next tick.
-    applied: ParamStore,
-    /// `params` differs from `applied` (a change is staged).
-    pending: bool,
+    staged: Staged,
     logger: Logger,
 }
 
@@ -501,8 +500,7 @@ impl Parametrized for ControllerFmu {
         if let Err(e) = alone {
             return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
         }
-        self.pending = self.params != self.applied;
-        if self.pending {
+        if self.staged.stage(&self.params) {
             log_event(&self.logger, || {
                 format!(
                     "'{name}' = {shown}: applied with the other changes of this communication point at the next tick"
@@ -527,41 +525,29 @@ impl ControllerFmu {
     /// whole). On error nothing changes: the staged values are dropped, the controller runs on
     /// as before, and the step reports the reason.
     fn apply_staged(&mut self) -> Result<(), FmuError> {
-        if !std::mem::take(&mut self.pending) {
-            return Ok(());
-        }
         let Some(sim) = self.life.as_mut() else { return Ok(()) };
-        let result = (|| -> Result<Mode, FmuError> {
-            let preset = self.params.string("preset")?;
-            let base = if preset != self.applied.string("preset")? {
-                load_preset(preset, self.resources.as_deref())?
+        let resources = self.resources.as_deref();
+        let applied = self.staged.commit(&mut self.params, |params, applied| {
+            let preset = params.string("preset")?;
+            let base = if preset != applied.string("preset")? {
+                load_preset(preset, resources)?
             } else {
                 sim.from.base
             };
-            let mode = mode_of(&self.params)?;
+            let mode = mode_of(params)?;
             sim.controller
-                .configure(mode, effective(&self.params, &base)?)
-                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), describe(&self.params))))?;
+                .configure(mode, effective(params, &base)?)
+                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), describe(params))))?;
             sim.from.base = base;
             Ok(mode)
-        })();
-        match result {
-            Ok(mode) => {
-                self.applied = self.params.clone();
-                log_event(&self.logger, || {
-                    let (code, label, from) = (mode.code(), mode.label(), describe(&self.params));
-                    format!("configured: mode {code} ({label}), {from}")
-                });
-                Ok(())
-            }
-            Err(e) => {
-                self.params = self.applied.clone();
-                Err(FmuError::new(format!(
-                    "the changes set since the last communication point were refused, nothing changed: {}",
-                    e.message()
-                )))
-            }
+        })?;
+        if let Some(mode) = applied {
+            log_event(&self.logger, || {
+                let (code, label, from) = (mode.code(), mode.label(), describe(&self.params));
+                format!("configured: mode {code} ({label}), {from}")
+            });
         }
+        Ok(())
     }
 
     fn log_switch_events(&mut self, t: f64) {
@@ -601,8 +587,7 @@ impl FmuModel for ControllerFmu {
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
             life: Built::new(),
-            applied: rows().defaults(),
-            pending: false,
+            staged: Staged::new(&rows().defaults()),
             logger: ctx.logger.clone(),
         })
     }
@@ -621,8 +606,7 @@ impl FmuModel for ControllerFmu {
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         let sim = self.build();
         self.life.exit_initialization(sim)?;
-        self.applied = self.params.clone();
-        self.pending = false;
+        self.staged.reset(&self.params);
         let Some(sim) = self.life.as_ref() else { return Ok(()) };
         let (c, store) = (&sim.controller, &self.params);
         let names: Vec<&str> = c.paths().iter().map(|p| p.name()).collect();
@@ -720,7 +704,8 @@ impl FmuModel for ControllerFmu {
             Sim::build(&params, resources).err().map(|e| e.message().to_string())
         });
         (self.input, self.start_time) = (input, start_time);
-        (self.applied, self.params, self.pending) = (params.clone(), params, false);
+        self.staged.reset(&params);
+        self.params = params;
         Ok(())
     }
 }
