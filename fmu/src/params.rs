@@ -226,18 +226,36 @@ impl ParamStore {
                     )))
                 }
             }
-            values.push(match want {
-                VarType::Real => Value::Real(r.f64()?),
-                VarType::Integer => Value::Integer(r.i32()?),
-                VarType::Boolean => Value::Boolean(r.bool()?),
-                VarType::String => Value::String(r.string()?),
-            });
+            values.push(read_value(want, r)?);
         }
         Ok(ParamStore {
             keys: self.keys,
             values,
         })
     }
+
+    /// Sets the parameter `name` to the next value of `r`, read in the parameter's type without
+    /// a type code (`f64`, `i32`, `bool` or string as [`StateWriter`] writes them): for FMU
+    /// states of a fixed layout.
+    pub fn read_named(&mut self, name: &str, r: &mut StateReader<'_>) -> Result<(), FmuError> {
+        let i = self
+            .keys
+            .iter()
+            .position(|k| k.name == name)
+            .ok_or_else(|| FmuError::new(format!("no stored parameter '{name}'")))?;
+        self.values[i] = read_value(self.values[i].var_type(), r)?;
+        Ok(())
+    }
+}
+
+/// The next value of `r` as a `ty`.
+fn read_value(ty: VarType, r: &mut StateReader<'_>) -> Result<Value, FmuError> {
+    Ok(match ty {
+        VarType::Real => Value::Real(r.f64()?),
+        VarType::Integer => Value::Integer(r.i32()?),
+        VarType::Boolean => Value::Boolean(r.bool()?),
+        VarType::String => Value::String(r.string()?),
+    })
 }
 
 fn get<M: Parametrized, T: Scalar>(m: &M, vr: usize) -> Result<T, FmuError> {
@@ -422,5 +440,25 @@ mod tests {
         bad[0] = 3;
         let e = rows().defaults().read(&mut StateReader::new(&bad)).expect_err("count");
         assert_eq!(e.message(), "FMU state: 3 parameters, this binary has 4");
+    }
+
+    #[test]
+    fn read_named_reads_a_fixed_layout_in_each_parameters_type() {
+        let mut bytes = Vec::new();
+        StateWriter::new(&mut bytes).str("zz").i32(-3).f64(0.1 + 0.2);
+        let (mut p, mut r) = (rows().defaults(), StateReader::new(&bytes));
+        for name in ["name", "n[2]", "k"] {
+            p.read_named(name, &mut r).expect(name);
+        }
+        r.finish().expect("every byte read");
+        assert_eq!((p.string("name"), p.integer("n[2]")), (Ok("zz"), Ok(-3)));
+        assert_eq!(p.real("k").map(f64::to_bits), Ok((0.1f64 + 0.2).to_bits()));
+        assert_eq!(p.integer("n[1]"), Ok(7), "untouched");
+        let e = p.read_named("k", &mut r).expect_err("nothing left");
+        assert_eq!(e.message(), "state data truncated");
+        let e = p
+            .read_named("b", &mut StateReader::new(&bytes))
+            .expect_err("not stored");
+        assert_eq!(e.message(), "no stored parameter 'b'");
     }
 }

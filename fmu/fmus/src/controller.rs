@@ -35,7 +35,7 @@ use pathsnap_control::{
     Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, PresetChoice, Signals, TaskFile,
 };
 use pathsnap_fmu::adapter::{log_event, put, read_version, Access, Built, Get, Phase, Rows};
-use pathsnap_fmu::files::{read_text, Dir};
+use pathsnap_fmu::files::read_text;
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::staging::Staged;
 use pathsnap_fmu::{
@@ -300,37 +300,22 @@ fn describe(p: &ParamStore) -> String {
 /// `identified_model`).
 fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, FmuError> {
     let mut p = rows().defaults();
-    for name in ["tasks", "preset", "inertia_set", "tool"] {
-        p.set(name, Value::String(r.string()?))?;
-    }
-    for name in ["tau_ext_feedback", "torque_saturation"] {
-        p.set(name, Value::Boolean(r.bool()?))?;
+    for name in "tasks preset inertia_set tool tau_ext_feedback torque_saturation".split(' ') {
+        p.read_named(name, r)?;
     }
     let gains: [f64; GAINS.len()] = r.f64_array("gains")?;
     for (g, v) in GAINS.iter().zip(gains) {
         p.set(g.name, Value::Real(v))?;
     }
-    for name in ["mode", "follow_path"] {
-        p.set(name, Value::Integer(r.i32()?))?;
-    }
-    if version >= 2 {
-        p.set("identified_model", Value::String(r.string()?))?;
+    let v2 = (version >= 2).then_some("identified_model");
+    for name in ["mode", "follow_path"].into_iter().chain(v2) {
+        p.read_named(name, r)?;
     }
     Ok(p)
 }
 
-/// Where the tasks file and a preset file are looked up.
-fn in_resources(resources: Option<&Path>) -> [Dir<'_>; 1] {
-    [("the FMU's resources directory", resources)]
-}
-
-/// The tasks JSON text and where it came from.
-fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String), FmuError> {
-    if value.trim().is_empty() {
-        return Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")));
-    }
-    read_text("tasks", value, &in_resources(resources))
-}
+/// Where the tasks file and a preset file are looked up (with the resources directory).
+const RESOURCES: &str = "the FMU's resources directory";
 
 /// The preset's parameters (a built-in name or a JSON file).
 fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams, FmuError> {
@@ -338,15 +323,15 @@ fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams
     if let PresetChoice::Named(p) = Preset::choose(value).map_err(|e| bad(&e))? {
         return Ok(p.params());
     }
-    let (text, source) = read_text("preset", value, &in_resources(resources))?;
-    let p = ControllerParams::from_json(&text).map_err(|e| bad(&format!("{source}: {e}")))?;
-    if p.sample_time != TICK {
-        let (got, source) = (p.sample_time, &source);
-        return Err(bad(&format!(
-            "{source}: sample_time {got} s (allowed: {TICK} s, the FMU's tick)"
-        )));
+    let (text, source) = read_text("preset", value, &[(RESOURCES, resources)])?;
+    match ControllerParams::from_json(&text) {
+        Ok(p) if p.sample_time == TICK => Ok(p),
+        Ok(p) => Err(bad(&format!(
+            "{source}: sample_time {} s (allowed: {TICK} s, the FMU's tick)",
+            p.sample_time
+        ))),
+        Err(e) => Err(bad(&format!("{source}: {e}"))),
     }
-    Ok(p)
 }
 
 /// What the controller was built from and what it did, the part of the FMU state payload
@@ -377,10 +362,13 @@ struct Sim<C = Controller<N>> {
 
 impl Sim {
     fn build(params: &ParamStore, resources: Option<&Path>) -> Result<Sim, FmuError> {
-        let (tasks_json, tasks_source) = load_tasks(params.string("tasks")?, resources)?;
+        let (tasks_json, tasks_source) = match params.string("tasks")?.trim() {
+            "" => (BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")),
+            v => read_text("tasks", v, &[(RESOURCES, resources)])?,
+        };
         let base = load_preset(params.string("preset")?, resources)?;
         let cwd = std::env::current_dir().ok();
-        let dirs = [("the working directory", cwd.as_deref()), in_resources(resources)[0]];
+        let dirs = [("the working directory", cwd.as_deref()), (RESOURCES, resources)];
         let identified = match params.string("identified_model")?.trim() {
             "" => None,
             v => Some(read_text("identified_model", v, &dirs)?),
