@@ -791,6 +791,30 @@ mod tests {
     }
 
     #[test]
+    fn a_preset_file_is_read_and_checked_against_the_tick() {
+        assert_eq!(load_preset("path_switch", None), Ok(Preset::PathSwitch.params()));
+        let mut p = Preset::PathSwitch.params();
+        p.tau_ext_feedback = !p.tau_ext_feedback;
+        let json = serde_json::to_string(&p).expect("encode");
+        let read = load_preset(&json, None).expect("inline JSON");
+        assert_eq!((read.tau_ext_feedback, read.sample_time), (p.tau_ext_feedback, TICK));
+        p.sample_time = 2e-3;
+        let json = serde_json::to_string(&p).expect("encode");
+        assert_eq!(
+            load_preset(&json, None).expect_err("another sample time").message(),
+            "parameter 'preset': inline JSON: sample_time 0.002 s (allowed: 0.001 s, the FMU's tick)"
+        );
+        let e = load_preset("{\"k\": 1}", None).expect_err("not ControllerParams");
+        assert!(
+            e.message().starts_with("parameter 'preset': inline JSON: "),
+            "{}",
+            e.message()
+        );
+        let e = load_preset("nowhere.json", None).expect_err("no resources directory");
+        assert!(e.message().contains(RESOURCES), "{}", e.message());
+    }
+
+    #[test]
     fn the_overrides_are_the_gains_set_non_negative() {
         let mut p = rows().defaults();
         assert_eq!(describe(&p), "preset 'snap_in'", "every gain defaults to the preset's");
