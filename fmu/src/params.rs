@@ -106,6 +106,12 @@ impl ParamStore {
         self.keys.binary_search_by_key(&vr, |k| k.vr).ok()
     }
 
+    /// The name of the parameter `vr`, if it is stored.
+    pub fn name(&self, vr: ValueRef) -> Option<&'static str> {
+        let keys: &'static [ParamKey] = self.keys;
+        self.index(vr).map(|i| keys[i].name.as_str())
+    }
+
     /// The value of `vr`, if it is stored.
     pub fn value(&self, vr: ValueRef) -> Option<&Value> {
         self.index(vr).map(|i| &self.values[i])

@@ -6,8 +6,9 @@
 //! [`Staged`] next to its store:
 //!
 //! * each setter checks the new value on its own in [`Parametrized::parameter_changed`] (an
-//!   error refuses it and the store puts the old value back) and then calls [`Staged::stage`],
-//!   which says whether the store now differs from what the model runs on;
+//!   error refuses it and the store puts the old value back) and stages it: [`Staged::stage`]
+//!   says whether the store now differs from what the model runs on, [`Staged::check_and_stage`]
+//!   does both with the messages an FMU user sees;
 //! * the next tick calls [`Staged::commit`] with a closure that applies the store to the model,
 //!   given the store and the applied one (to see what changed). If it succeeds, the store is
 //!   the applied one; if it fails, the store goes back to the applied values (every change of
@@ -18,9 +19,7 @@
 //!
 //! ```ignore
 //! fn parameter_changed(&mut self, vr: ValueRef) -> Result<(), FmuError> {
-//!     check_alone(&self.params, vr)?;
-//!     if self.staged.stage(&self.params) { /* log: applied at the next tick */ }
-//!     Ok(())
+//!     self.staged.check_and_stage(&self.params, vr, &self.logger, || check_alone(&self.params, vr))
 //! }
 //! fn tick(&mut self, tick: &Tick) -> Result<(), StepError> {
 //!     self.staged.commit(&mut self.params, |params, applied| self.model.configure(params))?;
@@ -30,8 +29,11 @@
 //!
 //! [`Parametrized::parameter_changed`]: crate::params::Parametrized::parameter_changed
 
+use crate::adapter::log_event;
 use crate::error::FmuError;
 use crate::params::ParamStore;
+use crate::variables::ValueRef;
+use crate::{Logger, Value};
 
 /// The parameters a model was last configured with, and whether the store holds changes since.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +75,37 @@ impl Staged {
         self.pending
     }
 
+    /// The parameter `vr` of `params` has just changed: `check()` tests the value on its own
+    /// (an error refuses it, "'NAME' = VALUE rejected: REASON", and the caller's store puts the
+    /// old value back), then the change is staged ([`Staged::stage`]) and, if it is, the
+    /// category `logEvents` gets "'NAME' = VALUE: applied with the other changes of this
+    /// communication point at the next tick".
+    pub fn check_and_stage(
+        &mut self,
+        params: &ParamStore,
+        vr: ValueRef,
+        logger: &Logger,
+        check: impl FnOnce() -> Result<(), FmuError>,
+    ) -> Result<(), FmuError> {
+        let name = params.name(vr).unwrap_or("?");
+        let shown = match params.value(vr) {
+            Some(Value::Real(x)) => x.to_string(),
+            Some(v) => v.to_string(),
+            None => String::new(),
+        };
+        if let Err(e) = check() {
+            return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
+        }
+        if self.stage(params) {
+            log_event(logger, || {
+                format!(
+                    "'{name}' = {shown}: applied with the other changes of this communication point at the next tick"
+                )
+            });
+        }
+        Ok(())
+    }
+
     /// Applies the staged changes as one: `apply(params, applied)` configures the model.
     /// `Ok(None)` if nothing was staged (`apply` is not called). On success `params` is the
     /// applied store (`Ok(Some(..))` with what `apply` returned); on error `params` gets the
@@ -107,7 +140,6 @@ impl Staged {
 mod tests {
     use super::*;
     use crate::params::ParamKey;
-    use crate::Value;
     use std::sync::OnceLock;
 
     fn keys() -> &'static [ParamKey] {
@@ -198,6 +230,27 @@ mod tests {
         assert_eq!((m.k, m.configured), (1.0, 1), "the model runs on as before");
         assert!(!s.is_pending(), "the dropped changes are not retried");
         assert_eq!(s.commit(&mut params, |p, _| configure(&mut m, p)), Ok(None));
+    }
+
+    #[test]
+    fn a_value_refused_alone_is_not_staged_and_the_error_names_it() {
+        let mut params = ParamStore::new(keys());
+        let mut s = Staged::new(&params);
+        let log = Logger::disabled();
+        params.set("k", Value::Real(0.5)).expect("k");
+        let e = s
+            .check_and_stage(&params, 1, &log, || Err(FmuError::new("k < 1")))
+            .expect_err("refused");
+        assert_eq!(e.message(), "'k' = 0.5 rejected: k < 1");
+        assert!(!s.is_pending());
+        params.set("preset", Value::from("b")).expect("preset");
+        s.check_and_stage(&params, 2, &log, || Ok(())).expect("accepted");
+        assert!(s.is_pending(), "preset 'b' differs from the applied 'a'");
+        let e = s
+            .check_and_stage(&params, 2, &log, || Err(FmuError::new("no")))
+            .expect_err("refused");
+        assert_eq!(e.message(), "'preset' = b rejected: no");
+        assert!(s.is_pending(), "a refused value leaves what was staged before");
     }
 
     #[test]

@@ -476,26 +476,13 @@ impl Parametrized for ControllerFmu {
             self.life.parameter_changed(|| Sim::build(params, resources));
             return Ok(());
         }
-        let alone = mode_of(&self.params).and_then(|_| match name {
-            "preset" => load_preset(self.params.string("preset")?, self.resources.as_deref()).map(|_| ()),
-            _ => Ok(()),
-        });
-        let shown = match self.params.value(vr) {
-            Some(Value::Real(x)) => x.to_string(),
-            Some(v) => v.to_string(),
-            None => String::new(),
-        };
-        if let Err(e) = alone {
-            return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
-        }
-        if self.staged.stage(&self.params) {
-            log_event(&self.logger, || {
-                format!(
-                    "'{name}' = {shown}: applied with the other changes of this communication point at the next tick"
-                )
-            });
-        }
-        Ok(())
+        let (params, resources) = (&self.params, self.resources.as_deref());
+        self.staged.check_and_stage(params, vr, &self.logger, || {
+            mode_of(params).and_then(|_| match name {
+                "preset" => load_preset(params.string("preset")?, resources).map(|_| ()),
+                _ => Ok(()),
+            })
+        })
     }
 }
 
