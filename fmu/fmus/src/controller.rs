@@ -35,8 +35,9 @@ use pathsnap_control::{
     Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, PresetChoice, Signals, TaskFile,
 };
 use pathsnap_fmu::adapter::{log_event, nth, put, read_version, Access, Built, Get, Phase, Rows};
-use pathsnap_fmu::files::{read_text, Dir};
+use pathsnap_fmu::files::read_text;
 use pathsnap_fmu::params::{ParamStore, Parametrized};
+use pathsnap_fmu::staging::Staged;
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
     StepError, Tick, Value, ValueRef, Variability, Variable,
@@ -247,37 +248,22 @@ fn describe(p: &ParamStore) -> String {
 /// `identified_model`).
 fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, FmuError> {
     let mut p = rows().defaults();
-    for name in ["tasks", "preset", "inertia_set", "tool"] {
-        p.set(name, Value::String(r.string()?))?;
-    }
-    for name in ["tau_ext_feedback", "torque_saturation"] {
-        p.set(name, Value::Boolean(r.bool()?))?;
+    for name in "tasks preset inertia_set tool tau_ext_feedback torque_saturation".split(' ') {
+        p.read_named(name, r)?;
     }
     let gains: [f64; GAINS.len()] = r.f64_array("gains")?;
     for (g, v) in GAINS.iter().zip(gains) {
         p.set(g.name, Value::Real(v))?;
     }
-    for name in ["mode", "follow_path"] {
-        p.set(name, Value::Integer(r.i32()?))?;
-    }
-    if version >= 2 {
-        p.set("identified_model", Value::String(r.string()?))?;
+    let v2 = (version >= 2).then_some("identified_model");
+    for name in ["mode", "follow_path"].into_iter().chain(v2) {
+        p.read_named(name, r)?;
     }
     Ok(p)
 }
 
-/// Where the tasks file and a preset file are looked up.
-fn in_resources(resources: Option<&Path>) -> [Dir<'_>; 1] {
-    [("the FMU's resources directory", resources)]
-}
-
-/// The tasks JSON text and where it came from.
-fn load_tasks(value: &str, resources: Option<&Path>) -> Result<(String, String), FmuError> {
-    if value.trim().is_empty() {
-        return Ok((BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")));
-    }
-    read_text("tasks", value, &in_resources(resources))
-}
+/// Where the tasks file and a preset file are looked up (with the resources directory).
+const RESOURCES: &str = "the FMU's resources directory";
 
 /// The preset's parameters (a built-in name or a JSON file).
 fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams, FmuError> {
@@ -285,15 +271,15 @@ fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams
     if let PresetChoice::Named(p) = Preset::choose(value).map_err(|e| bad(&e))? {
         return Ok(p.params());
     }
-    let (text, source) = read_text("preset", value, &in_resources(resources))?;
-    let p = ControllerParams::from_json(&text).map_err(|e| bad(&format!("{source}: {e}")))?;
-    if p.sample_time != TICK {
-        let (got, source) = (p.sample_time, &source);
-        return Err(bad(&format!(
-            "{source}: sample_time {got} s (allowed: {TICK} s, the FMU's tick)"
-        )));
+    let (text, source) = read_text("preset", value, &[(RESOURCES, resources)])?;
+    match ControllerParams::from_json(&text) {
+        Ok(p) if p.sample_time == TICK => Ok(p),
+        Ok(p) => Err(bad(&format!(
+            "{source}: sample_time {} s (allowed: {TICK} s, the FMU's tick)",
+            p.sample_time
+        ))),
+        Err(e) => Err(bad(&format!("{source}: {e}"))),
     }
-    Ok(p)
 }
 
 /// What the controller was built from and what it did, the part of the FMU state payload
@@ -324,10 +310,13 @@ struct Sim<C = Controller<N>> {
 
 impl Sim {
     fn build(params: &ParamStore, resources: Option<&Path>) -> Result<Sim, FmuError> {
-        let (tasks_json, tasks_source) = load_tasks(params.string("tasks")?, resources)?;
+        let (tasks_json, tasks_source) = match params.string("tasks")?.trim() {
+            "" => (BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")),
+            v => read_text("tasks", v, &[(RESOURCES, resources)])?,
+        };
         let base = load_preset(params.string("preset")?, resources)?;
         let cwd = std::env::current_dir().ok();
-        let dirs = [("the working directory", cwd.as_deref()), in_resources(resources)[0]];
+        let dirs = [("the working directory", cwd.as_deref()), (RESOURCES, resources)];
         let identified = match params.string("identified_model")?.trim() {
             "" => None,
             v => Some(read_text("identified_model", v, &dirs)?),
@@ -410,9 +399,7 @@ pub struct ControllerFmu {
     life: Built<Sim>,
     /// The parameters the running controller was last configured with; `params` may hold
     /// changes set since, applied together at the next tick.
-    applied: ParamStore,
-    /// `params` differs from `applied` (a change is staged).
-    pending: bool,
+    staged: Staged,
     logger: Logger,
 }
 
@@ -437,27 +424,13 @@ impl Parametrized for ControllerFmu {
             self.life.parameter_changed(|| Sim::build(params, resources));
             return Ok(());
         }
-        let alone = mode_of(&self.params).and_then(|_| match name {
-            "preset" => load_preset(self.params.string("preset")?, self.resources.as_deref()).map(|_| ()),
-            _ => Ok(()),
-        });
-        let shown = match self.params.value(vr) {
-            Some(Value::Real(x)) => x.to_string(),
-            Some(v) => v.to_string(),
-            None => String::new(),
-        };
-        if let Err(e) = alone {
-            return Err(FmuError::new(format!("'{name}' = {shown} rejected: {}", e.message())));
-        }
-        self.pending = self.params != self.applied;
-        if self.pending {
-            log_event(&self.logger, || {
-                format!(
-                    "'{name}' = {shown}: applied with the other changes of this communication point at the next tick"
-                )
-            });
-        }
-        Ok(())
+        let (params, resources) = (&self.params, self.resources.as_deref());
+        self.staged.check_and_stage(params, vr, &self.logger, || {
+            mode_of(params).and_then(|_| match name {
+                "preset" => load_preset(params.string("preset")?, resources).map(|_| ()),
+                _ => Ok(()),
+            })
+        })
     }
 }
 
@@ -475,41 +448,29 @@ impl ControllerFmu {
     /// whole). On error nothing changes: the staged values are dropped, the controller runs on
     /// as before, and the step reports the reason.
     fn apply_staged(&mut self) -> Result<(), FmuError> {
-        if !std::mem::take(&mut self.pending) {
-            return Ok(());
-        }
         let Some(sim) = self.life.as_mut() else { return Ok(()) };
-        let result = (|| -> Result<Mode, FmuError> {
-            let preset = self.params.string("preset")?;
-            let base = if preset != self.applied.string("preset")? {
-                load_preset(preset, self.resources.as_deref())?
+        let resources = self.resources.as_deref();
+        let applied = self.staged.commit(&mut self.params, |params, applied| {
+            let preset = params.string("preset")?;
+            let base = if preset != applied.string("preset")? {
+                load_preset(preset, resources)?
             } else {
                 sim.from.base
             };
-            let mode = mode_of(&self.params)?;
+            let mode = mode_of(params)?;
             sim.controller
-                .configure(mode, effective(&self.params, &base)?)
-                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), describe(&self.params))))?;
+                .configure(mode, effective(params, &base)?)
+                .map_err(|e| FmuError::new(format!("{} with {}: {e}", mode.label(), describe(params))))?;
             sim.from.base = base;
             Ok(mode)
-        })();
-        match result {
-            Ok(mode) => {
-                self.applied = self.params.clone();
-                log_event(&self.logger, || {
-                    let (code, label, from) = (mode.code(), mode.label(), describe(&self.params));
-                    format!("configured: mode {code} ({label}), {from}")
-                });
-                Ok(())
-            }
-            Err(e) => {
-                self.params = self.applied.clone();
-                Err(FmuError::new(format!(
-                    "the changes set since the last communication point were refused, nothing changed: {}",
-                    e.message()
-                )))
-            }
+        })?;
+        if let Some(mode) = applied {
+            log_event(&self.logger, || {
+                let (code, label, from) = (mode.code(), mode.label(), describe(&self.params));
+                format!("configured: mode {code} ({label}), {from}")
+            });
         }
+        Ok(())
     }
 
     fn log_switch_events(&mut self, t: f64) {
@@ -549,8 +510,7 @@ impl FmuModel for ControllerFmu {
             start_time: 0.0,
             resources: ctx.resources.map(Path::to_path_buf),
             life: Built::new(),
-            applied: rows().defaults(),
-            pending: false,
+            staged: Staged::new(&rows().defaults()),
             logger: ctx.logger.clone(),
         })
     }
@@ -569,8 +529,7 @@ impl FmuModel for ControllerFmu {
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         let sim = self.build();
         self.life.exit_initialization(sim)?;
-        self.applied = self.params.clone();
-        self.pending = false;
+        self.staged.reset(&self.params);
         let Some(sim) = self.life.as_ref() else { return Ok(()) };
         let (c, store) = (&sim.controller, &self.params);
         let names: Vec<&str> = c.paths().iter().map(|p| p.name()).collect();
@@ -668,7 +627,8 @@ impl FmuModel for ControllerFmu {
             Sim::build(&params, resources).err().map(|e| e.message().to_string())
         });
         (self.input, self.start_time) = (input, start_time);
-        (self.applied, self.params, self.pending) = (params.clone(), params, false);
+        self.staged.reset(&params);
+        self.params = params;
         Ok(())
     }
 }
@@ -763,6 +723,30 @@ mod tests {
             *restored.controller.step(&input).expect("step"),
         );
         assert_eq!(a, b, "the restored controller steps on as the saved one");
+    }
+
+    #[test]
+    fn a_preset_file_is_read_and_checked_against_the_tick() {
+        assert_eq!(load_preset("path_switch", None), Ok(Preset::PathSwitch.params()));
+        let mut p = Preset::PathSwitch.params();
+        p.tau_ext_feedback = !p.tau_ext_feedback;
+        let json = serde_json::to_string(&p).expect("encode");
+        let read = load_preset(&json, None).expect("inline JSON");
+        assert_eq!((read.tau_ext_feedback, read.sample_time), (p.tau_ext_feedback, TICK));
+        p.sample_time = 2e-3;
+        let json = serde_json::to_string(&p).expect("encode");
+        assert_eq!(
+            load_preset(&json, None).expect_err("another sample time").message(),
+            "parameter 'preset': inline JSON: sample_time 0.002 s (allowed: 0.001 s, the FMU's tick)"
+        );
+        let e = load_preset("{\"k\": 1}", None).expect_err("not ControllerParams");
+        assert!(
+            e.message().starts_with("parameter 'preset': inline JSON: "),
+            "{}",
+            e.message()
+        );
+        let e = load_preset("nowhere.json", None).expect_err("no resources directory");
+        assert!(e.message().contains(RESOURCES), "{}", e.message());
     }
 
     #[test]
