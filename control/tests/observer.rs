@@ -119,28 +119,41 @@ fn the_passive_feedback_filters_at_the_cutoffs_of_the_mode_s_impedances() {
     // a transition.
     let beside = line_through("beside", p0 + 0.03 * (q * Vector3::y()), q * Vector3::z(), 0.2, 0.2, q);
     let aside = line_through("aside", p0 + 0.3 * (q * Vector3::y()), q * Vector3::z(), 0.2, 0.2, q);
+    // The last entry: the largest cutoff (20 Hz by default) capping the force's.
+    let follow = Mode::PathFollowing { path: 0 };
     let cases = [
-        ("Snap-In", Preset::SnapIn, Mode::SnapIn, vec![on_it.clone()], false),
+        (
+            "Snap-In",
+            Preset::SnapIn,
+            Mode::SnapIn,
+            vec![on_it.clone()],
+            false,
+            20.0,
+        ),
         (
             "path following",
             Preset::PathSwitch,
-            Mode::PathFollowing { path: 0 },
+            follow,
             vec![on_it.clone()],
             false,
+            20.0,
         ),
         (
-            "entering a path",
+            "capped at 0.05 Hz",
             Preset::PathSwitch,
-            Mode::PathFollowing { path: 0 },
-            vec![beside],
-            true,
+            follow,
+            vec![on_it.clone()],
+            false,
+            0.05,
         ),
+        ("entering a path", Preset::PathSwitch, follow, vec![beside], true, 20.0),
         (
             "Path Switch",
             Preset::PathSwitch,
             Mode::PathSwitch,
             vec![on_it.clone(), aside],
             false,
+            20.0,
         ),
         (
             "Orientation Snap",
@@ -148,11 +161,16 @@ fn the_passive_feedback_filters_at_the_cutoffs_of_the_mode_s_impedances() {
             Mode::OrientationSnap,
             vec![],
             false,
+            20.0,
         ),
     ];
-    for (name, preset, mode, paths, transition) in cases {
+    for (name, preset, mode, paths, transition, cap_hz) in cases {
         let mut params = params(preset, true);
         params.feedback.passive = true;
+        params.feedback.max_cutoff_hz = cap_hz;
+        // Free-motion dampings that differ per axis, so that each axis's own one counts.
+        params.snap.d_dam_t = [8.0, 10.0, 13.0];
+        params.snap.d_dam_r = [7.0, 10.0, 14.0];
         let mut l = Loop::new(q_start(), params, paths, mode);
         for _ in 0..20 {
             l.step(force(Vector3::new(5.0, 0.0, 0.0)));

@@ -85,6 +85,46 @@ fn a_transversal_push_deflects_by_f_over_k_with_feedback() {
 }
 
 #[test]
+fn with_the_passive_feedback_a_push_and_a_twist_still_deflect_by_f_over_k() {
+    // The low-passed feedback settles to the measured wrench: at rest K e = f again, for a
+    // force and a TCP torque together: |eps| = tau / k_r for the rotational spring K_r eps
+    // (eps the quaternion error's vector part, about half the angle).
+    let (path, _) = drilling_line();
+    let mut params = params(Preset::SnapIn, true);
+    params.feedback.passive = true;
+    let mut l = Loop::new(q_start(), params, vec![path], Mode::PathFollowing { path: 0 });
+    let st = l.ctrl.paths()[0].sample(0.2);
+    let (f, torque) = (10.0, 1.0);
+    let axis = st.e_par;
+    let w = Vector6::new(
+        f * st.e_perp.x,
+        f * st.e_perp.y,
+        f * st.e_perp.z,
+        torque * axis.x,
+        torque * axis.y,
+        torque * axis.z,
+    );
+    for _ in 0..15_000 {
+        l.step(w);
+    }
+    let s = l.ctrl.path_state(0).expect("state");
+    let k = l.ctrl.params().impedance.stiffness;
+    let (want_t, want_r) = (f / k[1], torque / k[3]);
+    let (err_t, err_r) = ((s.xi[1] - want_t).abs() / want_t, (s.d_r - want_r).abs() / want_r);
+    println!(
+        "passive feedback: xi_perp {:.5} m (F/k {want_t:.5}, off by {err_t:.1e}), |eps| {:.5} (tau/k_r {want_r:.5}, {err_r:.1e})",
+        s.xi[1],
+        s.d_r
+    );
+    assert!(
+        err_t < 1e-6 && err_r < 1e-4,
+        "xi_perp {} vs {want_t}, |eps| {} vs {want_r}",
+        s.xi[1],
+        s.d_r
+    );
+}
+
+#[test]
 fn without_feedback_the_deflection_follows_the_apparent_inertia() {
     let (path, _) = drilling_line();
     let mut l = following(path, false);
