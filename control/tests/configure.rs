@@ -207,3 +207,54 @@ fn the_path_modes_report_the_followed_path_and_the_transition() {
     assert!(run_transition(&mut c, &[0, 1]) > 10);
     followed(&c, 0, &[1.0, 0.0]);
 }
+
+#[test]
+fn a_run_time_entry_starts_from_the_acceleration_the_last_torque_commands() {
+    // Entering a path at run time, the transition's start puts the task acceleration the
+    // previous torque commands at this state, `J M^-1 (tau_prev - C qdot - g + tau_fb) + Jdot
+    // qdot`, into the trajectory spring: `kappa(t0) = y + K_k^-1 (M_k y_ddot - f)`, with the
+    // fed-back torque `tau_fb` and force `f` (the measured ones with ideal feedback, zero
+    // without). Computed here from the controller's model data of the entering step.
+    let (p0, q) = tcp_at(&q_start());
+    let line = line_through("beside", p0 + 0.02 * (q * Vector3::y()), q * Vector3::z(), 0.2, 0.2, q);
+    for feedback in [false, true] {
+        let params = params(Preset::PathSwitch, feedback);
+        let mut l = Loop::new(q_start(), params, vec![line.clone()], Mode::GravityCompensation);
+        let push = force(Vector3::new(3.0, -2.0, -8.0));
+        for _ in 0..300 {
+            l.step(push);
+        }
+        let tau_prev = *l.ctrl.tau();
+        l.ctrl
+            .configure(Mode::PathFollowing { path: 0 }, params)
+            .expect("the line is in reach");
+        let (qd, tau_ext) = (l.out().qd, l.out().tau_ext);
+        l.step(push);
+        let (traj, _) = l.ctrl.switch_state().transition.expect("entering with a transition");
+        let d = l.ctrl.data();
+        let (tau_fb, f) = if feedback {
+            let w = l.ctrl.signals().f_ext;
+            (tau_ext, Vector3::new(w[0], w[1], w[2]))
+        } else {
+            (V7::zeros(), Vector3::zeros())
+        };
+        let x = d
+            .mass_matrix
+            .cholesky()
+            .expect("positive definite")
+            .solve(&(tau_prev - d.coriolis * qd - d.gravity + tau_fb));
+        let acc = d.jacobian * x + d.jdot_qdot;
+        let tr = &params.switch.trajectory;
+        let want = d.tcp_pos + Vector3::from_fn(|i, _| (tr.mass[i] * acc[i] - f[i]) / tr.stiffness[i]);
+        let got = traj.eval(traj.t0).pos;
+        let offset = (want - d.tcp_pos).norm();
+        println!(
+            "entry, feedback {feedback}: |y_ddot| {:.3} m/s^2, |f| {:.2} N, spring offset {offset:.2e} m, kappa(t0) off by {:.1e} m",
+            acc.fixed_rows::<3>(0).norm(),
+            f.norm(),
+            (got - want).norm()
+        );
+        assert!(offset > 1e-4, "the spring should be offset: {offset} m");
+        assert!((got - want).norm() < 1e-12, "kappa(t0) {got:?} vs {want:?}");
+    }
+}
