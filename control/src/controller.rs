@@ -198,6 +198,16 @@ impl<const N: usize> Controller<N> {
     pub fn tau(&self) -> &SVector<f64, N> {
         &self.state.tau
     }
+
+    /// Its configuration, for a log: "mode 3 (Path Switch), tau_ext_feedback false,
+    /// torque_saturation true, k_par 1500, ..." (the gains: [`crate::gains::listed`]).
+    pub fn configuration(&self) -> String {
+        let (m, p) = (self.mode, &self.params);
+        let (feedback, saturation) = (p.tau_ext_feedback, p.torque_saturation);
+        let gains = crate::gains::listed(p);
+        let (code, label) = (m.code(), m.label());
+        format!("mode {code} ({label}), tau_ext_feedback {feedback}, torque_saturation {saturation}, {gains}")
+    }
     /// The model data of the last step (kinematics, Jacobian, M, C, g).
     pub fn data(&self) -> &Data<N> {
         &self.ws.data

@@ -61,6 +61,21 @@ impl Gain {
     }
 }
 
+/// `p` with each `(gain, value)` of `set` set ([`Gain::set`]), in order.
+pub fn with_gains<'a>(mut p: ControllerParams, set: impl IntoIterator<Item = (&'a Gain, f64)>) -> ControllerParams {
+    for (g, v) in set {
+        g.set(&mut p, v);
+    }
+    p
+}
+
+/// Every gain's value in `p` ([`Gain::get`]), in the table's order: "k_par 1500, k_t 3000,
+/// ...", for logs.
+pub fn listed(p: &ControllerParams) -> String {
+    let each: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
+    each.join(", ")
+}
+
 const TRANSVERSAL: &[usize] = &[1, 2];
 const ROTATIONAL: &[usize] = &[3, 4, 5];
 
@@ -218,6 +233,27 @@ mod tests {
             }
         }
         v.as_f64().unwrap_or_else(|| panic!("{path} is not a number"))
+    }
+
+    #[test]
+    fn gains_set_in_order_and_listed_by_their_values() {
+        let base = Preset::PathSwitch.params();
+        let (k_t, k_r) = (gain("k_t").expect("k_t"), gain("k_r").expect("k_r"));
+        // A later entry for the same gain wins.
+        let p = with_gains(base, [(k_t, 100.0), (k_r, 7.5), (k_t, 250.0)]);
+        assert_eq!(p.impedance.stiffness[1], 250.0);
+        assert_eq!(p.impedance.stiffness[2], 250.0);
+        assert_eq!(at_path(&p, "impedance.stiffness[3]"), 7.5);
+        assert_eq!(with_gains(base, []), base);
+        let listed = listed(&p);
+        let parts: Vec<&str> = listed.split(", ").collect();
+        assert_eq!(parts.len(), GAINS.len());
+        for (part, g) in parts.iter().zip(&GAINS) {
+            let (name, value) = part.split_once(' ').expect("name value");
+            assert_eq!(name, g.name);
+            assert_eq!(value.parse::<f64>().expect("number"), g.get(&p), "{name}");
+        }
+        assert!(listed.starts_with(&format!("k_par {}, k_t 250, k_r 7.5", base.impedance.stiffness[0])));
     }
 
     #[test]

@@ -258,3 +258,25 @@ fn a_run_time_entry_starts_from_the_acceleration_the_last_torque_commands() {
         assert!((got - want).norm() < 1e-12, "kappa(t0) {got:?} vs {want:?}");
     }
 }
+
+#[test]
+fn the_configuration_names_the_mode_the_switches_and_every_gain_as_configured() {
+    let mut c = controller(Mode::GravityCompensation);
+    c.step(&at_rest()).expect("step");
+    let mut p = *c.params();
+    p.tau_ext_feedback = true;
+    p.impedance.stiffness[1] = 777.0;
+    p.impedance.stiffness[2] = 777.0;
+    c.configure(Mode::PathFollowing { path: 0 }, p).expect("near path");
+    let text = c.configuration();
+    let (head, gains) = text.split_at(text.find(", k_par").expect("gains follow"));
+    assert_eq!(
+        head,
+        format!(
+            "mode 4 (path following on path 1), tau_ext_feedback true, torque_saturation {}",
+            p.torque_saturation
+        )
+    );
+    assert!(gains.contains(", k_t 777,"), "{gains}");
+    assert_eq!(&gains[2..], pathsnap_control::gains::listed(c.params()));
+}
