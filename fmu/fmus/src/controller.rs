@@ -7,6 +7,8 @@
 //! what an FMU with default parameters builds. Every variable: `docs/fmu-variables.md`
 //! (generated from the table). `N` = [`MAX_PATHS`] path slots of `mu[..]` and `belief[..]`;
 //! the gains are [`pathsnap_control::gains::GAINS`] (a negative value keeps the preset's).
+//! What the parameters build is [`setup`]'s, which native runs use too ([`default_controller`]);
+//! this file is the FMI side: the table, the lifecycle, staging and the FMU state.
 //!
 //! One tick (1 ms) is one `Controller::step` with the inputs held; the outputs are read from
 //! the last tick's signals ([`Last`]; what each mode reports per path slot is
@@ -31,23 +33,22 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::SVector;
 use pathsnap_control::gains::GAINS;
-use pathsnap_control::{
-    Controller, ControllerInput, ControllerParams, ControllerSnapshot, Mode, Preset, PresetChoice, Signals, TaskFile,
-};
+use pathsnap_control::{Controller, ControllerInput, ControllerSnapshot, Mode, Preset, Signals};
 use pathsnap_fmu::adapter::{log_event, nth, put, read_version, Access, Built, Get, Phase, Rows};
-use pathsnap_fmu::files::read_text;
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::staging::Staged;
 use pathsnap_fmu::{
     DefaultExperiment, Experiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StateReader, StateWriter,
     StepError, Tick, Value, ValueRef, Variability, Variable,
 };
-use pathsnap_models::{iiwa14, InertiaSet, ToolKind, IIWA_DOF};
-use pathsnap_sim::IdentifiedModel;
-use serde::{Deserialize, Serialize};
+use pathsnap_models::{InertiaSet, ToolKind, IIWA_DOF};
 
 use crate::slots::{active_slot, one_based, path_weights, wrench, WXYZ, XYZ};
-use crate::tasks::{BUNDLED_TASKS, BUNDLED_TASKS_FILE};
+use crate::tasks::BUNDLED_TASKS_FILE;
+
+pub mod setup;
+pub use setup::{default_controller, mode_from_code};
+use setup::{describe, effective, load_preset, mode_of, Sim};
 
 const N: usize = IIWA_DOF;
 
@@ -66,21 +67,6 @@ pub const MAX_PATHS: usize = 8;
 
 /// The preset when `preset` is not set.
 pub const DEFAULT_PRESET: Preset = Preset::SnapIn;
-
-/// The controller mode of a `mode` input code (`follow_path` 1-based, used by code 4).
-pub fn mode_from_code(code: i32, follow_path: i32) -> Result<Mode, FmuError> {
-    let path = usize::try_from(i64::from(follow_path) - 1);
-    match (Mode::from_code(code, path.unwrap_or(0)), path) {
-        (Some(Mode::PathFollowing { .. }), Err(_)) => Err(FmuError::new(format!(
-            "input 'follow_path' = {follow_path} (allowed: 1 ..= {MAX_PATHS})"
-        ))),
-        (Some(mode), _) => Ok(mode),
-        (None, _) => Err(FmuError::new(format!(
-            "input 'mode' = {code} (allowed: {})",
-            Mode::CODES
-        ))),
-    }
-}
 
 type A = Access<ControllerFmu>;
 
@@ -212,38 +198,6 @@ fn table() -> Rows<ControllerFmu> {
     b
 }
 
-/// The controller mode the `mode` and `follow_path` inputs select.
-fn mode_of(p: &ParamStore) -> Result<Mode, FmuError> {
-    mode_from_code(p.integer("mode")?, p.integer("follow_path")?)
-}
-
-/// The gains set (>= 0) as overrides of the preset's: `(gain, value)`.
-fn overrides(p: &ParamStore) -> impl Iterator<Item = (&'static pathsnap_control::gains::Gain, f64)> + '_ {
-    GAINS
-        .iter()
-        .filter_map(|g| p.real(g.name).ok().filter(|v| *v >= 0.0).map(|v| (g, v)))
-}
-
-/// The preset's parameters with the overrides of the tunable parameters.
-fn effective(p: &ParamStore, base: &ControllerParams) -> Result<ControllerParams, FmuError> {
-    let mut c = *base;
-    for (g, v) in overrides(p) {
-        g.set(&mut c, v);
-    }
-    c.tau_ext_feedback = p.boolean("tau_ext_feedback")?;
-    c.torque_saturation = p.boolean("torque_saturation")?;
-    Ok(c)
-}
-
-/// "preset 'snap_in', k_t = 5000": what the parameters came from, for messages.
-fn describe(p: &ParamStore) -> String {
-    let mut s = format!("preset '{}'", p.string("preset").unwrap_or("?"));
-    for (g, v) in overrides(p) {
-        s.push_str(&format!(", {} = {v}", g.name));
-    }
-    s
-}
-
 /// The parameters of a version 1 or 2 payload (a fixed layout; version 1 has no
 /// `identified_model`).
 fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, FmuError> {
@@ -262,110 +216,6 @@ fn read_params_v2(r: &mut StateReader<'_>, version: u32) -> Result<ParamStore, F
     Ok(p)
 }
 
-/// Where the tasks file and a preset file are looked up (with the resources directory).
-const RESOURCES: &str = "the FMU's resources directory";
-
-/// The preset's parameters (a built-in name or a JSON file).
-fn load_preset(value: &str, resources: Option<&Path>) -> Result<ControllerParams, FmuError> {
-    let bad = |e: &dyn std::fmt::Display| FmuError::new(format!("parameter 'preset': {e}"));
-    if let PresetChoice::Named(p) = Preset::choose(value).map_err(|e| bad(&e))? {
-        return Ok(p.params());
-    }
-    let (text, source) = read_text("preset", value, &[(RESOURCES, resources)])?;
-    match ControllerParams::from_json(&text) {
-        Ok(p) if p.sample_time == TICK => Ok(p),
-        Ok(p) => Err(bad(&format!(
-            "{source}: sample_time {} s (allowed: {TICK} s, the FMU's tick)",
-            p.sample_time
-        ))),
-        Err(e) => Err(bad(&format!("{source}: {e}"))),
-    }
-}
-
-/// What the controller was built from and what it did, the part of the FMU state payload
-/// besides the controller's snapshot (CBOR; the field names are the format).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Setup {
-    tasks_json: String,
-    tasks_source: String,
-    /// The installed identified model's JSON and where it came from (absent in version 1).
-    #[serde(default)]
-    identified: Option<(String, String)>,
-    /// The preset's parameters before the tunable overrides.
-    base: ControllerParams,
-    /// The mode of the last tick (None before the first).
-    stepped: Option<Mode>,
-    /// Path Switch events already logged.
-    events_logged: u64,
-}
-
-/// The built controller and its [`Setup`]; `Sim<ControllerSnapshot<N>>` is the FMU state
-/// payload.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Sim<C = Controller<N>> {
-    #[serde(flatten)]
-    from: Setup,
-    controller: C,
-}
-
-impl Sim {
-    fn build(params: &ParamStore, resources: Option<&Path>) -> Result<Sim, FmuError> {
-        let (tasks_json, tasks_source) = match params.string("tasks")?.trim() {
-            "" => (BUNDLED_TASKS.to_string(), format!("bundled {BUNDLED_TASKS_FILE}")),
-            v => read_text("tasks", v, &[(RESOURCES, resources)])?,
-        };
-        let base = load_preset(params.string("preset")?, resources)?;
-        let cwd = std::env::current_dir().ok();
-        let dirs = [("the working directory", cwd.as_deref()), (RESOURCES, resources)];
-        let identified = match params.string("identified_model")?.trim() {
-            "" => None,
-            v => Some(read_text("identified_model", v, &dirs)?),
-        };
-        let (stepped, events_logged) = (None, 0);
-        let from = Setup {
-            tasks_json,
-            tasks_source,
-            identified,
-            base,
-            stepped,
-            events_logged,
-        };
-        Sim::of(params, mode_of(params)?, from)
-    }
-
-    /// The controller `from` describes, in `mode`, before its first tick.
-    fn of(params: &ParamStore, mode: Mode, from: Setup) -> Result<Sim, FmuError> {
-        let source = &from.tasks_source;
-        let paths = TaskFile::parse(&from.tasks_json)
-            .map_err(|e| FmuError::new(format!("parameter 'tasks' ({source}): {e}")))?;
-        if paths.len() > MAX_PATHS {
-            return Err(FmuError::new(format!(
-                "parameter 'tasks' ({source}): {} paths (allowed: at most {MAX_PATHS})",
-                paths.len()
-            )));
-        }
-        let model = iiwa14(params.parse("inertia_set")?, params.parse("tool")?)
-            .map_err(|e| FmuError::new(format!("robot model: {e}")))?;
-        let mut ctrl = Controller::new(model, effective(params, &from.base)?, paths, mode).map_err(|e| {
-            let (code, label) = (mode.code(), mode.label());
-            FmuError::new(format!("controller ({}, mode {code} = {label}): {e}", describe(params)))
-        })?;
-        if let Some((json, source)) = &from.identified {
-            let bad =
-                |e: &dyn std::fmt::Display| FmuError::new(format!("parameter 'identified_model' ({source}): {e}"));
-            let model = IdentifiedModel::from_json(json).map_err(|e| bad(&e))?;
-            if ctrl.model().tool().inertia.is_none() {
-                return Err(bad(
-                    &"the controller's model has no tool (parameter 'tool' = none), so no load data \
-                     to install; identified models are for tool = drill",
-                ));
-            }
-            model.install(&mut ctrl, true, true).map_err(|e| bad(&e))?;
-        }
-        Ok(Sim { from, controller: ctrl })
-    }
-}
-
 /// The controller after its last tick (`None` before the first tick): what the outputs read,
 /// in the FMU and in a native run.
 pub type Last<'a> = Option<&'a Controller<N>>;
@@ -373,19 +223,6 @@ pub type Last<'a> = Option<&'a Controller<N>>;
 /// A signal of the last tick (`before`: its value before the first tick).
 fn signal<T>(m: &ControllerFmu, before: T, f: impl FnOnce(&Signals) -> T) -> Result<T, FmuError> {
     Ok(m.last()?.map_or(before, |c| f(c.signals())))
-}
-
-/// The controller exactly as the FMU builds it with its default parameters except `preset`
-/// (a name or an absolute `.json` path), the bundled tasks and `mode`: what a native run
-/// compares against.
-pub fn default_controller(preset: &str, mode: Mode) -> Result<Controller<N>, FmuError> {
-    let mut params = rows().defaults();
-    params.set("preset", Value::from(preset))?;
-    params.set("mode", Value::Integer(mode.code()))?;
-    if let Mode::PathFollowing { path } = mode {
-        params.set("follow_path", Value::Integer(one_based(Some(path))))?;
-    }
-    Ok(Sim::build(&params, None)?.controller)
 }
 
 /// The controller FMU.
@@ -534,21 +371,12 @@ impl FmuModel for ControllerFmu {
         let (c, store) = (&sim.controller, &self.params);
         let names: Vec<&str> = c.paths().iter().map(|p| p.name()).collect();
         let id = (sim.from.identified.as_ref()).map(|(_, from)| format!(" with the identified model from {from}"));
-        let p = c.params();
-        let gains: Vec<String> = GAINS.iter().map(|g| format!("{} {}", g.name, g.get(p))).collect();
         let model = [store.string("inertia_set")?, store.string("tool")?].join("/");
+        let (n, from, preset) = (names.len(), &sim.from.tasks_source, describe(store));
         let message = format!(
-            "controller initialized: {} paths {names:?} from {}, {}, mode {} ({}), model {model}{}, \
-             tau_ext_feedback {}, torque_saturation {}, {}",
-            names.len(),
-            sim.from.tasks_source,
-            describe(store),
-            c.mode().code(),
-            c.mode().label(),
+            "controller initialized: {n} paths {names:?} from {from}, {preset}, model {model}{}, {}",
             id.unwrap_or_default(),
-            p.tau_ext_feedback,
-            p.torque_saturation,
-            gains.join(", ")
+            c.configuration()
         );
         self.logger.info(pathsnap_fmu::logger::LOG_EVENTS, &message);
         Ok(())
@@ -636,7 +464,8 @@ impl FmuModel for ControllerFmu {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pathsnap_fmu::StateWriter;
+    use pathsnap_control::ControllerParams;
+    use serde::Serialize;
 
     #[test]
     fn a_version_2_payload_restores_its_parameters_into_the_store() {
@@ -723,48 +552,5 @@ mod tests {
             *restored.controller.step(&input).expect("step"),
         );
         assert_eq!(a, b, "the restored controller steps on as the saved one");
-    }
-
-    #[test]
-    fn a_preset_file_is_read_and_checked_against_the_tick() {
-        assert_eq!(load_preset("path_switch", None), Ok(Preset::PathSwitch.params()));
-        let mut p = Preset::PathSwitch.params();
-        p.tau_ext_feedback = !p.tau_ext_feedback;
-        let json = serde_json::to_string(&p).expect("encode");
-        let read = load_preset(&json, None).expect("inline JSON");
-        assert_eq!((read.tau_ext_feedback, read.sample_time), (p.tau_ext_feedback, TICK));
-        p.sample_time = 2e-3;
-        let json = serde_json::to_string(&p).expect("encode");
-        assert_eq!(
-            load_preset(&json, None).expect_err("another sample time").message(),
-            "parameter 'preset': inline JSON: sample_time 0.002 s (allowed: 0.001 s, the FMU's tick)"
-        );
-        let e = load_preset("{\"k\": 1}", None).expect_err("not ControllerParams");
-        assert!(
-            e.message().starts_with("parameter 'preset': inline JSON: "),
-            "{}",
-            e.message()
-        );
-        let e = load_preset("nowhere.json", None).expect_err("no resources directory");
-        assert!(e.message().contains(RESOURCES), "{}", e.message());
-    }
-
-    #[test]
-    fn the_overrides_are_the_gains_set_non_negative() {
-        let mut p = rows().defaults();
-        assert_eq!(describe(&p), "preset 'snap_in'", "every gain defaults to the preset's");
-        p.set("k_t", Value::Real(5000.0)).expect("k_t");
-        p.set("d_par", Value::Real(0.0)).expect("d_par");
-        assert_eq!(
-            describe(&p),
-            "preset 'snap_in', k_t = 5000, d_par = 0",
-            "in the order of GAINS"
-        );
-        let base = DEFAULT_PRESET.params();
-        let c = effective(&p, &base).expect("effective");
-        let k_t = GAINS.iter().find(|g| g.name == "k_t").expect("k_t");
-        let d_par = GAINS.iter().find(|g| g.name == "d_par").expect("d_par");
-        assert_eq!((k_t.get(&c), d_par.get(&c)), (5000.0, 0.0));
-        assert!(c.torque_saturation && !c.tau_ext_feedback, "the start values");
     }
 }
