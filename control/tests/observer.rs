@@ -199,3 +199,80 @@ fn the_passive_feedback_filters_at_the_cutoffs_of_the_mode_s_impedances() {
         assert!((got_r - want_r).abs() <= 1e-12 * want_r, "{name}: {got_r} vs {want_r}");
     }
 }
+
+fn model() -> pathsnap_models::RobotModel<7> {
+    pathsnap_models::iiwa14(
+        pathsnap_models::InertiaSet::LbrstackCad,
+        pathsnap_models::ToolKind::Drill,
+    )
+    .expect("model")
+}
+
+/// The wrench `[f; m]` as joint torques at `q`: `J^T [f; m]`.
+fn wrench_torque(j: &nalgebra::SMatrix<f64, 6, 7>, f: Vector3<f64>, m: Vector3<f64>) -> V7 {
+    j.transpose() * nalgebra::Vector6::new(f[0], f[1], f[2], m[0], m[1], m[2])
+}
+
+/// One step of the discrete first-order lag at cutoff `w` [rad/s] (`w = 0`: no filter).
+fn lag(prev: Vector3<f64>, x: Vector3<f64>, w: f64) -> Vector3<f64> {
+    match w > 0.0 {
+        true => prev + (1.0 - (-w * DT).exp()) * (x - prev),
+        false => x,
+    }
+}
+
+#[test]
+fn the_passive_feedback_feeds_back_the_wrench_low_passed_at_its_cutoffs_or_the_twist_unfiltered_without_one() {
+    // Open loop at a fixed configuration: a controller with the passive feedback, fed a
+    // varying wrench, commands what a controller without the filter commands when fed the
+    // wrench low-passed by hand at the first one's cutoffs (force and torque each through
+    // the discrete first-order lag y_k = y_(k-1) + (1 - exp(-w dt)) (x_k - y_(k-1)), from the
+    // first step's 0). With no rotational stiffness no rotational impedance bounds the
+    // torque's cutoff from below (w = 0): the twist is fed back as measured.
+    let (p0, q) = tcp_at(&q_start());
+    let path = line_through("on", p0, q * Vector3::z(), 0.2, 0.2, q);
+    for k_r in [None, Some(0.0)] {
+        let mut passive = params(Preset::SnapIn, true);
+        if let Some(k) = k_r {
+            passive.impedance.stiffness[3..].fill(k);
+        }
+        passive.feedback.passive = true;
+        let mut plain = passive;
+        plain.feedback.passive = false;
+        let mut a = Controller::new(model(), passive, vec![path.clone()], Mode::SnapIn).expect("passive");
+        let mut b = Controller::new(model(), plain, vec![path.clone()], Mode::SnapIn).expect("plain");
+        let at = |tau_ext: V7| ControllerInput {
+            q: q_start(),
+            qd: V7::zeros(),
+            tau_ext,
+        };
+        a.step(&at(V7::zeros())).expect("step");
+        b.step(&at(V7::zeros())).expect("step");
+        let j = a.data().jacobian;
+        let (mut f_lag, mut m_lag) = (Vector3::zeros(), Vector3::zeros());
+        let mut worst = 0.0f64;
+        for k in 0..60 {
+            let t = k as f64 * DT;
+            // Steps at k = 10 and 25 Hz oscillations, in the force and in the twist.
+            let (step, wave) = (f64::from(u8::from(k >= 10)), (std::f64::consts::TAU * 25.0 * t).sin());
+            let f = Vector3::new(-6.0 * step, 3.0 * wave, 1.0);
+            let m = Vector3::new(4.0 * step, 0.5, 2.0 * wave);
+            let tau_a = *a.step(&at(wrench_torque(&j, f, m))).expect("passive step");
+            let state = a.snapshot().state;
+            let (w_t, w_r) = (state.feedback_force.cutoff, state.feedback_torque.cutoff);
+            assert!(
+                w_t > 1.0,
+                "the translational impedances bound the force's cutoff: {w_t} rad/s"
+            );
+            match k_r {
+                None => assert!(w_r > 1.0, "the rotational impedance bounds the cutoff: {w_r} rad/s"),
+                Some(_) => assert_eq!(w_r, 0.0, "no rotational stiffness, no lower bound"),
+            }
+            (f_lag, m_lag) = (lag(f_lag, f, w_t), lag(m_lag, m, w_r));
+            let tau_b = *b.step(&at(wrench_torque(&j, f_lag, m_lag))).expect("plain step");
+            worst = worst.max((tau_a - tau_b).amax() / tau_b.amax());
+        }
+        println!("k_r {k_r:?}: largest difference {worst:.1e} of the torque");
+        assert!(worst < 1e-13, "k_r {k_r:?}: {worst}");
+    }
+}
