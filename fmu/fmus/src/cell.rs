@@ -2,8 +2,8 @@
 //! ([`pathsnap_scripting::Scenario`]) as an FMI 2.0 Co-Simulation FMU with no inputs: the
 //! scenario is the experiment. Parameters `scenario` (empty = [`DEFAULT_SCENARIO`]), `set`,
 //! `seed`, `out_dir`, read at `fmi2ExitInitializationMode`; outputs: the cell's readout
-//! ([`pathsnap_sim::Readout`], [`MAX_PATHS`] path slots), the controller's per-path outputs as
-//! the controller FMU reports them, the run's counters (every variable:
+//! ([`pathsnap_sim::Readout`], [`MAX_PATHS`] path slots; the per-path signals as the controller
+//! FMU reports them) and the script's counters (every variable:
 //! `docs/fmu-variables.md`; the behaviour: `fmu/README.md`).
 //!
 //! One tick (1 ms, the scenario's `dt`, checked) is one cell step; at `t = 0` the outputs are
@@ -36,7 +36,7 @@ use pathsnap_scripting::{ErrorKind, Limits, ObservedRun, Override, RunOptions, R
 use pathsnap_sim::{Cell, Event, EventLevel, Readout};
 
 use crate::controller::{MAX_PATHS, TICK};
-use crate::slots::{path_weights, wrench, WXYZ, XYZ};
+use crate::slots::{path_slot, path_weights, wrench, WXYZ, XYZ};
 
 /// The scenario when `scenario` is empty (resources-relative).
 pub const DEFAULT_SCENARIO: &str = "scenarios/path_switch_drilling.rhai";
@@ -138,16 +138,9 @@ pub fn parse_set(value: &str) -> Result<Vec<Override>, CellError> {
 /// Every output of the cell FMU at one communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CellOutputs {
-    /// The cell after the step (at `t = 0`: as built; before initialization: all 0).
+    /// The cell after the step (at `t = 0`: as built; before initialization: all 0), with the
+    /// controller's per-path signals as the controller FMU reports them.
     pub cell: Readout<MAX_PATHS>,
-    /// The active path (1-based, 0 = none), as the controller FMU reports it.
-    pub active_path: i32,
-    /// Each path's weight, as the controller FMU's `mu`.
-    pub mu: [f64; MAX_PATHS],
-    /// Each path's Path Switch belief (4.35), as the controller FMU's `belief`.
-    pub belief: [f64; MAX_PATHS],
-    /// A Path Switch transition is running.
-    pub in_transition: bool,
     /// The scenario's expectations that failed so far.
     pub expectations_failed: i32,
     /// The scenario's script has ended.
@@ -174,13 +167,8 @@ impl CellOutputs {
 
     /// The outputs after a step, with the failed expectations so far.
     fn of(cell: &Cell, expectations_failed: u64) -> Self {
-        let s = cell.controller().signals();
         Self {
             cell: cell.readout(),
-            active_path: crate::slots::active_slot(s),
-            mu: std::array::from_fn(|i| s.path_weight(i)),
-            belief: std::array::from_fn(|i| s.path_belief(i)),
-            in_transition: s.switching(),
             expectations_failed: count(expectations_failed),
             scenario_done: false,
         }
@@ -315,10 +303,14 @@ fn table() -> Rows<CellFmu> {
     b.output_int("mode", about, |m, _| Ok(m.outputs.cell.mode.code()));
     let about = "Active path (1-based; 0 = none), as the controller FMU's: Snap-In the path whose weight exceeds \
         0.5, Path Switch the path followed (0 during a transition), path following its path";
-    b.output_int("active_path", about, |m, _| Ok(m.outputs.active_path));
+    b.output_int("active_path", about, |m, _| Ok(path_slot(m.outputs.cell.active_path)));
     let about = "Number of the cell's task paths (the used entries of the per-path outputs)";
     b.output_int("n_paths", about, |m, _| Ok(count(m.outputs.cell.n_paths)));
-    path_weights(&mut b, |m, i| Ok(m.outputs.mu[i]), |m, i| Ok(m.outputs.belief[i]));
+    path_weights(
+        &mut b,
+        |m, i| Ok(m.outputs.cell.mu[i]),
+        |m, i| Ok(m.outputs.cell.belief[i]),
+    );
     let about = nth("Distance of the TCP from path {} (path modes; 0 otherwise and if unused)");
     b.output_reals("distance", "m", MAX_PATHS, |m, i| Ok(m.outputs.cell.distance[i]), about);
     let about = nth(
@@ -333,7 +325,7 @@ fn table() -> Rows<CellFmu> {
         about,
     );
     let about = "Path Switch: a transition between paths runs";
-    b.output_bool("in_transition", about, |m, _| Ok(m.outputs.in_transition));
+    b.output_bool("in_transition", about, |m, _| Ok(m.outputs.cell.in_transition));
     let whose = "Operator's wrench at the TCP during the last step (grip, pushes, tremor)";
     wrench(&mut b, "f_operator", whose, |m, i| Ok(m.outputs.cell.f_operator[i]));
     let whose = "Wrench of the workpiece on the drill bit during the last step";

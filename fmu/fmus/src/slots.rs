@@ -49,5 +49,11 @@ pub(crate) fn one_based(i: Option<usize>) -> i32 {
 /// The `active_path` output of the controller and the cell FMU: the active path
 /// ([`Signals::active_path`]) 1-based, 0 if none or beyond the [`MAX_PATHS`] slots.
 pub(crate) fn active_slot(s: &Signals) -> i32 {
-    one_based(s.active_path().filter(|&a| a < MAX_PATHS))
+    path_slot(s.active_path())
+}
+
+/// A 0-based path index as the `active_path` output numbers it: 1-based, 0 if none or beyond
+/// the [`MAX_PATHS`] slots.
+pub(crate) fn path_slot(path: Option<usize>) -> i32 {
+    one_based(path.filter(|&a| a < MAX_PATHS))
 }

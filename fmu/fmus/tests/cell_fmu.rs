@@ -204,7 +204,7 @@ fn a_regression_scenario_equals_the_native_run_bit_for_bit() {
     println!(
         "snap_in.rhai through the cell FMU: {n} steps ({} s), bit-identical to the native run; snap_count {}, mu[1] \
          {:.4}",
-        last.cell.t, last.cell.snaps, last.mu[0]
+        last.cell.t, last.cell.snaps, last.cell.mu[0]
     );
     assert!(n > 5000, "{n} steps");
     assert!(last.scenario_done && last.expectations_failed == 0);
