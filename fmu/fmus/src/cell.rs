@@ -16,7 +16,7 @@
 //! `fmi2Discard`, a script error while running `fmi2Error` with `file:line:column`. The outputs
 //! equal [`run_native`] of the same scenario, seed and overrides bit for bit. Events go to
 //! `logScenario` (warnings and failed expectations as `fmi2Warning`). No FMU state. Resources:
-//! [`BUNDLED_FILES`] (a test checks it lists every committed file) and [`SWEEP_SCENARIO`].
+//! [`resource_files`] (the repository's `scenarios/` and [`SWEEP_SCENARIO`]).
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -60,35 +60,9 @@ pub const RUN_AHEAD: usize = 64;
 /// Name of the worker threads (`/proc/<pid>/task/<tid>/comm`).
 pub const WORKER_THREAD_NAME: &str = "pathsnap-cell";
 
-macro_rules! bundled {
-    ($($rel:literal),+ $(,)?) => {
-        &[$(($rel, include_str!(concat!("../../../", $rel)))),+]
-    };
-}
-
-/// The repository's scenario files as the archive's resources carry them: `(path relative to
-/// the resources directory = to the repository root, contents)`.
-pub const BUNDLED_FILES: &[(&str, &str)] = bundled![
-    "scenarios/README.md",
-    "scenarios/path_switch_drilling.rhai",
-    "scenarios/snap_in_drilling.rhai",
-    "scenarios/teach_in.rhai",
-    "scenarios/regression/joint_limit_approach.rhai",
-    "scenarios/regression/mode_changes.rhai",
-    "scenarios/regression/model_mismatch.rhai",
-    "scenarios/regression/near_singular.rhai",
-    "scenarios/regression/no_switch_drill_vibration.rhai",
-    "scenarios/regression/no_switch_nothing.rhai",
-    "scenarios/regression/no_switch_weak_push.rhai",
-    "scenarios/regression/orientation_snap.rhai",
-    "scenarios/regression/payload_cog.rhai",
-    "scenarios/regression/payload_mass.rhai",
-    "scenarios/regression/snap_in.rhai",
-    "scenarios/regression/snap_out_rotation.rhai",
-    "scenarios/regression/snap_out_translation.rhai",
-    "scenarios/regression/switch.rhai",
-    "scenarios/tasks/reference_tasks.json",
-];
+/// The repository's `scenarios/` as compiled into the library (`build.rs` rebuilds it when a
+/// file there is added or changed); paths relative to `scenarios/`.
+static SCENARIOS: include_dir::Dir<'static> = include_dir::include_dir!("$CARGO_MANIFEST_DIR/../../scenarios");
 
 /// The Snap-In release scenario of `examples/fmpy_sweep.py` (`fmu/fmus/scenarios/`), bundled as
 /// `scenarios/sweep/snap_in_release.rhai`.
@@ -97,15 +71,29 @@ pub const SWEEP_SCENARIO: (&str, &str) = (
     include_str!("../scenarios/snap_in_release.rhai"),
 );
 
-/// Every scenario file of the archive (resources-relative path, contents).
-pub fn resource_files() -> impl Iterator<Item = (&'static str, &'static str)> {
-    BUNDLED_FILES.iter().copied().chain(std::iter::once(SWEEP_SCENARIO))
+/// Every scenario file of the archive: (path relative to the resources directory = to the
+/// repository root, contents), the repository's `scenarios/` (each directory's files before its
+/// subdirectories) and [`SWEEP_SCENARIO`].
+pub fn resource_files() -> Vec<(String, &'static [u8])> {
+    fn walk(dir: &'static include_dir::Dir<'static>, out: &mut Vec<(String, &'static [u8])>) {
+        out.extend(
+            dir.files()
+                .map(|f| (format!("scenarios/{}", f.path().display()), f.contents())),
+        );
+        dir.dirs().for_each(|d| walk(d, out));
+    }
+    let mut files = Vec::new();
+    walk(&SCENARIOS, &mut files);
+    files.push((SWEEP_SCENARIO.0.to_string(), SWEEP_SCENARIO.1.as_bytes()));
+    files
 }
 
 /// The embedded copy of a resources-relative file, if bundled.
 pub fn bundled(rel: &str) -> Option<&'static str> {
-    let rel = rel.trim_start_matches("./");
-    resource_files().find(|(p, _)| *p == rel).map(|(_, text)| text)
+    match rel.trim_start_matches("./") {
+        rel if rel == SWEEP_SCENARIO.0 => Some(SWEEP_SCENARIO.1),
+        rel => SCENARIOS.get_file(rel.strip_prefix("scenarios/")?)?.contents_utf8(),
+    }
 }
 
 /// Why a native run of the cell, or the setup of the cell FMU's run, failed.
@@ -668,43 +656,45 @@ mod tests {
     }
 
     #[test]
-    fn the_bundle_holds_every_committed_scenario_file() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-        let mut on_disk = Vec::new();
-        for (dir, keep) in [
-            (
-                "",
-                (|n: &str| n.ends_with(".rhai") || n == "README.md") as fn(&str) -> bool,
-            ),
-            ("regression", |n: &str| n.ends_with(".rhai")),
-            ("tasks", |_: &str| true),
-        ] {
-            for entry in std::fs::read_dir(root.join(dir)).expect("scenarios dir") {
-                let entry = entry.expect("entry");
-                let name = entry.file_name().to_string_lossy().into_owned();
-                if entry.path().is_file() && keep(&name) {
-                    let rel = if dir.is_empty() {
-                        format!("scenarios/{name}")
-                    } else {
-                        format!("scenarios/{dir}/{name}")
-                    };
-                    on_disk.push(rel);
-                }
-            }
-        }
-        on_disk.sort();
-        let mut bundled_names: Vec<String> = BUNDLED_FILES.iter().map(|(p, _)| p.to_string()).collect();
-        bundled_names.sort();
+    fn the_bundle_holds_every_committed_scenario_file_and_the_sweep_scenario() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let git = std::process::Command::new("git")
+            .args(["ls-files", "scenarios"])
+            .current_dir(&repo)
+            .output()
+            .expect("git ls-files");
+        assert!(git.status.success(), "{}", String::from_utf8_lossy(&git.stderr));
+        let mut committed: Vec<String> = String::from_utf8(git.stdout)
+            .expect("utf-8")
+            .lines()
+            .map(String::from)
+            .collect();
+        assert!(committed.len() > 10 && committed.contains(&DEFAULT_SCENARIO.to_string()));
+        committed.push(SWEEP_SCENARIO.0.to_string());
+        committed.sort();
+        let files = resource_files();
+        let mut names: Vec<String> = files.iter().map(|(p, _)| p.clone()).collect();
+        names.sort();
         assert_eq!(
-            bundled_names, on_disk,
-            "fmu/fmus/src/cell.rs BUNDLED_FILES must list exactly the files of scenarios/ (add new ones there)"
+            names, committed,
+            "the bundle is the committed scenarios/ and the sweep scenario"
         );
-        for (rel, text) in BUNDLED_FILES {
-            let disk = std::fs::read_to_string(root.join("..").join(rel)).expect("read");
-            assert_eq!(&disk, text, "{rel}");
+        for (rel, data) in &files {
+            let disk = match rel.as_str() {
+                rel if rel == SWEEP_SCENARIO.0 => std::fs::read(repo.join("fmu/fmus/scenarios/snap_in_release.rhai")),
+                rel => std::fs::read(repo.join(rel)),
+            };
+            assert_eq!(disk.expect("read").as_slice(), *data, "{rel}");
+            assert_eq!(bundled(rel).map(str::as_bytes), Some(*data), "{rel}");
         }
-        assert!(bundled(DEFAULT_SCENARIO).is_some());
-        assert!(bundled(SWEEP_SCENARIO.0).is_some());
+        assert_eq!(
+            bundled("./scenarios/regression/switch.rhai"),
+            bundled("scenarios/regression/switch.rhai")
+        );
+        assert_eq!(
+            (bundled("scenarios/none.rhai"), bundled("regression/switch.rhai")),
+            (None, None)
+        );
     }
 
     #[test]

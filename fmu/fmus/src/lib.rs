@@ -79,7 +79,8 @@ impl ExportedFmu for CellFmu {
     /// The repository's scenarios and the sweep scenario, under `resources/`.
     fn archive_files() -> Vec<(String, Vec<u8>)> {
         cell::resource_files()
-            .map(|(rel, text)| (format!("resources/{rel}"), text.as_bytes().to_vec()))
+            .into_iter()
+            .map(|(rel, data)| (format!("resources/{rel}"), data.to_vec()))
             .collect()
     }
 }
