@@ -27,7 +27,7 @@ pub mod state;
 
 pub use engine::{api_function_names, Limits};
 pub use error::{ErrorKind, ScenarioError};
-pub use observe::{run_hooked, run_observed, Observed, ObservedRun, Observer};
+pub use observe::{collect_rows, run_hooked, run_observed, run_rows, CollectedRun, Observed, ObservedRun, Observer};
 pub use scenario::{RunOptions, RunReport, Scenario};
 pub use settings::Override;
 pub use state::{Progress, ProgressFn, StepHook};

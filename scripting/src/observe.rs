@@ -1,7 +1,9 @@
 //! Following a run step by step: a host's [`StepHook`] sees the cell after every control
 //! step; an [`Observer`] adds what happened since the step before (the new events) and the
-//! expectations failed so far. The cell FMU streams these observations from its worker
-//! thread; a native run collects the same on the calling thread ([`run_observed`]).
+//! expectations failed so far. A host that reports the run as one row per communication point
+//! (the outputs at `t = 0`, then after every step) builds them with [`run_rows`]: the cell FMU
+//! streams them from its worker thread, a native reference run collects the same rows on the
+//! calling thread ([`collect_rows`]).
 
 use std::cell::RefCell;
 use std::path::Path;
@@ -9,7 +11,7 @@ use std::rc::Rc;
 
 use pathsnap_sim::{Cell, Event, EventLevel};
 
-use crate::{Override, RunOptions, RunReport, Scenario, ScenarioError, StepHook};
+use crate::{ErrorKind, Override, RunOptions, RunReport, Scenario, ScenarioError, StepHook};
 
 /// What a host sees of one control step besides the cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,6 +98,65 @@ pub fn run_observed<E: From<ScenarioError> + 'static>(
     }
 }
 
+/// Runs `sc` with `opts` and gives `sink` one row per communication point with the events
+/// since the one before: first the row at `t = 0`, `row(cell, None)` (built at the first step,
+/// so from what the cell keeps of its start, e.g. its initial readout; no events), then
+/// `row(cell, Some(observed))` after every step. `sink` returning false stops the run (its
+/// report then ends interrupted); an error of `row` stops it and is returned instead.
+pub fn run_rows<R, E: From<ScenarioError> + 'static>(
+    sc: &Scenario,
+    opts: RunOptions,
+    mut row: impl FnMut(&Cell, Option<Observed<'_>>) -> Result<R, E> + 'static,
+    mut sink: impl FnMut(R, &[Event]) -> bool + 'static,
+) -> Result<ObservedRun, E> {
+    run_observed(sc, opts, move |cell, o| {
+        if o.index == 0 && !sink(row(cell, None)?, &[]) {
+            return Ok(false);
+        }
+        Ok(sink(row(cell, Some(o))?, o.events))
+    })
+}
+
+/// The rows of a run that [`collect_rows`] collected.
+#[derive(Debug, Clone)]
+pub struct CollectedRun<R> {
+    /// The row at `t = 0` and one after every step.
+    pub rows: Vec<R>,
+    /// The run's report.
+    pub report: RunReport,
+}
+
+impl<R> CollectedRun<R> {
+    /// The run was stopped (after its `max_steps`, or interrupted), not ended by its script.
+    pub fn stopped(&self) -> bool {
+        matches!(&self.report.error, Some(e) if e.kind == ErrorKind::Interrupted)
+    }
+}
+
+/// [`run_rows`] on this thread, collecting the rows, for at most `max_steps` steps (then the
+/// run is stopped, as a host stops following it; the first step is always taken, since the
+/// row at `t = 0` is built there).
+pub fn collect_rows<R: 'static, E: From<ScenarioError> + 'static>(
+    sc: &Scenario,
+    opts: RunOptions,
+    max_steps: Option<u64>,
+    row: impl FnMut(&Cell, Option<Observed<'_>>) -> Result<R, E> + 'static,
+) -> Result<CollectedRun<R>, E> {
+    let rows = Rc::new(RefCell::new(Vec::new()));
+    let r = rows.clone();
+    let report = run_rows(sc, opts, row, move |row, _| {
+        let mut rows = r.borrow_mut();
+        rows.push(row);
+        let steps = rows.len() as u64 - 1;
+        steps == 0 || max_steps.is_none_or(|m| steps < m)
+    })?
+    .report;
+    Ok(CollectedRun {
+        rows: rows.take(),
+        report,
+    })
+}
+
 /// Runs the scenario file `scenario` on this thread with `overrides`, `seed` and the step
 /// hook `hook`, recording nothing and writing no files.
 pub fn run_hooked(
@@ -119,7 +180,6 @@ mod tests {
     use std::rc::Rc;
 
     use super::*;
-    use crate::ErrorKind;
 
     #[test]
     fn each_event_is_observed_once_at_the_step_after_it_with_the_failed_expectations_so_far() {
@@ -217,5 +277,66 @@ mod tests {
         };
         let go_on = |_: &Cell, _: Observed<'_>| Ok::<_, Host>(true);
         assert_eq!(run_observed(&sc, bad, go_on).map(|_| ()), Err(Host::Scenario));
+    }
+
+    #[test]
+    fn collected_rows_are_one_at_the_start_and_one_per_step_up_to_max_steps() {
+        let sc = Scenario::compile(
+            Path::new("rows.rhai"),
+            "run(0.004); note(\"end\"); run(0.001);",
+            crate::Limits::default(),
+        )
+        .expect("compiles");
+        let opts = || RunOptions {
+            record: false,
+            ..RunOptions::default()
+        };
+        // The row: which step (None at t = 0), the cell's time and step count.
+        let row =
+            |cell: &Cell, o: Option<Observed<'_>>| Ok::<_, ScenarioError>((o.map(|o| o.index), cell.t(), cell.steps()));
+        let run = collect_rows(&sc, opts(), None, row).expect("ran");
+        assert!(!run.stopped() && run.report.error.is_none(), "{:?}", run.report.error);
+        let index: Vec<Option<u64>> = run.rows.iter().map(|r| r.0).collect();
+        assert_eq!(index, [None, Some(0), Some(1), Some(2), Some(3), Some(4)]);
+        // Every row after a step sees the cell after that step; the first one is built there.
+        for (k, &(_, t, steps)) in run.rows.iter().enumerate() {
+            assert_eq!(steps, k.max(1) as u64, "row {k}");
+            assert!((t - steps as f64 * 1e-3).abs() < 1e-12, "row {k}: t = {t}");
+        }
+        // Stopped after `max_steps` steps, even at the script's last one; not stopped when the
+        // script ends first.
+        for (max, rows, stopped) in [
+            (Some(2), 3, true),
+            (Some(0), 2, true),
+            (Some(5), 6, true),
+            (Some(6), 6, false),
+        ] {
+            let run = collect_rows(&sc, opts(), max, row).expect("ran");
+            assert_eq!(run.rows.len(), rows, "max_steps {max:?}");
+            assert_eq!(run.stopped(), stopped, "max_steps {max:?}: {:?}", run.report.error);
+        }
+        // The sink sees each row with the events since the row before; a failing row stops it.
+        let seen = Rc::new(RefCell::new(Vec::new()));
+        let s = seen.clone();
+        let sink = move |r: (Option<u64>, f64, u64), events: &[Event]| {
+            s.borrow_mut()
+                .push((r.0, events.iter().map(|e| e.message.clone()).collect::<Vec<_>>()));
+            true
+        };
+        run_rows(&sc, opts(), row, sink).expect("ran");
+        let notes: Vec<(Option<u64>, Vec<String>)> = seen.take().into_iter().filter(|r| !r.1.is_empty()).collect();
+        assert_eq!(notes, [(Some(4), vec!["rows.rhai:1:13: end".to_string()])]);
+        let refused = ScenarioError {
+            kind: ErrorKind::Runtime,
+            location: "the host".to_string(),
+            message: "refused".to_string(),
+        };
+        let e = refused.clone();
+        let fail = move |_: &Cell, o: Option<Observed<'_>>| o.map(|_| ()).ok_or_else(|| e.clone());
+        assert_eq!(
+            collect_rows(&sc, opts(), None, fail).map(|r| r.rows),
+            Err(refused),
+            "the row at t = 0 failed"
+        );
     }
 }

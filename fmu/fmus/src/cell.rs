@@ -18,9 +18,7 @@
 //! `logScenario` (warnings and failed expectations as `fmi2Warning`). No FMU state. Resources:
 //! [`resource_files`] (the repository's `scenarios/` and [`SWEEP_SCENARIO`]).
 
-use std::cell::RefCell;
 use std::path::{Path, PathBuf};
-use std::rc::Rc;
 use std::sync::mpsc::SyncSender;
 
 use pathsnap_fmu::adapter::{nth, Rows};
@@ -32,7 +30,10 @@ use pathsnap_fmu::{
     DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
 };
 use pathsnap_scripting::settings::SettingError;
-use pathsnap_scripting::{ErrorKind, Limits, ObservedRun, Override, RunOptions, RunReport, Scenario, ScenarioError};
+use pathsnap_scripting::{
+    collect_rows, run_rows, CollectedRun, ErrorKind, Limits, Observed, ObservedRun, Override, RunOptions, RunReport,
+    Scenario, ScenarioError,
+};
 use pathsnap_sim::{Cell, Event, EventLevel, Readout};
 
 use crate::controller::{MAX_PATHS, TICK};
@@ -145,23 +146,6 @@ impl CellOutputs {
         Self::default()
     }
 
-    /// The outputs at `t = 0`: the cell as built, every other output 0.
-    fn at_start(cell: &Cell) -> Self {
-        Self {
-            cell: cell.initial_readout(),
-            ..Self::default()
-        }
-    }
-
-    /// The outputs after a step, with the failed expectations so far.
-    fn of(cell: &Cell, expectations_failed: u64) -> Self {
-        Self {
-            cell: cell.readout(),
-            expectations_failed: count(expectations_failed),
-            scenario_done: false,
-        }
-    }
-
     /// The outputs of the scenario's last step once the run has ended: `scenario_done` and the
     /// final count of failed expectations (including those after the last step).
     pub fn finish(&mut self, report: &RunReport) {
@@ -176,63 +160,44 @@ impl CellOutputs {
     }
 }
 
-/// Runs `sc` with `opts` and a step hook that gives `send` the outputs of every communication
-/// point, the one at `t = 0` first, and the cell's events since the one before; `send`
-/// returning false stops the run. Fails if the cell does not step at the FMU's tick.
-fn run_observed(
-    sc: &Scenario,
-    opts: RunOptions,
-    mut send: impl FnMut(CellOutputs, &[Event]) -> bool + 'static,
-) -> Result<ObservedRun, CellError> {
-    pathsnap_scripting::run_observed(sc, opts, move |cell, o| {
-        if o.index == 0 {
-            if cell.dt() != TICK {
-                return Err(CellError::Period { dt: cell.dt() });
-            }
-            if !send(CellOutputs::at_start(cell), &[]) {
-                return Ok(false);
-            }
-        }
-        Ok(send(CellOutputs::of(cell, o.expectations_failed), o.events))
+/// The outputs of a communication point ([`pathsnap_scripting::run_rows`]): at `t = 0` the cell
+/// as built (fails if the cell does not step at the FMU's tick), after a step the cell then,
+/// with the failed expectations so far.
+fn row(cell: &Cell, o: Option<Observed<'_>>) -> Result<CellOutputs, CellError> {
+    Ok(match o {
+        None if cell.dt() != TICK => return Err(CellError::Period { dt: cell.dt() }),
+        None => CellOutputs {
+            cell: cell.initial_readout(),
+            ..CellOutputs::default()
+        },
+        Some(o) => CellOutputs {
+            cell: cell.readout(),
+            expectations_failed: count(o.expectations_failed),
+            scenario_done: false,
+        },
     })
 }
 
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
 /// hook on the calling thread): the outputs at `t = 0` and after every step, the last one
 /// finished with [`CellOutputs::finish`] if the script ended by itself.
-#[derive(Debug)]
-pub struct NativeRun {
-    /// The outputs at `t = 0` and after every step.
-    pub rows: Vec<CellOutputs>,
-    /// The run's report (summary, events, why it stopped).
-    pub report: RunReport,
-}
+pub type NativeRun = CollectedRun<CellOutputs>;
 
 /// Runs `scenario` natively with the `set` overrides and `seed`, for at most `max_steps` steps
 /// (the hook then stops the run, as `fmi2Terminate` does), recording nothing: the reference
 /// the FMU-in-the-loop tests compare against.
 pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>) -> Result<NativeRun, CellError> {
-    let rows = Rc::new(RefCell::new(Vec::<CellOutputs>::new()));
-    let r = rows.clone();
     let opts = RunOptions {
         record: false,
         seed: Some(seed),
         overrides: parse_set(set)?,
         ..RunOptions::default()
     };
-    let report = run_observed(&Scenario::load(scenario)?, opts, move |o, _| {
-        let mut rows = r.borrow_mut();
-        rows.push(o);
-        let steps = rows.len() as u64 - 1;
-        steps == 0 || max_steps.is_none_or(|m| steps < m)
-    })?
-    .report;
-    let mut rows = rows.take();
-    let stopped = matches!(&report.error, Some(e) if e.kind == ErrorKind::Interrupted);
-    if let (false, Some(last)) = (stopped, rows.last_mut()) {
-        last.finish(&report);
+    let mut run = collect_rows(&Scenario::load(scenario)?, opts, max_steps, row)?;
+    if let (false, Some(last)) = (run.stopped(), run.rows.last_mut()) {
+        last.finish(&run.report);
     }
-    Ok(NativeRun { rows, report })
+    Ok(run)
 }
 
 // ------------------------------------------------------------------------------- variables
@@ -373,7 +338,7 @@ fn run_scenario(job: Job, tx: SyncSender<Streamed<Point, End>>) -> End {
         ..RunOptions::default()
     };
     let send = move |o, events: &[Event]| tx.send(Streamed::Step((o, events.to_vec()))).is_ok();
-    match run_observed(&sc, opts, send) {
+    match run_rows(&sc, opts, row, send) {
         Ok(f) => Ok(Box::new(f)),
         Err(CellError::Scenario(e)) => Err(match (e.kind, &job.out_dir) {
             (ErrorKind::Io, Some(dir)) => format!("parameter 'out_dir' ({}): {e}", dir.display()),
