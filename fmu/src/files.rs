@@ -96,6 +96,20 @@ pub fn locate_or_embedded(
     }
 }
 
+/// Why a relative file name is in none of `dirs`, from [`locate`]'s error `looked` (the places
+/// looked at; `unknown` says so if none of `dirs` is known): `no such file; a relative path is
+/// looked up in A, then in B (looked in A /a and B /b)`.
+pub fn not_found(dirs: &[Dir<'_>], looked: &[String], unknown: &str) -> String {
+    let labels: Vec<&str> = dirs.iter().map(|d| d.0).collect();
+    let looked = if looked.is_empty() {
+        unknown.to_string()
+    } else {
+        looked.join(" and ")
+    };
+    let order = labels.join(", then in ");
+    format!("no such file; a relative path is looked up in {order} (looked in {looked})")
+}
+
 /// The text the String parameter `name` = `value` gives and where it came from: inline JSON
 /// if it starts with `{`, else the file [`locate`] finds in `dirs`. The error names the
 /// parameter, the value and every place looked at.
@@ -167,6 +181,19 @@ mod tests {
         let abs = b.join("x.json");
         let found = locate(abs.to_str().expect("utf-8"), &dirs).expect("absolute");
         assert_eq!((found.path, found.dir, found.missed.len()), (abs, None, 0));
+        let looked = locate("y.json", &dirs).expect_err("y.json is nowhere");
+        assert_eq!(
+            not_found(&dirs, &looked, "none known"),
+            format!(
+                "no such file; a relative path is looked up in a, then in b (looked in a {} and b {})",
+                a.display(),
+                b.display()
+            )
+        );
+        assert_eq!(
+            not_found(&[("a", None), ("b", None)], &[], "no a and no b"),
+            "no such file; a relative path is looked up in a, then in b (looked in no a and no b)"
+        );
         std::fs::remove_dir_all(&root).expect("clean up");
     }
 

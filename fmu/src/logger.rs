@@ -266,6 +266,17 @@ impl Logger {
         self.log(fmi2Status::fmi2OK, category, message);
     }
 
+    /// Logs `message` in `category` as a `fmi2Warning` if `warning`, else as information
+    /// (`fmi2OK`): an event that calls for attention only sometimes (a failed check).
+    pub fn info_or_warning(&self, warning: bool, category: &str, message: &str) {
+        let status = if warning {
+            fmi2Status::fmi2Warning
+        } else {
+            fmi2Status::fmi2OK
+        };
+        self.log(status, category, message);
+    }
+
     /// Logs a `fmi2Warning` message (category `logStatusWarning`).
     pub fn warning(&self, message: &str) {
         self.log(fmi2Status::fmi2Warning, LOG_STATUS_WARNING, message);
@@ -391,5 +402,22 @@ mod tests {
         assert_eq!(recs.len(), 4);
         assert_eq!(recs[3].0, fmi2Status::fmi2Fatal);
         assert_eq!(recs[3].1, LOG_STATUS_FATAL);
+    }
+
+    #[test]
+    fn an_event_is_logged_as_a_warning_only_if_it_calls_for_attention() {
+        let records = Records::default();
+        let log = logger(&records, true);
+        log.info_or_warning(true, LOG_EVENTS, "failed");
+        log.info_or_warning(false, LOG_EVENTS, "passed");
+        let recs = records.lock().expect("lock");
+        let got: Vec<(fmi2Status, &str, &str)> = recs.iter().map(|r| (r.0, r.1.as_str(), r.2.as_str())).collect();
+        assert_eq!(
+            got,
+            [
+                (fmi2Status::fmi2Warning, LOG_EVENTS, "failed"),
+                (fmi2Status::fmi2OK, LOG_EVENTS, "passed")
+            ]
+        );
     }
 }

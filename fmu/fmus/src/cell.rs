@@ -22,8 +22,8 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::SyncSender;
 
 use pathsnap_fmu::adapter::{nth, Rows};
-use pathsnap_fmu::ffi::fmi2Status::{self, fmi2OK, fmi2Warning};
-use pathsnap_fmu::files::{locate_or_embedded, Source};
+use pathsnap_fmu::ffi::fmi2Status::fmi2Warning;
+use pathsnap_fmu::files::{locate_or_embedded, not_found, Source};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::worker::{Next, Stream, Streamed};
 use pathsnap_fmu::{
@@ -372,23 +372,9 @@ pub struct CellFmu {
 fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), String> {
     let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
     locate_or_embedded(rel, &dirs, bundled(rel)).map_err(|looked| {
-        let looked = match looked.is_empty() {
-            true => "no working directory and no resources directory".to_string(),
-            false => looked.join(" and "),
-        };
-        format!(
-            "no such file; a relative path is looked up in the working directory, then in the FMU's resources \
-             (looked in {looked}); the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)"
-        )
+        let why = not_found(&dirs, &looked, "no working directory and no resources directory");
+        format!("{why}; the FMU bundles the repository's scenarios/ (e.g. scenarios/regression/switch.rhai)")
     })
-}
-
-fn warning_if(warn: bool) -> fmi2Status {
-    if warn {
-        fmi2Warning
-    } else {
-        fmi2OK
-    }
 }
 
 impl Parametrized for CellFmu {
@@ -452,8 +438,8 @@ impl CellFmu {
 
     fn log_events(&self, events: &[Event]) {
         for e in events {
-            self.logger
-                .log(warning_if(e.level != EventLevel::Info), LOG_SCENARIO, &e.to_string());
+            let warn = e.level != EventLevel::Info;
+            self.logger.info_or_warning(warn, LOG_SCENARIO, &e.to_string());
         }
     }
 
@@ -463,7 +449,7 @@ impl CellFmu {
         self.outputs.finish(&f.report);
         self.log_events(f.report.events.get(f.events_seen..).unwrap_or_default());
         let failed = f.report.summary.expectations.failed > 0 || f.report.error.is_some();
-        self.logger.log(warning_if(failed), LOG_SCENARIO, &f.report.ending());
+        self.logger.info_or_warning(failed, LOG_SCENARIO, &f.report.ending());
         self.finished = Some(f);
     }
 
