@@ -1,5 +1,4 @@
-//! Rebuilds the library when a file of the repository's `scenarios/` (compiled into the cell
-//! FMU) is added, removed or changed.
+//! Rebuilds the library when a file of `scenarios/` (compiled into the cell FMU) changes.
 fn main() {
     println!("cargo:rerun-if-changed=../../scenarios");
 }

@@ -63,6 +63,24 @@ pub enum Source {
     Embedded(PathBuf, &'static str),
 }
 
+impl Source {
+    /// The file's path (of an embedded copy: the relative path it stands for).
+    pub fn path(&self) -> &Path {
+        let (Source::File(p) | Source::Embedded(p, _)) = self;
+        p
+    }
+}
+
+impl std::fmt::Display for Source {
+    /// The path, for messages; an embedded copy's followed by ` (embedded)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::File(p) => write!(f, "{}", p.display()),
+            Source::Embedded(p, _) => write!(f, "{} (embedded)", p.display()),
+        }
+    }
+}
+
 /// [`locate`], and if it finds nothing the `embedded` copy of the file; also how the file was
 /// found, for the log: `absolute path /x`, `found in the FMU's resources: /r/x (not in the
 /// working directory /w)` or `running the copy compiled into the FMU (fmuResourceLocation not
@@ -217,6 +235,15 @@ mod tests {
         );
         let (src, how) = locate_or_embedded("y.rhai", &dirs, Some("copy")).expect("embedded");
         assert_eq!(src, Source::Embedded(PathBuf::from("y.rhai"), "copy"));
+        assert_eq!(
+            (src.path(), src.to_string()),
+            (Path::new("y.rhai"), "y.rhai (embedded)".to_string())
+        );
+        let on_disk = Source::File(b.join("x.rhai"));
+        assert_eq!(
+            (on_disk.path(), on_disk.to_string()),
+            (b.join("x.rhai").as_path(), b.join("x.rhai").display().to_string())
+        );
         assert!(
             how.ends_with(&format!("not in dir a {}, dir b {})", a.display(), b.display())),
             "{how}"

@@ -26,8 +26,12 @@ pub trait Parametrized: Sized + 'static {
     /// The store, to change.
     fn params_mut(&mut self) -> &mut ParamStore;
     /// The value of `vr` has just changed in the store. An error refuses the value: the
-    /// store gets the old one back and the setter reports the error.
-    fn parameter_changed(&mut self, vr: ValueRef) -> Result<(), FmuError>;
+    /// store gets the old one back and the setter reports the error. The default accepts every
+    /// value: for a model that reads its parameters only when it builds (each value is then
+    /// checked there, by the error of `fmi2ExitInitializationMode`).
+    fn parameter_changed(&mut self, _vr: ValueRef) -> Result<(), FmuError> {
+        Ok(())
+    }
 }
 
 /// Writes [`Parametrized::params`] and [`Parametrized::params_mut`] for a store kept in the

@@ -1,33 +1,25 @@
-//! `pathsnap_cell`: the whole drilling cell ([`pathsnap_sim::Cell`]) driven by a Rhai scenario
-//! ([`pathsnap_scripting::Scenario`]) as an FMI 2.0 Co-Simulation FMU with no inputs: the
-//! scenario is the experiment. Parameters `scenario` (empty = [`DEFAULT_SCENARIO`]), `set`,
-//! `seed`, `out_dir`, read at `fmi2ExitInitializationMode`; outputs: the cell's readout
-//! ([`pathsnap_sim::Readout`], [`MAX_PATHS`] path slots; the per-path signals as the controller
-//! FMU reports them) and the script's counters (every variable:
-//! `docs/fmu-variables.md`; the behaviour: `fmu/README.md`).
+//! `pathsnap_cell`: the drilling cell ([`pathsnap_sim::Cell`]) driven by a Rhai scenario
+//! ([`pathsnap_scripting::Scenario`]) as an FMU with no inputs. Parameters `scenario`, `set`,
+//! `seed`, `out_dir` (read at `fmi2ExitInitializationMode`); outputs: the cell's readout
+//! ([`pathsnap_sim::Readout`], [`MAX_PATHS`] path slots) and the script's counters. Variables:
+//! `docs/fmu-variables.md`; behaviour: `fmu/README.md`.
 //!
-//! One tick (1 ms, the scenario's `dt`, checked) is one cell step; at `t = 0` the outputs are
-//! the cell as built ([`pathsnap_sim::Cell::initial_readout`]). The Rhai engine is not `Send`:
-//! a worker thread runs the scenario and streams each communication point
-//! ([`pathsnap_fmu::worker::Stream`], up to [`RUN_AHEAD`] steps ahead); the FMU reads one point
-//! ahead, so the scenario's last step already shows `scenario_done` and the final
-//! `expectations_failed`. Initialization waits for the first step (a bad scenario, `set` or an
-//! early script error is `fmi2Error` with the reason logged); after the end `fmi2DoStep` is
-//! `fmi2Discard`, a script error while running `fmi2Error` with `file:line:column`. The outputs
-//! equal [`run_native`] of the same scenario, seed and overrides bit for bit. Events go to
-//! `logScenario` (warnings and failed expectations as `fmi2Warning`). No FMU state. Resources:
-//! [`resource_files`] (the repository's `scenarios/` and [`SWEEP_SCENARIO`]).
+//! One tick (1 ms, the scenario's `dt`, checked) is one cell step. The Rhai engine is not
+//! `Send`: a worker thread runs the scenario and streams each communication point
+//! ([`pathsnap_fmu::worker::Stream`], up to [`RUN_AHEAD`] steps ahead), read one point ahead so
+//! that the last step already shows `scenario_done` and the final `expectations_failed`. The
+//! outputs equal [`run_native`] of the same scenario, seed and overrides bit for bit.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::SyncSender;
 
-use pathsnap_fmu::adapter::{nth, Rows};
+use pathsnap_fmu::adapter::{nth, Get, Rows};
 use pathsnap_fmu::ffi::fmi2Status::fmi2Warning;
 use pathsnap_fmu::files::{locate_or_embedded, not_found, Source};
 use pathsnap_fmu::params::{ParamStore, Parametrized};
 use pathsnap_fmu::worker::{Next, Stream, Streamed};
 use pathsnap_fmu::{
-    DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, ValueRef, Variable,
+    DefaultExperiment, FmuError, FmuModel, InstantiateContext, Logger, ModelInfo, StepError, Tick, Variable,
 };
 use pathsnap_scripting::settings::SettingError;
 use pathsnap_scripting::{
@@ -77,10 +69,9 @@ pub const SWEEP_SCENARIO: (&str, &str) = (
 /// subdirectories) and [`SWEEP_SCENARIO`].
 pub fn resource_files() -> Vec<(String, &'static [u8])> {
     fn walk(dir: &'static include_dir::Dir<'static>, out: &mut Vec<(String, &'static [u8])>) {
-        out.extend(
-            dir.files()
-                .map(|f| (format!("scenarios/{}", f.path().display()), f.contents())),
-        );
+        for f in dir.files() {
+            out.push((format!("scenarios/{}", f.path().display()), f.contents()));
+        }
         dir.dirs().for_each(|d| walk(d, out));
     }
     let mut files = Vec::new();
@@ -105,9 +96,8 @@ pub enum CellError {
     Set(#[from] SettingError),
     /// The scenario's control period is not the FMU's tick.
     #[error(
-        "the scenario's control period is dt = {dt} s, but the cell FMU steps the cell at its tick of {} s: \
-         remove the dt setting (from 'set' or the script's configure)",
-        TICK
+        "the scenario's control period is dt = {dt} s, but the cell FMU steps the cell at its tick of {TICK} s: \
+         remove the dt setting (from 'set' or the script's configure)"
     )]
     Period {
         /// The scenario's period \[s\].
@@ -164,18 +154,13 @@ impl CellOutputs {
 /// as built (fails if the cell does not step at the FMU's tick), after a step the cell then,
 /// with the failed expectations so far.
 fn row(cell: &Cell, o: Option<Observed<'_>>) -> Result<CellOutputs, CellError> {
-    Ok(match o {
+    let mut out = CellOutputs::default();
+    match o {
         None if cell.dt() != TICK => return Err(CellError::Period { dt: cell.dt() }),
-        None => CellOutputs {
-            cell: cell.initial_readout(),
-            ..CellOutputs::default()
-        },
-        Some(o) => CellOutputs {
-            cell: cell.readout(),
-            expectations_failed: count(o.expectations_failed),
-            scenario_done: false,
-        },
-    })
+        None => out.cell = cell.initial_readout(),
+        Some(o) => (out.cell, out.expectations_failed) = (cell.readout(), count(o.expectations_failed)),
+    }
+    Ok(out)
 }
 
 /// A native run of a scenario as the cell FMU runs it (through [`Scenario::run`] with a step
@@ -199,8 +184,6 @@ pub fn run_native(scenario: &Path, set: &str, seed: u64, max_steps: Option<u64>)
     }
     Ok(run)
 }
-
-// ------------------------------------------------------------------------------- variables
 
 /// The variable table with every row's getter and setter, built once.
 fn rows() -> &'static Rows<CellFmu> {
@@ -237,20 +220,11 @@ fn table() -> Rows<CellFmu> {
     });
     let about = |i| format!("Plant TCP position {} in the base frame", XYZ[i]);
     b.output_reals("tcp_pos", "m", 3, |m, i| Ok(m.outputs.cell.tcp_pos[i]), about);
-    let about = |i| {
-        format!(
-            "Plant TCP orientation quaternion, component {} (w, x, y, z; w >= 0)",
-            WXYZ[i]
-        )
-    };
+    let quat = "Plant TCP orientation quaternion, component";
+    let about = |i| format!("{quat} {} (w, x, y, z; w >= 0)", WXYZ[i]);
     b.output_reals("tcp_quat", "1", 4, |m, i| Ok(m.outputs.cell.tcp_quat[i]), about);
-    b.output_reals(
-        "q",
-        "rad",
-        7,
-        |m, i| Ok(m.outputs.cell.q[i]),
-        nth("Plant position of joint {}"),
-    );
+    let about = nth("Plant position of joint {}");
+    b.output_reals("q", "rad", 7, |m, i| Ok(m.outputs.cell.q[i]), about);
     let about = "Controller mode of the last step: 0 gravity compensation, 1 Path Snap-In, 2 Orientation Snap, 3 \
         Path Switch, 4 path following (the controller FMU's encoding)";
     b.output_int("mode", about, |m, _| Ok(m.outputs.cell.mode.code()));
@@ -259,24 +233,16 @@ fn table() -> Rows<CellFmu> {
     b.output_int("active_path", about, |m, _| Ok(path_slot(m.outputs.cell.active_path)));
     let about = "Number of the cell's task paths (the used entries of the per-path outputs)";
     b.output_int("n_paths", about, |m, _| Ok(count(m.outputs.cell.n_paths)));
-    path_weights(
-        &mut b,
-        |m, i| Ok(m.outputs.cell.mu[i]),
-        |m, i| Ok(m.outputs.cell.belief[i]),
-    );
+    let mu: Get<CellFmu, f64> = |m, i| Ok(m.outputs.cell.mu[i]);
+    path_weights(&mut b, mu, |m, i| Ok(m.outputs.cell.belief[i]));
     let about = nth("Distance of the TCP from path {} (path modes; 0 otherwise and if unused)");
     b.output_reals("distance", "m", MAX_PATHS, |m, i| Ok(m.outputs.cell.distance[i]), about);
     let about = nth(
         "Snap-In attraction toward path {}: the weighted transversal spring force mu_t |K_t e_t| (path \
         modes; 0 otherwise)",
     );
-    b.output_reals(
-        "attraction",
-        "N",
-        MAX_PATHS,
-        |m, i| Ok(m.outputs.cell.attraction[i]),
-        about,
-    );
+    let attraction: Get<CellFmu, f64> = |m, i| Ok(m.outputs.cell.attraction[i]);
+    b.output_reals("attraction", "N", MAX_PATHS, attraction, about);
     let about = "Path Switch: a transition between paths runs";
     b.output_bool("in_transition", about, |m, _| Ok(m.outputs.cell.in_transition));
     let whose = "Operator's wrench at the TCP during the last step (grip, pushes, tremor)";
@@ -299,56 +265,36 @@ fn table() -> Rows<CellFmu> {
     b
 }
 
-// ---------------------------------------------------------------------------------- worker
-
-/// One communication point as the worker sends it: the outputs and the events since the one
-/// before.
+/// One communication point from the worker: the outputs and the events since the one before.
 type Point = (CellOutputs, Vec<Event>);
 
 /// How the run ended; or why it failed (start-up, the step hook, a panic), the message.
 type End = Result<Box<ObservedRun>, String>;
 
-type JobBody = Box<dyn FnOnce(Job, SyncSender<Streamed<Point, End>>) -> End + Send>;
+/// What the worker thread runs: it sends every communication point and returns the end.
+type JobBody = Box<dyn FnOnce(SyncSender<Streamed<Point, End>>) -> End + Send>;
 
-/// Everything the worker needs (all `Send`).
-#[derive(Debug, Clone)]
-struct Job {
-    source: Source,
-    overrides: Vec<Override>,
-    seed: u64,
-    out_dir: Option<PathBuf>,
-}
-
-/// The scenario run on the worker thread: load, run sending every communication point (it
-/// blocks while `RUN_AHEAD` wait unread; a dropped receiver, the FMU stopping the run, ends
-/// it), report the end.
-fn run_scenario(job: Job, tx: SyncSender<Streamed<Point, End>>) -> End {
-    let (Source::File(p) | Source::Embedded(p, _)) = &job.source;
-    let shown = p.display().to_string();
-    let sc = match &job.source {
+/// The scenario run on the worker thread: load `source`, run it with `opts` sending every
+/// communication point (it blocks while `RUN_AHEAD` wait unread; a dropped receiver, the FMU
+/// stopping the run, ends it), report the end.
+fn run_scenario(source: &Source, opts: RunOptions, tx: SyncSender<Streamed<Point, End>>) -> End {
+    let shown = source.path().display().to_string();
+    let sc = match source {
         Source::File(p) => Scenario::load(p),
         Source::Embedded(p, text) => Scenario::compile(p, text, Limits::default()),
     };
     let sc = sc.map_err(|e| format!("parameter 'scenario' ({shown}): {e}"))?;
-    let opts = RunOptions {
-        out_dir: job.out_dir.clone(),
-        record: job.out_dir.is_some(),
-        seed: Some(job.seed),
-        overrides: job.overrides,
-        ..RunOptions::default()
-    };
+    let out_dir = opts.out_dir.clone();
     let send = move |o, events: &[Event]| tx.send(Streamed::Step((o, events.to_vec()))).is_ok();
     match run_rows(&sc, opts, row, send) {
         Ok(f) => Ok(Box::new(f)),
-        Err(CellError::Scenario(e)) => Err(match (e.kind, &job.out_dir) {
+        Err(CellError::Scenario(e)) => Err(match (e.kind, &out_dir) {
             (ErrorKind::Io, Some(dir)) => format!("parameter 'out_dir' ({}): {e}", dir.display()),
             _ => format!("parameter 'set': {e}"),
         }),
         Err(e) => Err(format!("scenario {shown}: {e}")),
     }
 }
-
-// ------------------------------------------------------------------------------------- FMU
 
 /// The cell FMU.
 pub struct CellFmu {
@@ -364,11 +310,9 @@ pub struct CellFmu {
     body: Option<JobBody>,
 }
 
-/// Where the scenario `rel` comes from, and how it was found (for the log): an absolute path
-/// as it is; a relative one in the master's working directory `cwd`, else in the FMU's
-/// `resources` (which hold the repository's `scenarios/`), else the copy of a bundled file
-/// compiled into the library (a master that gives no resource location). The error names
-/// every place looked at.
+/// Where the scenario `rel` is, and how it was found (for the log): absolute as it is, relative
+/// in the master's working directory `cwd`, else in the FMU's `resources`, else the copy
+/// compiled into the library ([`bundled`]). The error names every place looked at.
 fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> Result<(Source, String), String> {
     let dirs = [("the working directory", cwd), ("the FMU's resources", resources)];
     locate_or_embedded(rel, &dirs, bundled(rel)).map_err(|looked| {
@@ -377,12 +321,9 @@ fn resolve_scenario(rel: &str, cwd: Option<&Path>, resources: Option<&Path>) -> 
     })
 }
 
+/// Nothing to follow when a parameter changes: the cell reads them at `fmi2ExitInitializationMode`.
 impl Parametrized for CellFmu {
     pathsnap_fmu::params_in!(params);
-    /// Nothing to follow: the cell reads its parameters at `fmi2ExitInitializationMode`.
-    fn parameter_changed(&mut self, _: ValueRef) -> Result<(), FmuError> {
-        Ok(())
-    }
 }
 
 impl CellFmu {
@@ -399,12 +340,13 @@ impl CellFmu {
         }
     }
 
-    /// The scenario source, the overrides and the output directory from the parameters, and
-    /// what they are for the log.
-    fn job(&self) -> Result<(Job, String), FmuError> {
+    /// The worker's run of the scenario the parameters give (its source, overrides, seed and
+    /// output directory), and what they are for the log.
+    fn job(&self) -> Result<(JobBody, String), FmuError> {
         let (value, set) = (self.params.string("scenario")?.trim(), self.params.string("set")?);
         let rel = if value.is_empty() { DEFAULT_SCENARIO } else { value };
-        let (source, how) = resolve_scenario(rel, std::env::current_dir().ok().as_deref(), self.resources.as_deref())
+        let cwd = std::env::current_dir().ok();
+        let (source, how) = resolve_scenario(rel, cwd.as_deref(), self.resources.as_deref())
             .map_err(|e| FmuError::new(format!("parameter 'scenario' = '{value}': {e}")))?;
         self.logger.info(LOG_SCENARIO, &format!("scenario '{rel}': {how}"));
         let overrides = parse_set(set).map_err(|e| FmuError::new(e.to_string()))?;
@@ -413,21 +355,17 @@ impl CellFmu {
             u64::try_from(seed).map_err(|_| FmuError::new(format!("parameter 'seed' = {seed} (allowed: >= 0)")))?;
         let out_dir = self.params.string("out_dir")?.trim();
         let out_dir = (!out_dir.is_empty()).then(|| PathBuf::from(out_dir));
-        let shown = match &source {
-            Source::File(p) => p.display().to_string(),
-            Source::Embedded(p, _) => format!("{} (embedded)", p.display()),
-        };
-        let files = out_dir
-            .as_ref()
-            .map_or("no files written".into(), |d| format!("out_dir {}", d.display()));
-        let described = format!("scenario {shown}, set {set:?}, seed {seed}, {files}");
-        let job = Job {
-            source,
-            overrides,
-            seed,
+        let files = out_dir.as_ref().map(|d| format!("out_dir {}", d.display()));
+        let files = files.unwrap_or("no files written".into());
+        let described = format!("scenario {source}, set {set:?}, seed {seed}, {files}");
+        let opts = move || RunOptions {
+            record: out_dir.is_some(),
             out_dir,
+            seed: Some(seed),
+            overrides,
+            ..RunOptions::default()
         };
-        Ok((job, described))
+        Ok((Box::new(move |tx| run_scenario(&source, opts(), tx)), described))
     }
 
     fn stop(&mut self) {
@@ -455,12 +393,10 @@ impl CellFmu {
 
     /// The error of a run that ended at start-up.
     fn failure(end: End) -> FmuError {
-        match end {
-            Err(m) => FmuError::new(m),
-            Ok(f) => match &f.report.error {
-                Some(e) => FmuError::new(format!("scenario: {e}")),
-                None => FmuError::new("pathsnap_cell: no first step after the start (a bug)"),
-            },
+        match end.as_ref().map(|f| &f.report.error) {
+            Err(m) => FmuError::new(m.clone()),
+            Ok(Some(e)) => FmuError::new(format!("scenario: {e}")),
+            Ok(None) => FmuError::new("pathsnap_cell: no first step after the start (a bug)"),
         }
     }
 }
@@ -494,21 +430,19 @@ impl FmuModel for CellFmu {
     fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         self.stop();
         let (job, described) = self.job()?;
-        let body = self.body.take().unwrap_or_else(|| Box::new(run_scenario));
+        let body = self.body.take().unwrap_or(job);
         let panicked = |m: String| Err(format!("the scenario worker thread panicked: {m}"));
         let lost = || Err("the scenario worker thread ended without reporting (a bug)".to_string());
-        let body = move |tx| body(job, tx);
         let mut run = Stream::spawn(WORKER_THREAD_NAME, RUN_AHEAD - 2, body, panicked, lost)?;
         // The outputs at t = 0 (the worker runs the script up to its first control step).
         match run.take() {
             Next::Step((o, _), None) => self.outputs = o,
-            Next::Step(_, Some(end)) => return Err(Self::failure(end)),
             // A script that never steps: done at once.
             Next::End(Ok(f)) if f.report.error.is_none() => {
                 self.outputs = CellOutputs::initial();
                 self.ended(f);
             }
-            Next::End(end) => return Err(Self::failure(end)),
+            Next::Step(_, Some(end)) | Next::End(end) => return Err(Self::failure(end)),
         }
         let (n, mode) = (self.outputs.cell.n_paths, self.outputs.cell.mode.code());
         if n > MAX_PATHS {
@@ -537,21 +471,16 @@ impl FmuModel for CellFmu {
                 }
                 Ok(())
             }
-            Next::End(Ok(f)) => {
+            Next::End(end) => {
                 self.stop();
-                let result = match &f.report.error {
+                let f = self.finished.insert(end.map_err(FmuError::new)?);
+                Err(match &f.report.error {
                     Some(e) if e.kind != ErrorKind::Interrupted => {
                         let t = f.report.summary.sim_time_s;
-                        Err(FmuError::new(format!("scenario failed at t = {t} s: {e}")).into())
+                        FmuError::new(format!("scenario failed at t = {t} s: {e}")).into()
                     }
-                    _ => Err(StepError::Discard(f.report.ending())),
-                };
-                self.finished = Some(f);
-                result
-            }
-            Next::End(Err(m)) => {
-                self.stop();
-                Err(FmuError::new(m).into())
+                    _ => StepError::Discard(f.report.ending()),
+                })
             }
         }
     }
@@ -649,6 +578,15 @@ mod tests {
     }
 
     #[test]
+    fn a_control_period_other_than_the_tick_is_refused_naming_both() {
+        assert_eq!(
+            CellError::Period { dt: 0.002 }.to_string(),
+            "the scenario's control period is dt = 0.002 s, but the cell FMU steps the cell at its tick of 0.001 s: \
+             remove the dt setting (from 'set' or the script's configure)"
+        );
+    }
+
+    #[test]
     fn set_entries_parse_like_the_command_line() {
         let o = parse_set(" snap.c_t=4; ;push_force = 60;").expect("valid");
         assert_eq!(o.len(), 2);
@@ -700,11 +638,11 @@ mod tests {
     #[test]
     fn a_panic_on_the_worker_is_an_error_not_a_crash() {
         // Before the first step: initialization fails.
-        let mut fmu = fmu_with(Box::new(|_, _| panic!("boom before the start")));
+        let mut fmu = fmu_with(Box::new(|_| panic!("boom before the start")));
         let e = fmu.exit_initialization_mode().expect_err("panicked");
         assert!(e.message().contains("panicked") && e.message().contains("boom"), "{e}");
         // While running: the tick that needs the step fails.
-        let mut fmu = fmu_with(Box::new(|_, tx: SyncSender<Streamed<Point, End>>| {
+        let mut fmu = fmu_with(Box::new(|tx: SyncSender<Streamed<Point, End>>| {
             for _ in 0..3 {
                 let _ = tx.send(Streamed::Step((CellOutputs::initial(), Vec::new())));
             }
