@@ -63,6 +63,24 @@ pub enum Source {
     Embedded(PathBuf, &'static str),
 }
 
+impl Source {
+    /// The file's path (of an embedded copy: the relative path it stands for).
+    pub fn path(&self) -> &Path {
+        let (Source::File(p) | Source::Embedded(p, _)) = self;
+        p
+    }
+}
+
+impl std::fmt::Display for Source {
+    /// The path, for messages; an embedded copy's followed by ` (embedded)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::File(p) => write!(f, "{}", p.display()),
+            Source::Embedded(p, _) => write!(f, "{} (embedded)", p.display()),
+        }
+    }
+}
+
 /// [`locate`], and if it finds nothing the `embedded` copy of the file; also how the file was
 /// found, for the log: `absolute path /x`, `found in the FMU's resources: /r/x (not in the
 /// working directory /w)` or `running the copy compiled into the FMU (fmuResourceLocation not
@@ -94,6 +112,20 @@ pub fn locate_or_embedded(
         }
         (Err(looked), None) => Err(looked),
     }
+}
+
+/// Why a relative file name is in none of `dirs`, from [`locate`]'s error `looked` (the places
+/// looked at; `unknown` says so if none of `dirs` is known): `no such file; a relative path is
+/// looked up in A, then in B (looked in A /a and B /b)`.
+pub fn not_found(dirs: &[Dir<'_>], looked: &[String], unknown: &str) -> String {
+    let labels: Vec<&str> = dirs.iter().map(|d| d.0).collect();
+    let looked = if looked.is_empty() {
+        unknown.to_string()
+    } else {
+        looked.join(" and ")
+    };
+    let order = labels.join(", then in ");
+    format!("no such file; a relative path is looked up in {order} (looked in {looked})")
 }
 
 /// The text the String parameter `name` = `value` gives and where it came from: inline JSON
@@ -167,6 +199,19 @@ mod tests {
         let abs = b.join("x.json");
         let found = locate(abs.to_str().expect("utf-8"), &dirs).expect("absolute");
         assert_eq!((found.path, found.dir, found.missed.len()), (abs, None, 0));
+        let looked = locate("y.json", &dirs).expect_err("y.json is nowhere");
+        assert_eq!(
+            not_found(&dirs, &looked, "none known"),
+            format!(
+                "no such file; a relative path is looked up in a, then in b (looked in a {} and b {})",
+                a.display(),
+                b.display()
+            )
+        );
+        assert_eq!(
+            not_found(&[("a", None), ("b", None)], &[], "no a and no b"),
+            "no such file; a relative path is looked up in a, then in b (looked in no a and no b)"
+        );
         std::fs::remove_dir_all(&root).expect("clean up");
     }
 
@@ -190,6 +235,15 @@ mod tests {
         );
         let (src, how) = locate_or_embedded("y.rhai", &dirs, Some("copy")).expect("embedded");
         assert_eq!(src, Source::Embedded(PathBuf::from("y.rhai"), "copy"));
+        assert_eq!(
+            (src.path(), src.to_string()),
+            (Path::new("y.rhai"), "y.rhai (embedded)".to_string())
+        );
+        let on_disk = Source::File(b.join("x.rhai"));
+        assert_eq!(
+            (on_disk.path(), on_disk.to_string()),
+            (b.join("x.rhai").as_path(), b.join("x.rhai").display().to_string())
+        );
         assert!(
             how.ends_with(&format!("not in dir a {}, dir b {})", a.display(), b.display())),
             "{how}"
