@@ -10,6 +10,9 @@ step() { printf '\n==> %s\n' "$*"; }
 step "docs refer only to the repository"
 bash scripts/check_docs.sh
 
+step "no import circles between the modules of a crate"
+python3 scripts/check_module_cycles.py
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 

@@ -30,7 +30,7 @@
 use crate::error::FmuError;
 use crate::logger::Logger;
 use crate::snapshot::StateReader;
-use crate::variables::{ValueRef, Variable, VariableTable};
+use crate::variables::{Value, ValueRef, Variable, VariableTable};
 use std::any::Any;
 use std::ops::RangeInclusive;
 
@@ -98,13 +98,24 @@ impl<M> Access<M> {
     }
 }
 
+/// One parameter a [`ParamStore`](crate::params::ParamStore) keeps: its value reference, name, type and start value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamKey {
+    /// The value reference.
+    pub vr: ValueRef,
+    /// The variable's name (`q0[3]` for an array element).
+    pub name: String,
+    /// The start value (its type is the variable's).
+    pub start: Value,
+}
+
 /// The variable table of a model with the access of every row (row `i` = value reference `i`).
 pub struct Rows<M> {
     model: &'static str,
     pub(crate) table: VariableTable,
     access: Vec<(Access<M>, usize)>,
     /// The rows kept in a [`ParamStore`](crate::params::ParamStore) ([`Rows::param`]).
-    pub(crate) keys: Vec<crate::params::ParamKey>,
+    pub(crate) keys: Vec<ParamKey>,
     /// What makes a variable one of this table's outputs ([`Rows::output_shape`]).
     shape: fn(Variable) -> Variable,
 }

@@ -48,16 +48,7 @@ macro_rules! params_in {
     };
 }
 
-/// One stored parameter: its value reference, name, type and start value.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamKey {
-    /// The value reference.
-    pub vr: ValueRef,
-    /// The variable's name (`q0[3]` for an array element).
-    pub name: String,
-    /// The start value (its type is the variable's).
-    pub start: Value,
-}
+pub use crate::adapter::ParamKey;
 
 /// The current values of a model's stored parameters (in value-reference order).
 #[derive(Debug, Clone, PartialEq)]

@@ -43,6 +43,7 @@ use pathsnap_fmu::{
 };
 use pathsnap_models::{InertiaSet, ToolKind, IIWA_DOF};
 
+pub use crate::slots::MAX_PATHS;
 use crate::slots::{active_slot, one_based, path_weights, wrench, WXYZ, XYZ};
 use crate::tasks::BUNDLED_TASKS_FILE;
 
@@ -60,10 +61,6 @@ pub const STATE_VERSION: u32 = 3;
 
 /// The oldest payload version this binary restores (version 1: no `identified_model`).
 pub const OLDEST_STATE_VERSION: u32 = 1;
-
-/// Number of path slots of the `mu[..]` and `belief[..]` outputs (the most paths a tasks file
-/// may hold).
-pub const MAX_PATHS: usize = 8;
 
 /// The preset when `preset` is not set.
 pub const DEFAULT_PRESET: Preset = Preset::SnapIn;

@@ -4,7 +4,9 @@
 use pathsnap_control::Signals;
 use pathsnap_fmu::adapter::{nth, Get, Rows};
 
-use crate::controller::MAX_PATHS;
+/// Number of path slots of the controller and the cell FMU's per-path outputs (`mu[..]`,
+/// `belief[..]`, ...; the most paths the controller FMU's tasks file may hold).
+pub const MAX_PATHS: usize = 8;
 
 /// Axis names of vector elements in descriptions.
 pub(crate) const XYZ: [&str; 3] = ["x", "y", "z"];
