@@ -340,4 +340,104 @@ mod tests {
             assert!((w * h - exact).abs() < 1e-6 * exact, "{} vs {exact}", w * h);
         }
     }
+
+    /// The field a refused parameter set names (`None`: accepted).
+    fn refused(change: impl FnOnce(&mut JointLimitParams)) -> Option<String> {
+        let mut p = JointLimitParams::default();
+        change(&mut p);
+        match p.validate() {
+            Ok(()) => None,
+            Err(ControlError::Invalid { field, .. }) => Some(field),
+            Err(e) => panic!("not an invalid field: {e}"),
+        }
+    }
+
+    #[test]
+    fn each_range_is_checked_on_both_sides_naming_the_field() {
+        assert_eq!(refused(|_| ()), None, "the defaults");
+        let zone = Some("joint_limits.zone".to_string());
+        // 0 < full < zone < 0.5 rad, each bound alone.
+        assert_eq!(refused(|p| p.full = 0.0), zone);
+        assert_eq!(refused(|p| p.full = 1e-6), None);
+        assert_eq!(refused(|p| p.full = p.zone), zone);
+        assert_eq!(refused(|p| p.full = p.zone * (1.0 - 1e-9)), None);
+        assert_eq!(refused(|p| p.zone = 0.5), zone);
+        assert_eq!(refused(|p| p.zone = 0.5 - 1e-9), None);
+        assert_eq!(refused(|p| p.zone = 0.6), zone, "too wide with full inside");
+        for (name, set) in [
+            (
+                "joint_limits.capacity",
+                (|p, v| p.capacity = v) as fn(&mut JointLimitParams, f64),
+            ),
+            ("joint_limits.speed_fraction", |p, v| p.speed_fraction = v),
+        ] {
+            assert_eq!(refused(|p| set(p, 0.0)), Some(name.to_string()));
+            assert_eq!(refused(|p| set(p, 1e-9)), None, "{name}");
+            assert_eq!(refused(|p| set(p, 1.0)), None, "{name}");
+            assert_eq!(refused(|p| set(p, 1.0 + 1e-9)), Some(name.to_string()));
+        }
+        for (name, set) in [
+            (
+                "joint_limits.damping",
+                (|p, v| p.damping = v) as fn(&mut JointLimitParams, f64),
+            ),
+            ("joint_limits.speed_damping", |p, v| p.speed_damping = v),
+            ("joint_limits.max_stiffness", |p, v| p.max_stiffness = v),
+            ("joint_limits.max_damping", |p, v| p.max_damping = v),
+        ] {
+            assert_eq!(refused(|p| set(p, 0.0)), None, "{name} = 0");
+            assert_eq!(refused(|p| set(p, -1e-9)), Some(name.to_string()));
+            assert_eq!(refused(|p| set(p, f64::NAN)), Some(name.to_string()), "not finite");
+        }
+        assert_eq!(refused(|p| p.zone = f64::INFINITY), zone, "not finite");
+    }
+
+    #[test]
+    fn the_spring_the_damper_and_the_work_follow_their_formulas_inside_the_zone() {
+        let p = JointLimitParams::default();
+        let (z, g) = (p.zone, p.capacity);
+        // The wrist (40 Nm): stiffness g tau_max / (delta - d_f), below the cap; linear up to d_f.
+        let k = g * 40.0 / (z - p.full);
+        assert!(k < p.max_stiffness);
+        assert!((p.stiffness(40.0) - k).abs() <= 1e-12 * k);
+        let d = 0.5 * (z + p.full);
+        assert!((p.spring(d, 40.0) - k * (z - d)).abs() < 1e-12);
+        assert_eq!(p.stiffness(320.0), p.max_stiffness, "the big joint's is capped");
+        // The work from d to the zone's edge is the integral of the spring (trapezoid with
+        // 10^5 steps), in the linear part and where the spring saturates.
+        for tau_max in [320.0, 40.0] {
+            for d in [0.01, 0.03, 0.06, 0.1, z] {
+                let n = 100_000;
+                let h = (z - d) / n as f64;
+                let mut w = 0.5 * (p.spring(d, tau_max) + p.spring(z, tau_max));
+                for j in 1..n {
+                    w += p.spring(d + j as f64 * h, tau_max);
+                }
+                let exact = p.spring_work(d, tau_max);
+                assert!(
+                    (w * h - exact).abs() <= 1e-6 * exact.max(1e-9),
+                    "{tau_max} Nm, d {d}: {} vs {exact}",
+                    w * h
+                );
+            }
+        }
+        // The damping toward the limit of the light joint (M_22 = 0.02, uncapped: c M_22 = 6
+        // Nms/rad), 0.08 rad below its upper limit moving toward it at 1 rad/s.
+        let t = guard2([0.0, 2.0 - 0.08], [0.0, 1.0], &p);
+        let damp = p.damping * 0.02 * (1.0 - 0.08 / z);
+        assert!(p.damping * 0.02 < p.max_damping);
+        assert!((t[1] + p.spring(0.08, 40.0) + damp).abs() < 1e-12, "{t}");
+        // Beyond what the limit can stop, the closest approach is the energy left at the limit
+        // over the spring's largest torque.
+        let undamped = JointLimitParams { damping: 0.0, ..p };
+        let (v, inertia, t_ext) = (3.0, 0.5, 20.0);
+        let left = undamped.spring_work(0.0, 40.0) - 0.5 * inertia * v * v - t_ext * z;
+        assert!(left < 0.0);
+        let got = undamped.closest_approach(v, inertia, 40.0, t_ext);
+        assert!(
+            (got - left / (g * 40.0)).abs() < 1e-15,
+            "{got} vs {}",
+            left / (g * 40.0)
+        );
+    }
 }
