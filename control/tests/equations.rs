@@ -120,7 +120,9 @@ fn path_coordinates_with_alpha_nonzero_match_finite_differences() {
 fn the_cartesian_input_produces_the_commanded_path_acceleration() {
     // (4.4): a TCP accelerating with v_t = B^-1 (v_xi - B_dot y_dot) has xi_ddot = v_xi, with
     // v_xi (3.38) evaluated by hand; xi_ddot by central differences of xi_dot along the motion.
-    let p = Preset::PathSwitch.params();
+    // Virtual masses other than 1 (the presets'), so that the division by them counts.
+    let mut p = Preset::PathSwitch.params();
+    p.impedance.mass = [2.0, 1.5, 0.8, 0.7, 1.3, 2.2];
     let imp = p.impedance;
     let q = UnitQuaternion::identity();
     let cases = [(arc(true), inside_arc()), {
