@@ -185,6 +185,22 @@ mod tests {
     use nalgebra::UnitQuaternion;
 
     #[test]
+    fn the_cone_is_open_its_surface_and_tip_outside() {
+        // Half-angle with cos = 0.8: (4, 3, 0) lies on the surface (e.r = 4 = 0.8 |r| exactly
+        // in floating point), a hair closer to the axis inside; the tip itself is not inside.
+        let (y, e) = (Vector3::new(0.5, -0.25, 1.0), Vector3::x());
+        let at = |r: Vector3<f64>| in_cone(&y, &e, 0.8, &(y + r));
+        assert_eq!(Vector3::new(4.0, 3.0, 0.0).norm(), 5.0);
+        assert!(!at(Vector3::new(4.0, 3.0, 0.0)), "on the surface");
+        assert!(at(Vector3::new(4.0, 3.0 - 1e-9, 0.0)), "just inside");
+        assert!(!at(Vector3::new(4.0, 3.0 + 1e-9, 0.0)), "just outside");
+        assert!(!at(Vector3::zeros()), "the tip");
+        // Within 1e-12 m of the tip counts as the tip (no direction to speak of).
+        let near_tip = |x: f64| in_cone(&Vector3::zeros(), &e, 0.8, &Vector3::new(x, 0.0, 0.0));
+        assert!(near_tip(2e-12) && !near_tip(1e-12) && !near_tip(5e-13));
+    }
+
+    #[test]
     fn line_candidates_are_the_closest_points_inside_the_cone() {
         let line = Path::line(
             "l",
