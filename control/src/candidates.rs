@@ -201,6 +201,60 @@ mod tests {
     }
 
     #[test]
+    fn line_candidates_are_the_brute_force_closest_points_of_the_cone() {
+        // Lines in general position (not perpendicular to the push, TCP off their ends),
+        // against the closest of 200,001 evenly spaced points of the line inside the cone: the
+        // exact answer is at most half a spacing along the line from the best sample, so its
+        // distance is at most that much shorter and never longer.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut found, mut none) = (0, 0);
+        for _ in 0..40 {
+            let a = Vector3::new(rnd(), rnd(), rnd());
+            let b = Vector3::new(rnd(), rnd(), rnd());
+            let y = 0.3 * Vector3::new(rnd(), rnd(), rnd());
+            let e = Vector3::new(rnd(), rnd(), rnd()).normalize();
+            let c = (0.3 + 0.6 * rnd().abs()).min(0.95);
+            let line = Path::line("l", a, b, UnitQuaternion::identity()).unwrap();
+            let n = 200_000;
+            let len = (b - a).norm();
+            let best = (0..=n)
+                .map(|k| a + (b - a) * (k as f64 / n as f64))
+                .filter(|p| in_cone(&y, &e, c, p))
+                .map(|p| (p - y).norm())
+                .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))));
+            let got = constrained_closest(&line, &y, &e, c);
+            match (got, best) {
+                (Some(k), Some(d)) => {
+                    found += 1;
+                    let spacing = len / n as f64;
+                    assert!(
+                        k.distance <= d + 1e-12 && k.distance >= d - spacing,
+                        "{} vs {d}",
+                        k.distance
+                    );
+                    assert!((k.point - (a + k.theta * (b - a) / len)).norm() < 1e-12);
+                    assert!((k.point - y).norm() == k.distance);
+                }
+                (None, None) => none += 1,
+                // A sliver of the cone thinner than the spacing may hold no sample.
+                (Some(k), None) => {
+                    let r = k.point - y;
+                    assert!(e.dot(&r) - c * r.norm() < 1e-6, "missed by brute force: {k:?}");
+                }
+                (None, Some(d)) => panic!("brute force finds a point at {d} m"),
+            }
+        }
+        println!("{found} candidates, {none} lines outside the cone");
+        assert!(found >= 10 && none >= 5, "{found} found, {none} none");
+    }
+
+    #[test]
     fn line_candidates_are_the_closest_points_inside_the_cone() {
         let line = Path::line(
             "l",
