@@ -296,6 +296,90 @@ mod tests {
     }
 
     #[test]
+    fn curved_path_candidates_are_the_brute_force_closest_points_of_the_cone() {
+        // Circles, an open arc, open and closed splines; TCPs around them pushing in random
+        // directions: the scan with its refinement against the closest of 200,001 evenly
+        // spaced parameters inside the cone. The exact answer is at most half a spacing of
+        // arc length from the best of them, so at most that much nearer, and the refinement
+        // (projection or 40 bisections) leaves it no farther than 1e-9 m.
+        use crate::path::{ArcOrientation, OrientationSpec, PathSpec, Waypoint};
+        let id = || OrientationSpec::QuatWxyz([1.0, 0.0, 0.0, 0.0]);
+        let arc = |sweep_deg: f64| PathSpec::Arc {
+            name: "a".into(),
+            center: [0.1, -0.2, 0.3],
+            axis: [0.0, 0.6, 0.8],
+            start: [0.4, -0.2, 0.3],
+            sweep_deg,
+            orientation: id(),
+            orientation_mode: ArcOrientation::Fixed,
+        };
+        let spline = |closed: bool| PathSpec::Spline {
+            name: "s".into(),
+            waypoints: [
+                [0.0, 0.0, 0.0],
+                [0.3, 0.1, 0.0],
+                [0.4, 0.4, 0.1],
+                [0.1, 0.5, 0.2],
+                [-0.1, 0.2, 0.1],
+            ]
+            .map(|pos| Waypoint { pos, orientation: id() })
+            .to_vec(),
+            closed,
+        };
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for spec in [arc(360.0), arc(200.0), spline(false), spline(true)] {
+            let path = Path::new(spec).unwrap();
+            let (lo, hi) = path.domain();
+            let n = 200_000;
+            let spacing = path.length() / n as f64;
+            let centre = (0..8)
+                .map(|k| path.position(lo + (hi - lo) * k as f64 / 8.0))
+                .sum::<Vector3<f64>>()
+                / 8.0;
+            let (mut found, mut none, mut worst) = (0, 0, 0.0f64);
+            for _ in 0..25 {
+                let y = centre + 0.4 * Vector3::new(rnd(), rnd(), rnd());
+                let e = Vector3::new(rnd(), rnd(), rnd()).normalize();
+                let c = 0.5 + 0.4 * rnd().abs();
+                let best = (0..=n)
+                    .map(|k| path.position(lo + (hi - lo) * k as f64 / n as f64))
+                    .filter(|p| in_cone(&y, &e, c, p))
+                    .map(|p| (p - y).norm())
+                    .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))));
+                match (constrained_closest(&path, &y, &e, c), best) {
+                    (Some(k), Some(d)) => {
+                        found += 1;
+                        worst = worst.max(k.distance - d);
+                        assert!(
+                            k.distance <= d + 1e-9 && k.distance >= d - spacing,
+                            "{}: {} vs brute force {d} (y {y:?}, e {e:?}, c {c})",
+                            path.name(),
+                            k.distance
+                        );
+                        assert!((path.position(k.theta) - k.point).norm() < 1e-12);
+                        assert!((k.point - y).norm() == k.distance);
+                        let r = k.point - y;
+                        assert!(e.dot(&r) >= c * r.norm() - 1e-9, "inside the cone (or on it)");
+                    }
+                    (None, None) => none += 1,
+                    (got, best) => panic!("{}: scan {got:?}, brute force {best:?}", path.name()),
+                }
+            }
+            println!(
+                "{}: {found} candidates ({worst:.1e} m beyond the brute force at most), {none} none",
+                path.name()
+            );
+            assert!(found >= 8, "{found} candidates");
+        }
+    }
+
+    #[test]
     fn closed_path_candidates_do_not_jump_across_the_seam() {
         // A circle of radius 0.1 about the origin in the xy plane, starting at (0.1, 0, 0); the
         // TCP at (0.3, 0, 0) pushing at 225 deg: the cone (45 deg) meets the circle near the
