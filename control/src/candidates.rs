@@ -240,6 +240,8 @@ mod tests {
                     );
                     assert!((k.point - (a + k.theta * (b - a) / len)).norm() < 1e-12);
                     assert!((k.point - y).norm() == k.distance);
+                    let r = k.point - y;
+                    assert!(e.dot(&r) >= c * r.norm() - 1e-12, "inside the cone (or on it): {k:?}");
                 }
                 (None, None) => none += 1,
                 // A sliver of the cone thinner than the spacing may hold no sample.
@@ -252,6 +254,24 @@ mod tests {
         }
         println!("{found} candidates, {none} lines outside the cone");
         assert!(found >= 10 && none >= 5, "{found} found, {none} none");
+    }
+
+    #[test]
+    fn a_line_parallel_to_the_cone_s_surface_enters_it_once() {
+        // Push along x with cos(phi) = 0.8; the line from (1, -1, 0) runs along (0.8, 0.6, 0),
+        // parallel to the cone's upper generator, so (4.29)'s quadratic in theta is linear
+        // (its leading coefficient (e.d)^2 - cos^2 = 0 exactly). It enters the cone through the
+        // lower generator s (0.8, -0.6, 0) where 1 + 0.8 t = 0.8 s and -1 + 0.6 t = -0.6 s:
+        // t = 0.25 / 1.2, at (7/6, -7/8, 0), 35/24 m from the TCP; the rest of the line is inside.
+        let (a, d) = (Vector3::new(1.0, -1.0, 0.0), Vector3::new(0.8, 0.6, 0.0));
+        let line = Path::line("l", a, a + 2.0 * d, UnitQuaternion::identity()).unwrap();
+        let k = constrained_closest(&line, &Vector3::zeros(), &Vector3::x(), 0.8).unwrap();
+        assert!((k.theta - 0.25 / 1.2).abs() < 1e-12, "{k:?}");
+        assert!(
+            (k.point - Vector3::new(7.0 / 6.0, -7.0 / 8.0, 0.0)).norm() < 1e-12,
+            "{k:?}"
+        );
+        assert!((k.distance - 35.0 / 24.0).abs() < 1e-12, "{k:?}");
     }
 
     #[test]
@@ -298,7 +318,7 @@ mod tests {
     #[test]
     fn curved_path_candidates_are_the_brute_force_closest_points_of_the_cone() {
         // Circles, an open arc, open and closed splines; TCPs around them pushing in random
-        // directions: the scan with its refinement against the closest of 200,001 evenly
+        // directions, or roughly at the path: the scan with its refinement against the closest of 200,001 evenly
         // spaced parameters inside the cone. The exact answer is at most half a spacing of
         // arc length from the best of them, so at most that much nearer, and the refinement
         // (projection or 40 bisections) leaves it no farther than 1e-9 m.
@@ -342,13 +362,27 @@ mod tests {
                 .map(|k| path.position(lo + (hi - lo) * k as f64 / 8.0))
                 .sum::<Vector3<f64>>()
                 / 8.0;
+            let pts: Vec<Vector3<f64>> = (0..=n)
+                .map(|k| path.position(lo + (hi - lo) * k as f64 / n as f64))
+                .collect();
             let (mut found, mut none, mut worst) = (0, 0, 0.0f64);
-            for _ in 0..25 {
+            for j in 0..40 {
                 let y = centre + 0.4 * Vector3::new(rnd(), rnd(), rnd());
-                let e = Vector3::new(rnd(), rnd(), rnd()).normalize();
+                let random = Vector3::new(rnd(), rnd(), rnd());
+                // Every other push roughly at the closest point of the path, so that the
+                // unconstrained closest point lies inside the cone.
+                let e = if j % 2 == 0 {
+                    random.normalize()
+                } else {
+                    let near = pts
+                        .iter()
+                        .min_by(|p, q| (*p - y).norm().total_cmp(&(*q - y).norm()))
+                        .unwrap();
+                    ((near - y).normalize() + 0.2 * random).normalize()
+                };
                 let c = 0.5 + 0.4 * rnd().abs();
-                let best = (0..=n)
-                    .map(|k| path.position(lo + (hi - lo) * k as f64 / n as f64))
+                let best = pts
+                    .iter()
                     .filter(|p| in_cone(&y, &e, c, p))
                     .map(|p| (p - y).norm())
                     .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))));
@@ -375,8 +409,46 @@ mod tests {
                 "{}: {found} candidates ({worst:.1e} m beyond the brute force at most), {none} none",
                 path.name()
             );
-            assert!(found >= 8, "{found} candidates");
+            assert!(found >= 20, "{found} candidates");
         }
+    }
+
+    #[test]
+    fn a_closed_path_s_boundary_candidate_just_before_the_seam_is_refined_across_it() {
+        // The circle of radius 0.1 from (0.1, 0, 0); the TCP at (0.3, -1e-3, 0), so its closest
+        // point is just before the seam (angle -0.19 deg). The cone (45 deg) has its lower
+        // surface through B, the point at angle -1.5e-3 rad: the start (the best of the scan's
+        // samples) is inside, the closest point outside, so the answer is B, reached by
+        // bisecting from the start backwards across the seam.
+        let spec = crate::path::PathSpec::Arc {
+            name: "c".into(),
+            center: [0.0; 3],
+            axis: [0.0, 0.0, 1.0],
+            start: [0.1, 0.0, 0.0],
+            sweep_deg: 360.0,
+            orientation: crate::path::OrientationSpec::QuatWxyz([1.0, 0.0, 0.0, 0.0]),
+            orientation_mode: crate::path::ArcOrientation::Fixed,
+        };
+        let circle = Path::new(spec).unwrap();
+        let y = Vector3::new(0.3, -1e-3, 0.0);
+        let b = 0.1 * Vector3::new((-1.5e-3f64).cos(), (-1.5e-3f64).sin(), 0.0);
+        let u = (b - y).normalize();
+        let quarter = std::f64::consts::FRAC_PI_4;
+        let e = Vector3::new(
+            u.x * quarter.cos() + u.y * quarter.sin(),
+            -u.x * quarter.sin() + u.y * quarter.cos(),
+            0.0,
+        );
+        let c = quarter.cos();
+        assert!(in_cone(&y, &e, c, &circle.position(0.0)), "the start is inside");
+        let closest = circle.project(&y, None);
+        assert!(
+            !in_cone(&y, &e, c, &circle.sample(closest.theta).pos),
+            "the closest point is outside"
+        );
+        let k = constrained_closest(&circle, &y, &e, c).unwrap();
+        assert!((k.point - b).norm() < 1e-9, "{} vs {b}", k.point);
+        assert!((k.theta - (circle.length() - 1.5e-4)).abs() < 1e-9, "{}", k.theta);
     }
 
     #[test]
