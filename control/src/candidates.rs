@@ -184,6 +184,42 @@ mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
 
+    /// The circle of radius 0.1 m about the origin in the xy plane, from (0.1, 0, 0).
+    fn seam_circle() -> Path {
+        Path::new(crate::path::PathSpec::Arc {
+            name: "c".into(),
+            center: [0.0; 3],
+            axis: [0.0, 0.0, 1.0],
+            start: [0.1, 0.0, 0.0],
+            sweep_deg: 360.0,
+            orientation: crate::path::OrientationSpec::QuatWxyz([1.0, 0.0, 0.0, 0.0]),
+            orientation_mode: crate::path::ArcOrientation::Fixed,
+        })
+        .unwrap()
+    }
+
+    /// Uniform numbers in [-1, 1) from a xorshift generator (deterministic).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// The distance of the closest of `pts` inside the cone, if any (brute force).
+    fn closest_in_cone(
+        pts: impl Iterator<Item = Vector3<f64>>,
+        y: &Vector3<f64>,
+        e: &Vector3<f64>,
+        c: f64,
+    ) -> Option<f64> {
+        pts.filter(|p| in_cone(y, e, c, p))
+            .map(|p| (p - y).norm())
+            .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))))
+    }
+
     #[test]
     fn the_cone_is_open_its_surface_and_tip_outside() {
         // Half-angle with cos = 0.8: (4, 3, 0) lies on the surface (e.r = 4 = 0.8 |r| exactly
@@ -206,13 +242,7 @@ mod tests {
         // against the closest of 200,001 evenly spaced points of the line inside the cone: the
         // exact answer is at most half a spacing along the line from the best sample, so its
         // distance is at most that much shorter and never longer.
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x2545_f491_4f6c_dd1d);
         let (mut found, mut none) = (0, 0);
         for _ in 0..40 {
             let a = Vector3::new(rnd(), rnd(), rnd());
@@ -223,11 +253,7 @@ mod tests {
             let line = Path::line("l", a, b, UnitQuaternion::identity()).unwrap();
             let n = 200_000;
             let len = (b - a).norm();
-            let best = (0..=n)
-                .map(|k| a + (b - a) * (k as f64 / n as f64))
-                .filter(|p| in_cone(&y, &e, c, p))
-                .map(|p| (p - y).norm())
-                .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))));
+            let best = closest_in_cone((0..=n).map(|k| a + (b - a) * (k as f64 / n as f64)), &y, &e, c);
             let got = constrained_closest(&line, &y, &e, c);
             match (got, best) {
                 (Some(k), Some(d)) => {
@@ -346,13 +372,7 @@ mod tests {
             .to_vec(),
             closed,
         };
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x9e37_79b9_7f4a_7c15);
         for spec in [arc(360.0), arc(200.0), spline(false), spline(true)] {
             let path = Path::new(spec).unwrap();
             let (lo, hi) = path.domain();
@@ -381,11 +401,7 @@ mod tests {
                     ((near - y).normalize() + 0.2 * random).normalize()
                 };
                 let c = 0.5 + 0.4 * rnd().abs();
-                let best = pts
-                    .iter()
-                    .filter(|p| in_cone(&y, &e, c, p))
-                    .map(|p| (p - y).norm())
-                    .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))));
+                let best = closest_in_cone(pts.iter().copied(), &y, &e, c);
                 match (constrained_closest(&path, &y, &e, c), best) {
                     (Some(k), Some(d)) => {
                         found += 1;
@@ -420,16 +436,7 @@ mod tests {
         // surface through B, the point at angle -1.5e-3 rad: the start (the best of the scan's
         // samples) is inside, the closest point outside, so the answer is B, reached by
         // bisecting from the start backwards across the seam.
-        let spec = crate::path::PathSpec::Arc {
-            name: "c".into(),
-            center: [0.0; 3],
-            axis: [0.0, 0.0, 1.0],
-            start: [0.1, 0.0, 0.0],
-            sweep_deg: 360.0,
-            orientation: crate::path::OrientationSpec::QuatWxyz([1.0, 0.0, 0.0, 0.0]),
-            orientation_mode: crate::path::ArcOrientation::Fixed,
-        };
-        let circle = Path::new(spec).unwrap();
+        let circle = seam_circle();
         let y = Vector3::new(0.3, -1e-3, 0.0);
         let b = 0.1 * Vector3::new((-1.5e-3f64).cos(), (-1.5e-3f64).sin(), 0.0);
         let u = (b - y).normalize();
@@ -456,16 +463,7 @@ mod tests {
         // A circle of radius 0.1 about the origin in the xy plane, starting at (0.1, 0, 0); the
         // TCP at (0.3, 0, 0) pushing at 225 deg: the cone (45 deg) meets the circle near the
         // seam; the closest feasible point is 0.2 m away, not on the far side.
-        let spec = crate::path::PathSpec::Arc {
-            name: "c".into(),
-            center: [0.0; 3],
-            axis: [0.0, 0.0, 1.0],
-            start: [0.1, 0.0, 0.0],
-            sweep_deg: 360.0,
-            orientation: crate::path::OrientationSpec::QuatWxyz([1.0, 0.0, 0.0, 0.0]),
-            orientation_mode: crate::path::ArcOrientation::Fixed,
-        };
-        let circle = Path::new(spec).unwrap();
+        let circle = seam_circle();
         let y = Vector3::new(0.3, 1e-4, 0.0);
         let a = 225f64.to_radians();
         let e = Vector3::new(a.cos(), a.sin(), 0.0);
