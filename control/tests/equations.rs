@@ -617,27 +617,52 @@ fn the_transition_start_matches_the_path_controller_on_a_turning_path() {
     // (alpha != 0, B_dot y_dot, omega_D and its theta*_ddot term all non-zero), with the
     // external wrench fed back and without; the TCP turning off the path's orientation.
     let path = arc(true);
-    let p = Preset::PathSwitch.params();
+    // The preset, and gains that differ per axis (each line of (4.47)-(4.49) has its own) with
+    // a setpoint moving along the path and offset from it.
+    let preset = Preset::PathSwitch.params();
+    let mut distinct = preset;
+    distinct.impedance = pathsnap_control::params::Impedance {
+        mass: [1.3, 0.8, 1.1, 0.9, 1.2, 0.7],
+        damping: [60.0, 45.0, 52.0, 3.0, 4.5, 2.5],
+        stiffness: [900.0, 600.0, 750.0, 40.0, 55.0, 30.0],
+    };
+    distinct.switch.trajectory = pathsnap_control::params::Impedance {
+        mass: [0.9, 1.4, 1.2, 0.6, 1.1, 0.8],
+        damping: [48.0, 70.0, 55.0, 2.0, 3.5, 4.0],
+        stiffness: [700.0, 1100.0, 800.0, 25.0, 45.0, 60.0],
+    };
+    distinct.setpoint = pathsnap_control::params::PathSetpoint {
+        xi: [0.02, 0.01, -0.015],
+        xi_dot: [0.05, 0.0, 0.0],
+        xi_ddot: [0.2, 0.0, 0.0],
+    };
+    for p in [preset, distinct] {
+        start_matches_path_controller(&path, &p);
+    }
+}
+
+fn start_matches_path_controller(path: &Path, p: &pathsnap_control::ControllerParams) {
     let (y, v, a, _) = inside_arc();
     let q_t = UnitQuaternion::from_euler_angles(0.05, -0.08, 0.1) * path.sample(RADIUS * 60f64.to_radians()).rot;
     let omega = Vector3::new(0.1, -0.2, 0.3);
-    let st = path_state(&path, &y, &v, &q_t, None);
-    let end = pathsnap_control::boundary::end_boundary(&path, 0.1, &p);
+    let omega_dot = Vector3::new(0.3, -0.2, 0.5);
+    let st = path_state(path, &y, &v, &q_t, None);
+    let end = pathsnap_control::boundary::end_boundary(path, 0.1, p);
     for (f_t, f_r) in [
         (Vector3::zeros(), Vector3::zeros()),
         (Vector3::new(4.0, -6.0, 9.0), Vector3::new(0.5, 0.2, -0.4)),
     ] {
-        let (vt, vw) = virtual_input(&st, &p, &omega, &f_t, &f_r, false, path.length(), None);
-        let xdd = nalgebra::Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0);
+        let (vt, vw) = virtual_input(&st, p, &omega, &f_t, &f_r, false, path.length(), None);
+        let xdd = nalgebra::Vector6::new(a.x, a.y, a.z, omega_dot.x, omega_dot.y, omega_dot.z);
         let start =
-            pathsnap_control::boundary::start_boundary(&path, &st, &p, &y, &v, &q_t, &omega, &xdd, &f_t, &f_r, None);
+            pathsnap_control::boundary::start_boundary(path, &st, p, &y, &v, &q_t, &omega, &xdd, &f_t, &f_r, None);
         for shape in [
             pathsnap_control::transition::Shape::Quintic,
             pathsnap_control::transition::Shape::JerkMatched,
         ] {
             let traj = pathsnap_control::transition::Transition::plan(0.0, 4.0, &start, &end, shape);
             let (v_ttc, _) =
-                pathsnap_control::boundary::tracking_input(&traj, 0.0, &p, &y, &v, &q_t, &omega, &f_t, &f_r);
+                pathsnap_control::boundary::tracking_input(&traj, 0.0, p, &y, &v, &q_t, &omega, &f_t, &f_r);
             let dt = (v_ttc.fixed_rows::<3>(0) - vt).norm();
             let dw = (v_ttc.fixed_rows::<3>(3) - vw).norm();
             println!(
@@ -650,6 +675,34 @@ fn the_transition_start_matches_the_path_controller_on_a_turning_path() {
                 f_t.norm()
             );
         }
+        // The jerk-matched start: along the TCP's motion (velocity v, omega; acceleration a,
+        // omega_dot) both virtual inputs also change alike at t0, by second-order forward
+        // differences of each over 0, h, 2h. Their truncation error scales with h^2: 5e-7 of
+        // the rate at h = 1e-5, 9e-8 at the h = 4e-6 used (rounding: about 1e-11).
+        let traj = pathsnap_control::transition::Transition::plan(0.0, 4.0, &start, &end, p.switch.shape);
+        let shifted = |h: f64| {
+            let ys = y + h * v + 0.5 * h * h * a;
+            let vs = v + h * a;
+            let ws = omega + h * omega_dot;
+            let qs = UnitQuaternion::from_scaled_axis(h * omega + 0.5 * h * h * omega_dot) * q_t;
+            let sts = path_state(path, &ys, &vs, &qs, Some(st.projection.theta));
+            let (vt, vw) = virtual_input(&sts, p, &ws, &f_t, &f_r, false, path.length(), None);
+            let (v_ttc, _) = pathsnap_control::boundary::tracking_input(&traj, h, p, &ys, &vs, &qs, &ws, &f_t, &f_r);
+            (nalgebra::Vector6::new(vt.x, vt.y, vt.z, vw.x, vw.y, vw.z), v_ttc)
+        };
+        let h = 4e-6;
+        let ((pfc0, ttc0), (pfc1, ttc1), (pfc2, ttc2)) = (shifted(0.0), shifted(h), shifted(2.0 * h));
+        let forward = |v0: nalgebra::Vector6<f64>, v1: nalgebra::Vector6<f64>, v2: nalgebra::Vector6<f64>| {
+            (4.0 * v1 - 3.0 * v0 - v2) / (2.0 * h)
+        };
+        let (rate_pfc, rate_ttc) = (forward(pfc0, pfc1, pfc2), forward(ttc0, ttc1, ttc2));
+        let rate_err = (rate_ttc - rate_pfc).norm();
+        println!(
+            "|f| {:.1} N: d/dt v_pfc {:.3e}, |d/dt v_ttc - d/dt v_pfc| {rate_err:.1e}",
+            f_t.norm(),
+            rate_pfc.norm()
+        );
+        assert!(rate_err < 5e-7 * rate_pfc.norm(), "|f| {}: {rate_err:e}", f_t.norm());
     }
 }
 

@@ -97,6 +97,7 @@ fn the_spline_projection_is_global_where_the_curve_comes_back_near_itself() {
             })
             .collect();
         let (mut worst_excess, mut worst_theta, mut ties, mut cases) = (f64::NEG_INFINITY, 0.0f64, 0, 0);
+        let mut worst_tangential = 0.0f64;
         for _ in 0..150 {
             // A point up to 4 cm (the tube) from a random point of the curve.
             let th = lo + (hi - lo) * rng.next_f64();
@@ -134,6 +135,25 @@ fn the_spline_projection_is_global_where_the_curve_comes_back_near_itself() {
                     got.distance
                 );
                 worst_excess = worst_excess.max(got.distance - d_bf);
+                // (3.8)'s first-order condition: at an interior theta* the offset is normal to
+                // the curve, as far as float64 resolves it. The searches accept a step when it
+                // does not increase g = d^2 / 2, and g is rounded to a few eps g; near the
+                // minimum g - g_min = (1 - alpha) s^2 / 2 for a tangential offset s, so s is
+                // resolved to about d sqrt(eps / (1 - alpha)). Allowed: 16 times that.
+                if path.is_closed() || (got.theta > lo && got.theta < hi) {
+                    let s = path.sample(got.theta);
+                    let tangential = (y - s.pos).dot(&s.e_par).abs();
+                    let resolution = got.distance * (f64::EPSILON / (1.0 - got.alpha).max(1e-3)).sqrt();
+                    worst_tangential = worst_tangential.max(tangential / resolution);
+                    assert!(
+                        tangential <= 16.0 * resolution,
+                        "{}: y {y:?}, warm {warm:?}: theta* {} is not stationary, (y - sigma) . e_par = {tangential:e} m \
+                         ({:.1} times the resolution {resolution:.1e} m)",
+                        path.name(),
+                        got.theta,
+                        tangential / resolution
+                    );
+                }
                 // theta* is the brute-force argmin, unless the two are a tie at the grid's
                 // resolution (the grid's distance is within ~1e-8 m of the minimum).
                 let mut dtheta = (got.theta - theta_bf).abs();
@@ -157,7 +177,7 @@ fn the_spline_projection_is_global_where_the_curve_comes_back_near_itself() {
         println!(
             "{}: {cases} projections, distance at most {worst_excess:.1e} m above the {n}-point search \
              (never more than 1e-12), |theta* - argmin| at most {worst_theta:.1e} (grid step {grid_step:.1e}), \
-             {ties} ties",
+             {ties} ties, |(y - sigma) . e_par| at most {worst_tangential:.1} times d sqrt(eps / (1 - alpha))",
             path.name()
         );
     }
