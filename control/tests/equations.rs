@@ -707,6 +707,58 @@ fn start_matches_path_controller(path: &Path, p: &pathsnap_control::ControllerPa
 }
 
 #[test]
+fn a_matched_start_commands_the_previous_task_acceleration() {
+    // A mode change onto a path: the trajectory starts at the TCP's velocity with the reference
+    // offset by kappa = y + K^-1 (M acc - f), eps_K = K_r^-1 (f_r - M_r omega_dot), so (4.44)
+    // at t0 gives exactly the task acceleration `acc` the previous law commanded, with and
+    // without a fed-back wrench, for gains that differ per axis.
+    let path = arc(true);
+    let mut p = Preset::PathSwitch.params();
+    p.switch.trajectory = pathsnap_control::params::Impedance {
+        mass: [0.9, 1.4, 1.2, 0.6, 1.1, 0.8],
+        damping: [48.0, 70.0, 55.0, 2.0, 3.5, 4.0],
+        stiffness: [700.0, 1100.0, 800.0, 25.0, 45.0, 60.0],
+    };
+    let end = pathsnap_control::boundary::end_boundary(&path, 0.1, &p);
+    let acc = nalgebra::Vector6::new(0.8, -0.5, 1.2, 0.6, -0.9, 0.4);
+    let mut worst: f64 = 0.0;
+    for (f_t, f_r) in [
+        (Vector3::zeros(), Vector3::zeros()),
+        (Vector3::new(4.0, -6.0, 9.0), Vector3::new(0.5, 0.2, -0.4)),
+    ] {
+        let tcp = pathsnap_control::impedance::Tcp {
+            pos: Vector3::new(0.45, 0.12, 0.31),
+            vel: Vector3::new(0.05, -0.02, 0.01),
+            omega: Vector3::new(0.1, -0.2, 0.3),
+            rot: UnitQuaternion::from_euler_angles(2.9, 0.1, -0.3),
+            f_t,
+            f_r,
+        };
+        let start = pathsnap_control::boundary::matched_start(&tcp, &acc, &p);
+        for shape in [
+            pathsnap_control::transition::Shape::Quintic,
+            pathsnap_control::transition::Shape::JerkMatched,
+        ] {
+            let traj = pathsnap_control::transition::Transition::plan(0.0, 4.0, &start, &end, shape);
+            let (v, k) = pathsnap_control::boundary::tracking_input(
+                &traj, 0.0, &p, &tcp.pos, &tcp.vel, &tcp.rot, &tcp.omega, &f_t, &f_r,
+            );
+            assert!((k.vel - tcp.vel).norm() < 1e-15 && (k.omega - tcp.omega).norm() < 1e-15);
+            let err = (v - acc).amax();
+            worst = worst.max(err);
+            assert!(
+                err < 1e-12,
+                "{shape:?}, |f| {}: v {:?} vs acc {:?}",
+                f_t.norm(),
+                v.as_slice(),
+                acc.as_slice()
+            );
+        }
+    }
+    println!("|v(t0) - acc| <= {worst:.1e}");
+}
+
+#[test]
 fn the_nullspace_input_is_3_43_plus_the_barrier() {
     // v_n = -D_n qd - K_n (q - q0) (3.43), plus tau_kn(q) (3.45) for the combined law; by hand.
     use pathsnap_control::nullspace::nullspace_input;
