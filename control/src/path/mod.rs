@@ -292,3 +292,57 @@ fn orientation_sample(q: &UnitQuaternion<f64>) -> PathSample {
         arc_length: 0.0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TASKS: &str = r#"{"paths": [
+        {"type": "line", "name": "hole 1", "start": [0.5, 0.0, 0.3], "end": [0.5, 0.0, 0.1],
+         "orientation": {"quat_wxyz": [0.0, 1.0, 0.0, 0.0]}},
+        {"type": "orientation", "name": "tool down", "orientation": {"quat_wxyz": [0.0, 0.0, 1.0, 0.0]}},
+        {"type": "arc", "name": "rim", "center": [0.5, 0.2, 0.3], "axis": [0.0, 0.0, 1.0],
+         "start": [0.6, 0.2, 0.3], "sweep_deg": 90.0, "orientation": {"quat_wxyz": [0.0, 1.0, 0.0, 0.0]}}
+    ]}"#;
+
+    #[test]
+    fn a_tasks_file_keeps_its_paths_names_and_order_and_round_trips() {
+        let paths = TaskFile::parse(TASKS).expect("tasks");
+        let names: Vec<&str> = paths.iter().map(Path::name).collect();
+        assert_eq!(names, ["hole 1", "tool down", "rim"]);
+        let again = TaskFile::parse(&TaskFile::to_json(&paths)).expect("round trip");
+        assert_eq!(
+            again.iter().map(Path::spec).collect::<Vec<_>>(),
+            paths.iter().map(Path::spec).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn only_a_line_reports_itself_as_a_line_and_an_orientation_is_its_own_start() {
+        let paths = TaskFile::parse(TASKS).expect("tasks");
+        let (start, dir, len) = paths[0].as_line().expect("a line");
+        assert_eq!(start, Vector3::new(0.5, 0.0, 0.3));
+        assert!((dir - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-15 && (len - 0.2).abs() < 1e-15);
+        assert!(paths[1].as_line().is_none() && paths[2].as_line().is_none());
+        let down = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(0.0, 0.0, 1.0, 0.0));
+        assert!(paths[1].start_orientation().angle_to(&down) < 1e-15);
+        assert!(paths[0].start_orientation().angle_to(&paths[0].sample(0.0).rot) < 1e-15);
+    }
+
+    #[test]
+    fn a_tcp_is_beyond_an_open_end_only_when_it_lies_past_it() {
+        // Along the line from 0.3 down to 0.1 m: before the start (above it), at the start's
+        // level beside it, inside, at the end's level beside it, past the end.
+        let line = &TaskFile::parse(TASKS).expect("tasks")[0];
+        for (z, want) in [
+            (0.35, Some(false)),
+            (0.3, None),
+            (0.2, None),
+            (0.1, None),
+            (0.05, Some(true)),
+        ] {
+            let y = Vector3::new(0.5, 0.04, z);
+            assert_eq!(line.project(&y, None).clamped_at_end, want, "z {z}");
+        }
+    }
+}
