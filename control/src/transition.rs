@@ -390,4 +390,70 @@ mod tests {
             assert!((fd - tr.eval(t).omega_dot).norm() < 1e-6, "t = {t}");
         }
     }
+
+    #[test]
+    fn the_bump_lasts_its_duration_or_a_third_of_a_short_transition() {
+        // BUMP_DURATION (0.3 s) for transitions of 0.9 s and longer, a third of the duration
+        // for shorter ones, none for the quintic; the trajectory still meets both ends.
+        let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        let start = Boundary {
+            pos: v(0.5, 0.0, 0.3),
+            vel: v(0.05, -0.02, 0.01),
+            acc: v(0.3, 0.1, -0.2),
+            rot: UnitQuaternion::from_euler_angles(0.2, -0.1, 0.4),
+            omega: v(0.4, -0.3, 0.6),
+            omega_dot: v(1.5, 2.0, -1.0),
+            jerk: v(4.0, -3.0, 2.0),
+            omega_ddot: v(10.0, -8.0, 5.0),
+        };
+        let end = Boundary {
+            pos: v(0.6, 0.2, 0.4),
+            vel: v(0.02, 0.0, 0.0),
+            rot: UnitQuaternion::from_euler_angles(0.5, 0.2, -0.3),
+            ..start
+        };
+        for (duration, bump) in [(0.3, 0.1), (0.6, 0.2), (0.9, 0.3), (4.0, 0.3)] {
+            let tr = Transition::plan(1.0, duration, &start, &end, Shape::JerkMatched);
+            assert!(
+                (tr.bump_duration - bump).abs() < 1e-15,
+                "T {duration}: bump {}",
+                tr.bump_duration
+            );
+            let (a, b) = (tr.eval(1.0), tr.eval(tr.t1()));
+            assert!((a.pos - start.pos).norm() < 1e-12 && (a.vel - start.vel).norm() < 1e-12);
+            assert!((b.pos - end.pos).norm() < 1e-12 && (b.vel - end.vel).norm() < 1e-12);
+        }
+        assert_eq!(
+            Transition::plan(1.0, 4.0, &start, &end, Shape::Quintic).bump_duration,
+            0.0
+        );
+        // Before t0 and after t1 the trajectory is held at its ends (values and rates), for both
+        // shapes.
+        for shape in [Shape::Quintic, Shape::JerkMatched] {
+            let tr = Transition::plan(1.0, 4.0, &start, &end, shape);
+            for (t, at) in [(0.5, 1.0), (6.0, 5.0)] {
+                let (held, edge) = (tr.eval(t), tr.eval(at));
+                let off = (held.pos - edge.pos).norm()
+                    + (held.vel - edge.vel).norm()
+                    + (held.acc - edge.acc).norm()
+                    + held.rot.angle_to(&edge.rot)
+                    + (held.omega - edge.omega).norm()
+                    + (held.omega_dot - edge.omega_dot).norm();
+                assert!(off < 1e-15, "{shape:?}, t {t}: {off:e} from the value at {at}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_orthonormality_error_is_the_largest_entry_of_rt_r_minus_i() {
+        // R^T R - I by hand: 3 on the diagonal for 2 I; a shear's off-diagonal 0.5 and its
+        // diagonal 0.25; a rotation's rounding only.
+        assert_eq!(orthonormality_error(&(2.0 * nalgebra::Matrix3::identity())), 3.0);
+        let shear = nalgebra::Matrix3::new(1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert_eq!(orthonormality_error(&shear), 0.5);
+        let r = UnitQuaternion::from_euler_angles(0.3, -1.2, 2.0)
+            .to_rotation_matrix()
+            .into_inner();
+        assert!(orthonormality_error(&r) < 1e-15);
+    }
 }
