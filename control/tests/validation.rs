@@ -152,6 +152,34 @@ fn degenerate_paths_are_rejected() {
 }
 
 #[test]
+fn a_spline_orientation_turning_too_far_from_the_first_is_refused_naming_it() {
+    // The rotation-vector chart is singular at 180 deg; a waypoint may turn at most 162 deg
+    // (0.9 pi) from the first. 160 deg about z is accepted, 170 deg refused, naming the waypoint.
+    let turned = |deg: f64| {
+        Path::new(PathSpec::Spline {
+            name: "s".into(),
+            waypoints: [(0.0, 0.0), (0.1, deg / 2.0), (0.2, deg)]
+                .iter()
+                .map(|&(x, a): &(f64, f64)| Waypoint {
+                    pos: [0.4 + x, 0.0, 0.3],
+                    orientation: OrientationSpec::from_quat(&UnitQuaternion::from_axis_angle(
+                        &Vector3::z_axis(),
+                        a.to_radians(),
+                    )),
+                })
+                .collect(),
+            closed: false,
+        })
+    };
+    assert!(turned(160.0).is_ok());
+    let e = turned(170.0).expect_err("170 deg").to_string();
+    assert!(
+        e.contains("waypoints[2].orientation") && e.contains("170.0 deg") && e.contains("at most 162 deg"),
+        "{e}"
+    );
+}
+
+#[test]
 fn mode_specific_restrictions_are_enforced() {
     let orientation = vec![Path::orientation("o", UnitQuaternion::identity()).expect("o")];
     let e = err(Controller::new(
