@@ -344,12 +344,10 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_jerk_matched_trajectory_has_the_prescribed_rates_at_t0() {
-        // omega, omega_dot and omega_ddot at t0 against finite differences of the evaluated
-        // trajectory (the bump must supply the angular jerk through the exp-map).
+    /// A start moving, accelerating and jerking in every direction, turning likewise.
+    fn moving_start() -> Boundary {
         let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
-        let start = Boundary {
+        Boundary {
             pos: v(0.5, 0.0, 0.3),
             vel: v(0.05, -0.02, 0.01),
             acc: v(0.3, 0.1, -0.2),
@@ -358,7 +356,15 @@ mod tests {
             omega_dot: v(1.5, 2.0, -1.0),
             jerk: v(4.0, -3.0, 2.0),
             omega_ddot: v(10.0, -8.0, 5.0),
-        };
+        }
+    }
+
+    #[test]
+    fn the_jerk_matched_trajectory_has_the_prescribed_rates_at_t0() {
+        // omega, omega_dot and omega_ddot at t0 against finite differences of the evaluated
+        // trajectory (the bump must supply the angular jerk through the exp-map).
+        let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        let start = moving_start();
         let end = Boundary {
             pos: v(0.6, 0.2, 0.4),
             vel: Vector3::zeros(),
@@ -396,16 +402,7 @@ mod tests {
         // BUMP_DURATION (0.3 s) for transitions of 0.9 s and longer, a third of the duration
         // for shorter ones, none for the quintic; the trajectory still meets both ends.
         let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
-        let start = Boundary {
-            pos: v(0.5, 0.0, 0.3),
-            vel: v(0.05, -0.02, 0.01),
-            acc: v(0.3, 0.1, -0.2),
-            rot: UnitQuaternion::from_euler_angles(0.2, -0.1, 0.4),
-            omega: v(0.4, -0.3, 0.6),
-            omega_dot: v(1.5, 2.0, -1.0),
-            jerk: v(4.0, -3.0, 2.0),
-            omega_ddot: v(10.0, -8.0, 5.0),
-        };
+        let start = moving_start();
         let end = Boundary {
             pos: v(0.6, 0.2, 0.4),
             vel: v(0.02, 0.0, 0.0),
