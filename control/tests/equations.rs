@@ -1062,3 +1062,73 @@ fn the_pseudoinverse_is_damped_by_its_law_near_singularities_and_exact_elsewhere
     );
     assert!(exact_cases >= 1, "the cases must include an undamped one");
 }
+
+#[test]
+fn the_spline_frame_is_the_transported_normal_integrated_independently() {
+    // (3.6a) integrated here on its own: e' = -(e_par' . e) e_par along the open twisted
+    // spline from its start normal, by RK4 on 80,000 steps of theta, with e_par and its
+    // derivative from the samples (exact cubic derivatives), against the spline's normal at
+    // its end (a node of its own grid, so no interpolation) and at each knot.
+    let path = twisted_spline(false);
+    let (lo, hi) = path.domain();
+    let rhs = |th: f64, e: &Vector3<f64>| {
+        let s = path.sample(th);
+        -s.e_par * s.de_par.dot(e)
+    };
+    let n = 80_000;
+    let h = (hi - lo) / n as f64;
+    let mut e = path.sample(lo).e_perp;
+    let mut worst: f64 = 0.0;
+    for k in 0..n {
+        let th = lo + h * k as f64;
+        let k1 = rhs(th, &e);
+        let k2 = rhs(th + 0.5 * h, &(e + 0.5 * h * k1));
+        let k3 = rhs(th + 0.5 * h, &(e + 0.5 * h * k2));
+        let k4 = rhs(th + h, &(e + h * k3));
+        e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        if k + 1 == n {
+            let s = path.sample(hi);
+            worst = worst.max((e - s.e_perp).norm());
+        }
+    }
+    println!("|e_perp(end) - independent RK4| = {worst:.1e}");
+    // The steps here cross the knots, where the spline's third derivative jumps, so this
+    // integration converges slower than fourth order: 1.7e-7 at 5,000 steps, 2.1e-8 at
+    // 20,000, 2.8e-10 at 80,000; the code's own steps end at the knots.
+    assert!(worst < 2e-9, "{worst:e}");
+}
+
+#[test]
+fn the_spline_length_is_the_limit_of_inscribed_polylines() {
+    // The arc length by Gauss-Legendre per segment against inscribed polylines of 2^14 and
+    // 2^15 chords, extrapolated (Richardson: the chord sum's error falls as 1/n^2).
+    for closed in [false, true] {
+        let path = twisted_spline(closed);
+        let (lo, hi) = path.domain();
+        let chords = |n: usize| -> f64 {
+            (0..n)
+                .map(|k| {
+                    let (a, b) = (
+                        lo + (hi - lo) * k as f64 / n as f64,
+                        lo + (hi - lo) * (k + 1) as f64 / n as f64,
+                    );
+                    (path.position(b.min(hi - 1e-15 * closed as u8 as f64)) - path.position(a)).norm()
+                })
+                .sum()
+        };
+        let (c1, c2) = (chords(1 << 14), chords(1 << 15));
+        let extrapolated = c2 + (c2 - c1) / 3.0;
+        let err = (path.length() - extrapolated).abs();
+        println!(
+            "closed {closed}: length {:.9} m, polylines {extrapolated:.9} m, {err:.1e}",
+            path.length()
+        );
+        // One 5-point Gauss-Legendre rule per segment was 2.5e-7 m off here (open) and 2.0e-4 m
+        // (closed); with 8 parts per segment 4.5e-14 and 2.2e-10 m (a composite Simpson rule on
+        // 200,000 intervals agrees with the polylines to 1e-9).
+        assert!(err < 1e-9, "closed {closed}: {} vs {extrapolated}", path.length());
+        // sample's arc length runs from 0 to the length.
+        let s_end = path.sample(if closed { hi - 1e-12 } else { hi }).arc_length;
+        assert!((s_end - path.length()).abs() < 1e-9, "{s_end}");
+    }
+}

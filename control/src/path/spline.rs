@@ -25,6 +25,8 @@ pub const MAX_RELATIVE_ROTATION: f64 = 0.9 * std::f64::consts::PI;
 const FRAME_GRID: usize = 32;
 /// Samples per segment of the table the global projection searches (3.8).
 const GUESS_SAMPLES: usize = 16;
+/// Parts per segment of the arc-length quadrature.
+const LENGTH_PARTS: usize = 8;
 
 /// One cubic segment `a + b tau + c tau^2 + d tau^3`, `tau = theta - t0` in `[0, h]`.
 #[derive(Debug, Clone, Copy)]
@@ -376,11 +378,18 @@ impl Spline {
         (k, theta - self.knots[k])
     }
 
-    /// Arc length of segment k from its start to `tau` (Gauss-Legendre, 5 points).
+    /// Arc length of segment k from its start to `tau`: 5-point Gauss-Legendre on each of
+    /// [`LENGTH_PARTS`] equal parts (one rule over a whole segment was 2e-4 m off on a closed
+    /// spline whose speed varies strongly).
     fn partial_length(&self, k: usize, tau: f64) -> f64 {
-        let half = 0.5 * tau;
-        GL5.iter()
-            .map(|(x, w)| w * self.pos[k].eval(half * (1.0 + x))[1].norm())
+        let half = 0.5 * tau / LENGTH_PARTS as f64;
+        (0..LENGTH_PARTS)
+            .map(|p| {
+                let a = 2.0 * half * p as f64;
+                GL5.iter()
+                    .map(|(x, w)| w * self.pos[k].eval(a + half * (1.0 + x))[1].norm())
+                    .sum::<f64>()
+            })
             .sum::<f64>()
             * half
     }
