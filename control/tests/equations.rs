@@ -1078,7 +1078,7 @@ fn the_spline_frame_is_the_transported_normal_integrated_independently() {
     let n = 80_000;
     let h = (hi - lo) / n as f64;
     let mut e = path.sample(lo).e_perp;
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut between): (f64, f64) = (0.0, 0.0);
     for k in 0..n {
         let th = lo + h * k as f64;
         let k1 = rhs(th, &e);
@@ -1089,13 +1089,19 @@ fn the_spline_frame_is_the_transported_normal_integrated_independently() {
         if k + 1 == n {
             let s = path.sample(hi);
             worst = worst.max((e - s.e_perp).norm());
+        } else if (k + 1) % 97 == 0 {
+            // Between the code's grid nodes its normal is a cubic Hermite interpolation.
+            let s = path.sample(th + h);
+            between = between.max((e - s.e_perp).norm());
         }
     }
-    println!("|e_perp(end) - independent RK4| = {worst:.1e}");
+    println!("|e_perp - independent RK4|: {worst:.1e} at the end, at most {between:.1e} between grid nodes");
     // The steps here cross the knots, where the spline's third derivative jumps, so this
     // integration converges slower than fourth order: 1.7e-7 at 5,000 steps, 2.1e-8 at
     // 20,000, 2.8e-10 at 80,000; the code's own steps end at the knots.
     assert!(worst < 2e-9, "{worst:e}");
+    // The interpolation's error (fourth order in the grid step, a 32nd of a segment).
+    assert!(between < 2e-6, "{between:e}");
 }
 
 #[test]
