@@ -1138,3 +1138,16 @@ fn the_spline_length_is_the_limit_of_inscribed_polylines() {
         assert!((s_end - path.length()).abs() < 1e-9, "{s_end}");
     }
 }
+
+#[test]
+fn a_closed_spline_frame_closes_at_the_seam() {
+    // The transported normal does not close (holonomy, 0.96 rad on this spline); the code
+    // twists it back evenly, so the frame is continuous across the seam: the normal just
+    // before the end of the domain is the one at its start.
+    let path = twisted_spline(true);
+    let (lo, hi) = path.domain();
+    let (before, after) = (path.sample(hi - 1e-9), path.sample(lo));
+    let jump = (before.e_perp - after.e_perp).norm() + (before.e_bin - after.e_bin).norm();
+    println!("frame jump across the seam {jump:.1e}");
+    assert!(jump < 1e-7, "{jump:e}");
+}
