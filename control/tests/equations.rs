@@ -1151,3 +1151,28 @@ fn a_closed_spline_frame_closes_at_the_seam() {
     println!("frame jump across the seam {jump:.1e}");
     assert!(jump < 1e-7, "{jump:e}");
 }
+
+#[test]
+fn a_closed_spline_reports_the_derivative_of_its_angular_velocity_across_the_seam() {
+    // dw/dtheta of the desired orientation (a feed-forward term) against central differences
+    // of the sampled w at a step 6 times the code's, all round a closed spline (5e-7 relative;
+    // measured 8e-8, the differences' truncation) and just after and before its seam, where
+    // the code's differences wrap. The seam is a knot, where w's second derivative jumps, so there two central differences of different
+    // steps differ by O(h): 1.7e-4 relative here; allowed 1e-3 (a wrong wrap is off by O(1)).
+    let path = twisted_spline(true);
+    let (lo, hi) = path.domain();
+    let h = 1e-4;
+    let (mut worst, mut seam): (f64, f64) = (0.0, 0.0);
+    let thetas = (0..60).map(|k| (lo + (hi - lo) * (k as f64 + 0.3) / 60.0, 5e-7));
+    for (th, tol) in thetas.chain([(lo + 1e-7, 1e-3), (hi - 1e-7, 1e-3)]) {
+        let fd = (path.sample(th + h).w - path.sample(th - h).w) / (2.0 * h);
+        let err = (path.sample(th).dw - fd).norm() / fd.norm().max(1.0);
+        if tol < 1e-4 {
+            worst = worst.max(err);
+        } else {
+            seam = seam.max(err);
+        }
+        assert!(err < tol, "theta {th}: dw {:?} vs {:?}", path.sample(th).dw, fd);
+    }
+    println!("|dw - differences| <= {worst:.1e} (relative), {seam:.1e} at the seam");
+}
